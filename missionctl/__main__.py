@@ -1,0 +1,5 @@
+"""Allow ``python -m missionctl``."""
+
+from missionctl.cli import main
+
+main()

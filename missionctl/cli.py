@@ -1,0 +1,128 @@
+"""The ``missionctl`` command line: parse, call the library, print, and map errors to exit codes.
+
+Exit codes: 0 success; 1 invalid input or an infeasible request (a :class:`MissionctlError`);
+2 a usage error (typer/click). No logic lives here; heavy libraries are imported inside the
+commands so that ``missionctl --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from missionctl.errors import MissionctlError
+
+app = typer.Typer(
+    name="missionctl",
+    help="Plan and run inspection missions for fleets of aerial robots in underground mines.",
+    no_args_is_help=True,
+    add_completion=True,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+
+@app.callback()
+def _root() -> None:
+    """Plan and run inspection missions for fleets of aerial robots in underground mines."""
+
+
+def _emit_json(payload: object) -> None:
+    """One JSON document on stdout, as every ``--json`` contract says."""
+    sys.stdout.write(json.dumps(payload, indent=2, sort_keys=False) + "\n")
+
+
+def _stderr(message: str) -> None:
+    sys.stderr.write(message + "\n")
+
+
+# ---------------------------------------------------------------------------------------------
+# validate
+
+
+class ValidateFormat(StrEnum):
+    text = "text"
+    json = "json"
+    github = "github"
+
+
+def _github_escape(text: str) -> str:
+    return text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+
+
+@app.command()
+def validate(
+    paths: Annotated[
+        list[Path], typer.Argument(help="Mission or capability-library files, or folders of them.")
+    ],
+    output_format: Annotated[
+        ValidateFormat,
+        typer.Option("--format", "-f", help="text, json (a list of problems) or github."),
+    ] = ValidateFormat.text,
+) -> None:
+    """Check documents against their schemas and cross-references. Exit 1 if any is invalid."""
+    from missionctl.spec import validate_paths
+
+    report = validate_paths(paths)
+    if output_format is ValidateFormat.json:
+        _emit_json(
+            [
+                {
+                    "file": loc.file,
+                    "line": loc.line,
+                    "column": loc.column,
+                    "path": loc.path,
+                    "message": msg,
+                }
+                for loc, msg in report.problems
+            ]
+        )
+    elif output_format is ValidateFormat.github:
+        for loc, msg in report.problems:
+            sys.stdout.write(
+                f"::error file={loc.file},line={loc.line},col={loc.column}::{_github_escape(msg)}\n"
+            )
+    else:
+        for loc, msg in report.problems:
+            sys.stdout.write(f"{loc.prefix()}: {msg}\n")
+    n = len(report.files)
+    if report.ok:
+        _stderr(f"{n} file{'s' if n != 1 else ''} valid")
+    else:
+        p = len(report.problems)
+        _stderr(f"{p} problem{'s' if p != 1 else ''} in {n} file{'s' if n != 1 else ''} checked")
+        raise typer.Exit(1)
+
+
+# ---------------------------------------------------------------------------------------------
+# synth  (behaviour trees)
+
+# ---------------------------------------------------------------------------------------------
+# map  (import, info, render)
+
+# ---------------------------------------------------------------------------------------------
+# plan  (allocation)
+
+# ---------------------------------------------------------------------------------------------
+# run  (mission loop, dry run and PX4)
+
+# ---------------------------------------------------------------------------------------------
+# emulate  (PX4-like vehicles)
+
+
+def main() -> None:
+    """Console entry point: run the app, turning library errors into a message and exit code 1."""
+    try:
+        app()
+    except MissionctlError as exc:
+        _stderr(f"error: {exc}")
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()

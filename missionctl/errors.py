@@ -1,0 +1,88 @@
+"""The one exception hierarchy of missionctl.
+
+The library raises these; ``cli.py`` turns them into a message and exit code 1 in one place.
+Every message names the offending file, line, field or entity, so that a user knows what to fix.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = [
+    "AllocationError",
+    "CyclicDependency",
+    "DispatchError",
+    "Location",
+    "MapError",
+    "MissionError",
+    "MissionctlError",
+    "NoPath",
+    "SpecError",
+    "SynthesisError",
+    "UnsatisfiableGoal",
+]
+
+
+@dataclass(frozen=True)
+class Location:
+    """A place in a YAML document: 1-based line and column, and the field path."""
+
+    file: str
+    line: int
+    column: int
+    path: str = ""
+
+    def prefix(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+class MissionctlError(Exception):
+    """Base of every error missionctl raises on bad input or an infeasible request (exit code 1)."""
+
+
+class SpecError(MissionctlError):
+    """A document is malformed, fails its schema, or references something that does not exist.
+
+    ``problems`` holds every problem found, each with its location, so that ``validate`` can report
+    them all at once; ``str()`` gives them one per line as ``FILE:LINE:COLUMN: message``.
+    """
+
+    def __init__(self, problems: list[tuple[Location, str]]) -> None:
+        self.problems = problems
+        super().__init__("\n".join(f"{loc.prefix()}: {msg}" for loc, msg in problems))
+
+    @classmethod
+    def at(cls, location: Location, message: str) -> SpecError:
+        return cls([(location, message)])
+
+
+class SynthesisError(MissionctlError):
+    """Behaviour-tree synthesis cannot build a tree for the requested goal."""
+
+
+class UnsatisfiableGoal(SynthesisError):
+    """No action achieves the goal, or a precondition chain below it cannot be satisfied."""
+
+
+class CyclicDependency(SynthesisError):
+    """The capability library's pre/postconditions form a cycle, named as ``A -> B -> A``."""
+
+
+class MapError(MissionctlError):
+    """A map file cannot be read or imported, or an import parameter is wrong."""
+
+
+class NoPath(MissionctlError):
+    """No traversable path joins two points: a point in rock, outside the map, or unreachable."""
+
+
+class AllocationError(MissionctlError):
+    """An allocation request is inconsistent (for example a cost matrix of the wrong shape)."""
+
+
+class MissionError(MissionctlError):
+    """A mission cannot be run as requested (bad fault specification, unknown agent, ...)."""
+
+
+class DispatchError(MissionctlError):
+    """A vehicle refused a command, or its link failed, during a real (PX4) mission."""

@@ -1,0 +1,143 @@
+"""Loading and validating documents: the one entry point from YAML files to the typed model."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from missionctl.errors import Location, SpecError
+from missionctl.spec.library import build_library, check_library
+from missionctl.spec.mission import build_mission, check_mission, check_mission_goals, resolve
+from missionctl.spec.model import CapabilityLibrary, Mission
+from missionctl.spec.schema import check_kind, validate_schema
+from missionctl.spec.yamlio import Document, load_document
+
+__all__ = ["ValidationReport", "load_library", "load_mission", "validate_paths"]
+
+YAML_SUFFIXES = (".yaml", ".yml")
+
+
+@dataclass
+class _Session:
+    """Caches libraries by resolved path so each is read and reported once per run."""
+
+    libraries: dict[Path, CapabilityLibrary | None] = field(default_factory=dict)
+    problems: list[tuple[Location, str]] = field(default_factory=list)
+
+    def library(self, path: Path) -> CapabilityLibrary | None:
+        key = path.resolve()
+        if key not in self.libraries:
+            try:
+                self.libraries[key] = _load_library(path)
+            except SpecError as exc:
+                self.problems.extend(exc.problems)
+                self.libraries[key] = None
+        return self.libraries[key]
+
+
+def _checked(path: Path, expect: str | None = None) -> Document:
+    doc = load_document(path)
+    kind = check_kind(doc)
+    if expect is not None and kind != expect:
+        raise doc.error(("kind",), f"expected kind '{expect}', got '{kind}'")
+    problems = validate_schema(doc, kind)
+    if problems:
+        raise SpecError(problems)
+    return doc
+
+
+def _load_library(path: Path) -> CapabilityLibrary:
+    doc = _checked(path, "CapabilityLibrary")
+    problems = check_library(doc)
+    if problems:
+        raise SpecError(problems)
+    return build_library(doc)
+
+
+def load_library(path: str | Path) -> CapabilityLibrary:
+    """Load, validate and type a ``CapabilityLibrary`` file. Raises :class:`SpecError`."""
+    return _load_library(Path(path))
+
+
+def _mission_problems(
+    doc: Document, session: _Session
+) -> tuple[list[tuple[Location, str]], dict[int, CapabilityLibrary]]:
+    """The mission's own problems, and its libraries; library problems go to the session."""
+    problems = check_mission(doc)
+    libraries: dict[int, CapabilityLibrary] = {}
+    if not problems:
+        for i, agent in enumerate(doc.data["agents"]):
+            lib = session.library(resolve(doc, agent["library"]))
+            if lib is not None:
+                libraries[i] = lib
+        if len(libraries) == len(doc.data["agents"]):
+            problems.extend(check_mission_goals(doc, libraries))
+    return problems, libraries
+
+
+def load_mission(path: str | Path) -> Mission:
+    """Load, validate and type a ``Mission`` file and the libraries it references."""
+    doc = _checked(Path(path), "Mission")
+    session = _Session()
+    problems, libraries = _mission_problems(doc, session)
+    if session.problems or problems:
+        raise SpecError(session.problems + problems)
+    return build_mission(doc, libraries)
+
+
+@dataclass(frozen=True)
+class ValidationReport:
+    """The outcome of :func:`validate_paths`: the files checked and every problem found."""
+
+    files: tuple[Path, ...]
+    problems: tuple[tuple[Location, str], ...]
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+
+def _collect(paths: list[Path]) -> tuple[list[Path], list[tuple[Location, str]]]:
+    files: list[Path] = []
+    problems: list[tuple[Location, str]] = []
+    for path in paths:
+        if path.is_dir():
+            found = sorted(p for p in path.rglob("*") if p.suffix in YAML_SUFFIXES and p.is_file())
+            if not found:
+                problems.append((Location(str(path), 1, 1), "no YAML files in this folder"))
+            files.extend(found)
+        elif path.exists():
+            files.append(path)
+        else:
+            problems.append((Location(str(path), 1, 1), "file not found"))
+    return files, problems
+
+
+def validate_paths(paths: list[Path]) -> ValidationReport:
+    """Validate files and folders (recursively, ``*.yaml`` and ``*.yml``), collecting all problems.
+
+    A mission's libraries are validated with it; problems in a library are reported once, at the
+    library's own file, however many missions and folders reach it.
+    """
+    files, problems = _collect(paths)
+    session = _Session()
+    for path in files:
+        try:
+            doc = _checked(path)
+            kind = doc.data["kind"]
+            if kind == "CapabilityLibrary":
+                session.library(path)
+            else:
+                problems.extend(_mission_problems(doc, session)[0])
+        except SpecError as exc:
+            problems.extend(exc.problems)
+    problems.extend(session.problems)
+    unique: list[tuple[Location, str]] = []
+    seen: set[tuple[str, int, int, str]] = set()
+    for loc, msg in problems:
+        ident = (loc.file, loc.line, loc.column, msg)
+        if ident not in seen:
+            seen.add(ident)
+            unique.append((loc, msg))
+    unique.sort(key=lambda p: (p[0].file, p[0].line, p[0].column))
+    return ValidationReport(files=tuple(files), problems=tuple(unique))

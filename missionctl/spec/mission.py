@@ -1,0 +1,263 @@
+"""Cross-reference checks and model building for ``Mission`` documents."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from missionctl.errors import Location
+from missionctl.spec.model import (
+    Agent,
+    AuctionSettings,
+    CapabilityLibrary,
+    CommsNode,
+    DefaultBehaviour,
+    Fault,
+    GeneratorSpec,
+    MapSpec,
+    Mission,
+    RiskParams,
+    Task,
+    Vec3,
+)
+from missionctl.spec.schema import did_you_mean
+from missionctl.spec.yamlio import Document
+
+__all__ = ["build_mission", "check_mission", "resolve"]
+
+#: Map files that are already voxel maps; anything else is voxelized and needs ``resolution_m``.
+VOXEL_SUFFIXES = {".npz", ".bt", ".ot"}
+
+
+def resolve(doc: Document, relative: str) -> Path:
+    """A path written in a document, relative to that document's folder."""
+    return (
+        (doc.path.parent / relative).resolve()
+        if not Path(relative).is_absolute()
+        else Path(relative)
+    )
+
+
+def _first_line(doc: Document, path: tuple[str | int, ...]) -> int:
+    return doc.location(path).line
+
+
+def check_mission(doc: Document) -> list[tuple[Location, str]]:
+    """Problems beyond the schema. Referenced libraries are checked by the caller."""
+    data = doc.data
+    problems: list[tuple[Location, str]] = []
+
+    def add(path: tuple[str | int, ...], message: str) -> None:
+        problems.append((doc.location(path), message))
+
+    m = data.get("map", {})
+    if "file" in m and "generator" in m:
+        add(("map", "generator"), "map: give either 'file' or 'generator', not both")
+    elif "file" not in m and "generator" not in m:
+        add(("map",), "map: give either 'file' or 'generator'")
+    if "file" in m:
+        target = resolve(doc, m["file"])
+        if not target.is_file():
+            add(("map", "file"), f"map.file: file not found: {m['file']}")
+        elif target.suffix.lower() not in VOXEL_SUFFIXES and "resolution_m" not in m:
+            add(
+                ("map", "file"),
+                f"map.file: '{m['file']}' must be voxelized; add map.resolution_m",
+            )
+
+    agents = data.get("agents", [])
+    names: dict[str, int] = {}
+    capabilities: set[str] = set()
+    for i, agent in enumerate(agents):
+        name = agent["name"]
+        if name in names:
+            first = _first_line(doc, ("agents", names[name], "name"))
+            add(
+                ("agents", i, "name"),
+                f"agents[{i}].name: duplicate agent name '{name}' (first defined at line {first})",
+            )
+        else:
+            names[name] = i
+        capabilities.update(agent.get("capabilities", []))
+        target = resolve(doc, agent["library"])
+        if not target.is_file():
+            add(
+                ("agents", i, "library"), f"agents[{i}].library: file not found: {agent['library']}"
+            )
+
+    ids: dict[str, int] = {}
+    for i, task in enumerate(data.get("tasks", [])):
+        tid = task["id"]
+        if tid in ids:
+            first = _first_line(doc, ("tasks", ids[tid], "id"))
+            add(
+                ("tasks", i, "id"),
+                f"tasks[{i}].id: duplicate task id '{tid}' (first defined at line {first})",
+            )
+        else:
+            ids[tid] = i
+        req = task.get("requires")
+        if req is not None and req not in capabilities:
+            have = ", ".join(sorted(capabilities)) or "none"
+            add(
+                ("tasks", i, "requires"),
+                f"tasks[{i}].requires: no agent has capability '{req}'"
+                f"{did_you_mean(req, capabilities)} (agents have: {have})",
+            )
+        cancel = task.get("cancel_at_s")
+        if cancel is not None and cancel < task.get("added_at_s", 0):
+            add(
+                ("tasks", i, "cancel_at_s"),
+                f"tasks[{i}].cancel_at_s: {cancel} is before added_at_s {task['added_at_s']}",
+            )
+
+    for i, fault in enumerate(data.get("faults", [])):
+        who = fault["agent"]
+        if who not in names:
+            add(
+                ("faults", i, "agent"),
+                f"faults[{i}].agent: unknown agent '{who}'{did_you_mean(who, set(names))}",
+            )
+        if "fail_at_s" not in fault and "comm_loss_s" not in fault:
+            add(("faults", i), f"faults[{i}]: give 'fail_at_s' or 'comm_loss_s'")
+        window = fault.get("comm_loss_s")
+        if window is not None and window[1] <= window[0]:
+            add(
+                ("faults", i, "comm_loss_s"),
+                f"faults[{i}].comm_loss_s: end {window[1]} must be after start {window[0]}",
+            )
+    return problems
+
+
+def check_mission_goals(
+    doc: Document, libraries: dict[int, CapabilityLibrary]
+) -> list[tuple[Location, str]]:
+    """Every task type and the default behaviour must be achievable by some agent's library."""
+    problems: list[tuple[Location, str]] = []
+    if not libraries:
+        return problems
+    for i, task in enumerate(doc.data.get("tasks", [])):
+        ttype = task.get("type", "inspect")
+        if not any(
+            set(lib.goal_for_task_type(ttype)) <= lib.produced_conditions
+            for lib in libraries.values()
+        ):
+            goal = " and ".join(next(iter(libraries.values())).goal_for_task_type(ttype))
+            problems.append(
+                (
+                    doc.location(("tasks", i, "type") if "type" in task else ("tasks", i)),
+                    f"tasks[{i}]: no agent's library achieves the goal '{goal}' of task type "
+                    f"'{ttype}'",
+                )
+            )
+    for i, lib in libraries.items():
+        missing = [c for c in lib.default_goal if c not in lib.produced_conditions]
+        if missing:
+            problems.append(
+                (
+                    doc.location(("agents", i, "library")),
+                    f"agents[{i}].library: library '{lib.name}' cannot achieve the default "
+                    f"behaviour goal '{missing[0]}' (return home and land); add an action for it "
+                    f"or set goals.default",
+                )
+            )
+    return problems
+
+
+def _vec(value: Any) -> Vec3:
+    return (float(value[0]), float(value[1]), float(value[2]))
+
+
+def build_mission(doc: Document, libraries: dict[int, CapabilityLibrary]) -> Mission:
+    """The typed mission of a document that passed all checks."""
+    data = doc.data
+    m = data["map"]
+    risk = m.get("risk", {})
+    gen = m.get("generator")
+    map_spec = MapSpec(
+        file=resolve(doc, m["file"]) if "file" in m else None,
+        generator=GeneratorSpec(
+            type=gen["type"],
+            seed=int(gen["seed"]),
+            size_m=_vec(gen["size_m"]) if "size_m" in gen else None,
+            resolution_m=float(gen.get("resolution_m", 0.5)),
+        )
+        if gen
+        else None,
+        resolution_m=float(m["resolution_m"]) if "resolution_m" in m else None,
+        risk=RiskParams(
+            radius_m=float(risk.get("radius_m", 2.0)),
+            unknown_cost=float(risk.get("unknown_cost", 10.0)),
+            distance_cost=float(risk.get("distance_cost", 1.0)),
+        ),
+    )
+    agents = tuple(
+        Agent(
+            name=a["name"],
+            library=libraries[i],
+            start_m=_vec(a["start_m"]),
+            speed_mps=float(a["speed_mps"]),
+            vertical_speed_mps=float(a.get("vertical_speed_mps", 1.0)),
+            takeoff_height_m=float(a.get("takeoff_height_m", 1.5)),
+            capabilities=frozenset(a.get("capabilities", [])),
+            cost_scale=float(a.get("cost_scale", 1.0)),
+            link=a.get("link"),
+        )
+        for i, a in enumerate(data["agents"])
+    )
+    tasks = tuple(
+        Task(
+            id=t["id"],
+            location_m=_vec(t["location_m"]),
+            type=t.get("type", "inspect"),
+            dwell_s=float(t.get("dwell_s", 5.0)),
+            requires=t.get("requires"),
+            priority=float(t.get("priority", 0)),
+            added_at_s=float(t.get("added_at_s", 0)),
+            cancel_at_s=float(t["cancel_at_s"]) if "cancel_at_s" in t else None,
+        )
+        for t in data.get("tasks", [])
+    )
+    a = data.get("auction", {})
+    realloc = a.get("reallocation", {})
+    auction = AuctionSettings(
+        rate_hz=float(a.get("rate_hz", 0.2)),
+        policy=a.get("policy", "reactive"),
+        bid=a.get("bid", "distance"),
+        objective=a.get("objective", "distance"),
+        radius_m=float(a["radius_m"]) if "radius_m" in a else None,
+        k_nearest=int(a["k_nearest"]) if "k_nearest" in a else None,
+        priority_weight=float(a.get("priority_weight", 0)),
+        preempt=bool(a.get("preempt", False)),
+        reallocation=realloc.get("policy", "assume_done"),
+        reallocation_timeout_s=float(realloc.get("timeout_s", 30)),
+        heartbeat_timeout_s=float(a.get("heartbeat_timeout_s", 5)),
+    )
+    db = data.get("default_behaviour", {})
+    comms = tuple(
+        CommsNode(
+            position_m=_vec(n["position_m"]), range_m=float(n["range_m"]), name=n.get("name", "")
+        )
+        for n in data.get("comms", {}).get("nodes", [])
+    )
+    faults = tuple(
+        Fault(
+            agent=f["agent"],
+            fail_at_s=float(f["fail_at_s"]) if "fail_at_s" in f else None,
+            comm_loss_s=(float(f["comm_loss_s"][0]), float(f["comm_loss_s"][1]))
+            if "comm_loss_s" in f
+            else None,
+        )
+        for f in data.get("faults", [])
+    )
+    return Mission(
+        name=data["name"],
+        map=map_spec,
+        agents=agents,
+        tasks=tasks,
+        auction=auction,
+        default_behaviour=DefaultBehaviour(idle_timeout_s=float(db.get("idle_timeout_s", 30))),
+        comms_nodes=comms,
+        faults=faults,
+        source=doc.path,
+    )

@@ -1,0 +1,146 @@
+"""YAML loading that keeps the line and column of every node.
+
+PyYAML's composer gives each node a start mark; we walk the node tree once, alongside the
+constructed data, and record the mark of every value and every mapping key by its field path.
+Errors found later (schema, cross-references) then point at the exact node a user wrote.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from missionctl.errors import Location, SpecError
+
+__all__ = ["Document", "FieldPath", "format_path", "load_document"]
+
+FieldPath = tuple[str | int, ...]
+
+
+def format_path(path: FieldPath) -> str:
+    """Render a field path the way users write it: ``agents[0].start_m[2]``."""
+    out = ""
+    for part in path:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+@dataclass(frozen=True)
+class Document:
+    """A loaded YAML document: its data, its file, and the marks of its nodes."""
+
+    path: Path
+    data: Any
+    value_marks: dict[FieldPath, tuple[int, int]] = field(repr=False)
+    key_marks: dict[FieldPath, tuple[int, int]] = field(repr=False)
+
+    @property
+    def display(self) -> str:
+        return str(self.path)
+
+    def location(self, path: FieldPath, *, key: bool = False) -> Location:
+        """The location of a node, or of the nearest enclosing node that has one.
+
+        With ``key=True`` it points at the mapping key rather than the value (for unknown fields).
+        """
+        marks = self.key_marks if key else self.value_marks
+        probe = tuple(path)
+        while probe:
+            if probe in marks:
+                line, col = marks[probe]
+                return Location(self.display, line, col, format_path(path))
+            if key:
+                marks = self.value_marks
+                key = False
+                continue
+            probe = probe[:-1]
+        line, col = self.value_marks.get((), (1, 1))
+        return Location(self.display, line, col, format_path(path))
+
+    def error(self, path: FieldPath, message: str, *, key: bool = False) -> SpecError:
+        return SpecError.at(self.location(path, key=key), message)
+
+
+def _record(
+    node: yaml.Node,
+    path: FieldPath,
+    values: dict[FieldPath, tuple[int, int]],
+    keys: dict[FieldPath, tuple[int, int]],
+    doc: Path,
+) -> None:
+    values[path] = (node.start_mark.line + 1, node.start_mark.column + 1)
+    if isinstance(node, yaml.MappingNode):
+        seen: dict[str, int] = {}
+        for key_node, value_node in node.value:
+            key = str(key_node.value) if isinstance(key_node, yaml.ScalarNode) else repr(key_node)
+            line = key_node.start_mark.line + 1
+            if key in seen:
+                # PyYAML silently keeps the last of two equal keys; a user who typed a key twice
+                # almost certainly lost one of the values, so we refuse it.
+                where = Location(str(doc), line, key_node.start_mark.column + 1, format_path(path))
+                raise SpecError.at(
+                    where, f"duplicate key '{key}' (first defined at line {seen[key]})"
+                )
+            seen[key] = line
+            keys[(*path, key)] = (line, key_node.start_mark.column + 1)
+            _record(value_node, (*path, key), values, keys, doc)
+    elif isinstance(node, yaml.SequenceNode):
+        for index, item in enumerate(node.value):
+            _record(item, (*path, index), values, keys, doc)
+
+
+def load_document(path: Path) -> Document:
+    """Load one YAML file, keeping marks. Every failure is a one-line :class:`SpecError`."""
+    shown = str(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise SpecError.at(Location(shown, 1, 1), "file not found") from None
+    except IsADirectoryError:
+        raise SpecError.at(Location(shown, 1, 1), "is a directory, not a YAML file") from None
+    except OSError as exc:
+        raise SpecError.at(Location(shown, 1, 1), f"cannot read file: {exc.strerror}") from None
+    if b"\x00" in raw:
+        raise SpecError.at(Location(shown, 1, 1), "not a text file (binary content)")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise SpecError.at(Location(shown, line, 1), "not a text file (not valid UTF-8)") from None
+    loader = yaml.SafeLoader(text)
+    try:
+        node = loader.get_single_node()
+        data = loader.construct_document(node) if node is not None else None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+        problem = exc.problem or exc.context or "syntax error"
+        raise SpecError.at(Location(shown, line, col), f"invalid YAML: {problem}") from None
+    except yaml.YAMLError as exc:
+        raise SpecError.at(Location(shown, 1, 1), f"invalid YAML: {exc}") from None
+    except RecursionError:
+        raise SpecError.at(Location(shown, 1, 1), "invalid YAML: nested too deeply") from None
+    finally:
+        loader.dispose()
+    if node is None:
+        raise SpecError.at(
+            Location(shown, 1, 1), "empty document; expected a mapping with a 'kind' field"
+        )
+    values: dict[FieldPath, tuple[int, int]] = {}
+    keys: dict[FieldPath, tuple[int, int]] = {}
+    _record(node, (), values, keys, path)
+    if not isinstance(data, dict):
+        kind = type(data).__name__ if data is not None else "null"
+        names = {"list": "a list", "str": "a string", "int": "a number", "float": "a number"}
+        line, col = values[()]
+        raise SpecError.at(
+            Location(shown, line, col),
+            f"top level must be a mapping with a 'kind' field, not {names.get(kind, kind)}",
+        )
+    return Document(path=path, data=data, value_marks=values, key_marks=keys)

@@ -1,0 +1,78 @@
+"""The one interface every vehicle backend implements: dry-run ``sim`` and ``px4``.
+
+The mission's agent binds a capability library's primitives to these methods, so the same
+coordinator and agent code drive a simulated vehicle on a virtual clock and a PX4 autopilot over
+MAVLink. All positions are ENU world metres, z up; a backend converts to its own frame inside.
+
+Commands are non-blocking: each call returns :class:`~missionctl.bt.primitives.Outcome`. The first
+call starts the command, later calls report progress (RUNNING) until it is done (SUCCESS) or
+refused (FAILURE). Calling a command that is already done returns SUCCESS again.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+from missionctl.bt.primitives import Outcome
+from missionctl.spec.model import Vec3
+
+__all__ = ["VehicleBackend"]
+
+
+class VehicleBackend(ABC):
+    """A vehicle as the agent sees it."""
+
+    name: str
+
+    # -- sensed state ------------------------------------------------------------------------
+    @abstractmethod
+    def position_m(self) -> Vec3:
+        """Current position, ENU world frame."""
+
+    @abstractmethod
+    def home_m(self) -> Vec3 | None:
+        """The home position once set, else None."""
+
+    @abstractmethod
+    def is_armed(self) -> bool: ...
+
+    @abstractmethod
+    def in_offboard(self) -> bool: ...
+
+    @abstractmethod
+    def is_flying(self) -> bool: ...
+
+    @abstractmethod
+    def is_landed(self) -> bool:
+        """On the ground (landed state), armed or not."""
+
+    def fault(self) -> str | None:
+        """A reason when the vehicle left our control unasked (failsafe, RC override), else None."""
+        return None
+
+    # -- commands (non-blocking) ---------------------------------------------------------------
+    @abstractmethod
+    def set_home(self) -> Outcome:
+        """Record the current position as home."""
+
+    @abstractmethod
+    def arm(self) -> Outcome: ...
+
+    @abstractmethod
+    def set_offboard(self) -> Outcome: ...
+
+    @abstractmethod
+    def takeoff(self, height_m: float) -> Outcome:
+        """Climb ``height_m`` above the current position."""
+
+    @abstractmethod
+    def goto(self, target_m: Vec3) -> Outcome:
+        """Fly straight to ``target_m``; SUCCESS once there (within tolerance, nearly still)."""
+
+    @abstractmethod
+    def hold(self) -> None:
+        """Hover where it is (also what a vehicle does during a dwell)."""
+
+    @abstractmethod
+    def land(self) -> Outcome:
+        """Descend and land where it is; SUCCESS once on the ground (and disarmed on PX4)."""
