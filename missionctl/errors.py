@@ -36,6 +36,10 @@ class Location:
         return f"{self.file}:{self.line}:{self.column}"
 
 
+def _one_line(text: str) -> str:
+    return "".join(ch if ch.isprintable() or ch == " " else repr(ch)[1:-1] for ch in text)
+
+
 class MissionctlError(Exception):
     """Base of every error missionctl raises on bad input or an infeasible request (exit code 1)."""
 
@@ -48,6 +52,9 @@ class SpecError(MissionctlError):
     """
 
     def __init__(self, problems: list[tuple[Location, str]]) -> None:
+        # One problem, one line: a key or value with a control character must not break the
+        # FILE:LINE:COLUMN format that editors and CI annotations parse.
+        problems = [(loc, _one_line(msg)) for loc, msg in problems]
         self.problems = problems
         super().__init__("\n".join(f"{loc.prefix()}: {msg}" for loc, msg in problems))
 

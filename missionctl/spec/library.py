@@ -114,5 +114,5 @@ def build_library(doc: Document) -> CapabilityLibrary:
         conditions=conditions,
         task_goals={k: _goal(v) for k, v in goals.get("tasks", {}).items()},
         default_goal=_goal(goals["default"]) if "default" in goals else DEFAULT_IDLE_GOAL,
-        source=doc.path,
+        source=doc.path.resolve(),
     )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -30,12 +31,22 @@ VOXEL_SUFFIXES = {".npz", ".bt", ".ot"}
 
 
 def resolve(doc: Document, relative: str) -> Path:
-    """A path written in a document, relative to that document's folder."""
-    return (
-        (doc.path.parent / relative).resolve()
-        if not Path(relative).is_absolute()
-        else Path(relative)
-    )
+    """A path written in a document, relative to that document's folder.
+
+    It stays relative when the document's path is, so that messages show the path a user would
+    type (``capability_libraries/px4_quadrotor.yaml``, not ``examples/m/../../capability...``).
+    """
+    if Path(relative).is_absolute():
+        return Path(relative)
+    return Path(os.path.normpath(doc.path.parent / relative))
+
+
+def _is_file(path: Path) -> bool:
+    # A path with a NUL byte (possible through a YAML escape) makes the OS call raise ValueError.
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
 
 
 def _first_line(doc: Document, path: tuple[str | int, ...]) -> int:
@@ -57,7 +68,7 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
         add(("map",), "map: give either 'file' or 'generator'")
     if "file" in m:
         target = resolve(doc, m["file"])
-        if not target.is_file():
+        if not _is_file(target):
             add(("map", "file"), f"map.file: file not found: {m['file']}")
         elif target.suffix.lower() not in VOXEL_SUFFIXES and "resolution_m" not in m:
             add(
@@ -80,7 +91,7 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
             names[name] = i
         capabilities.update(agent.get("capabilities", []))
         target = resolve(doc, agent["library"])
-        if not target.is_file():
+        if not _is_file(target):
             add(
                 ("agents", i, "library"), f"agents[{i}].library: file not found: {agent['library']}"
             )
@@ -175,7 +186,7 @@ def build_mission(doc: Document, libraries: dict[int, CapabilityLibrary]) -> Mis
     risk = m.get("risk", {})
     gen = m.get("generator")
     map_spec = MapSpec(
-        file=resolve(doc, m["file"]) if "file" in m else None,
+        file=resolve(doc, m["file"]).resolve() if "file" in m else None,
         generator=GeneratorSpec(
             type=gen["type"],
             seed=int(gen["seed"]),

@@ -90,6 +90,11 @@ def _describe(value: Any) -> str:
     return f"{value!r}"
 
 
+def _quote(value: Any) -> str:
+    """A scalar as a user wrote it: strings in quotes, other values described."""
+    return f"'{value}'" if isinstance(value, str) else _describe(value)
+
+
 def _message(error: ValidationError, doc: Document) -> tuple[FieldPath, str, bool]:
     """(path, message, point-at-key) for one schema error."""
     path: FieldPath = tuple(error.absolute_path)
@@ -120,7 +125,7 @@ def _message(error: ValidationError, doc: Document) -> tuple[FieldPath, str, boo
     if v == "enum":
         choices = ", ".join(str(c) for c in expected)
         hint = did_you_mean(str(value), [str(c) for c in expected])
-        return path, f"{where}: {_describe(value)} is not one of {choices}{hint}", False
+        return path, f"{where}: {_quote(value)} is not one of {choices}{hint}", False
     if v == "const":
         return path, f"{where}: expected '{error.validator_value}', got {_describe(value)}", False
     if v == "exclusiveMinimum":
@@ -171,7 +176,7 @@ def check_kind(doc: Document) -> str:
     kind = data["kind"]
     if not isinstance(kind, str) or kind not in KINDS:
         hint = did_you_mean(str(kind), list(KINDS))
-        raise doc.error(("kind",), f"unknown kind {_describe(kind)}{hint}; expected one of {known}")
+        raise doc.error(("kind",), f"unknown kind {_quote(kind)}{hint}; expected one of {known}")
     return kind
 
 

@@ -113,7 +113,14 @@ def load_document(path: Path) -> Document:
     except UnicodeDecodeError as exc:
         line = raw[: exc.start].count(b"\n") + 1
         raise SpecError.at(Location(shown, line, 1), "not a text file (not valid UTF-8)") from None
-    loader = yaml.SafeLoader(text)
+    try:
+        loader = yaml.SafeLoader(text)
+    except yaml.reader.ReaderError as exc:
+        line = text[: exc.position].count("\n") + 1
+        raise SpecError.at(
+            Location(shown, line, 1),
+            f"not a text file (control character #x{exc.character:04x})",
+        ) from None
     try:
         node = loader.get_single_node()
         data = loader.construct_document(node) if node is not None else None
@@ -122,6 +129,12 @@ def load_document(path: Path) -> Document:
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
         problem = exc.problem or exc.context or "syntax error"
         raise SpecError.at(Location(shown, line, col), f"invalid YAML: {problem}") from None
+    except yaml.reader.ReaderError as exc:
+        line = text[: exc.position].count("\n") + 1
+        raise SpecError.at(
+            Location(shown, line, 1),
+            f"not a text file (control character #x{exc.character:04x})",
+        ) from None
     except yaml.YAMLError as exc:
         raise SpecError.at(Location(shown, 1, 1), f"invalid YAML: {exc}") from None
     except RecursionError:
