@@ -1,0 +1,56 @@
+"""The export formats by name, and writing one tree in every format (plus Graphviz renders)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Literal
+
+from missionctl.bt.export_btcpp import to_btcpp
+from missionctl.bt.export_dot import dot_available, render, to_dot
+from missionctl.bt.export_json import to_json
+from missionctl.bt.export_text import to_text
+from missionctl.bt.tree import Node
+
+__all__ = ["EXTENSIONS", "FORMATS", "Format", "export", "write_tree"]
+
+Format = Literal["text", "json", "dot", "btcpp"]
+
+#: Exporter of each format. ``tree_id`` names the tree where the format has a tree name.
+FORMATS: dict[str, Callable[[Node, str], str]] = {
+    "text": lambda node, tree_id: to_text(node),
+    "json": lambda node, tree_id: to_json(node) + "\n",
+    "dot": lambda node, tree_id: to_dot(node, title=tree_id),
+    "btcpp": lambda node, tree_id: to_btcpp(node, tree_id=tree_id),
+}
+#: File extension of each format.
+EXTENSIONS: dict[str, str] = {"text": "txt", "json": "json", "dot": "dot", "btcpp": "xml"}
+
+
+def export(node: Node, fmt: str, *, tree_id: str = "MainTree") -> str:
+    """The tree in format ``fmt`` (one of :data:`FORMATS`)."""
+    try:
+        exporter = FORMATS[fmt]
+    except KeyError:
+        raise ValueError(f"unknown format {fmt!r}; expected one of {', '.join(FORMATS)}") from None
+    return exporter(node, tree_id)
+
+
+def write_tree(node: Node, stem: Path, *, tree_id: str, renders: bool | None = None) -> list[Path]:
+    """Write ``stem.txt``, ``.json``, ``.dot`` and ``.xml``, and ``.svg``/``.png`` renders.
+
+    ``renders=None`` renders when Graphviz ``dot`` is on the PATH. Returns the files written.
+    """
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    for fmt, ext in EXTENSIONS.items():
+        path = stem.with_name(f"{stem.name}.{ext}")
+        path.write_text(export(node, fmt, tree_id=tree_id), encoding="utf-8")
+        written.append(path)
+    if renders is None:
+        renders = dot_available()
+    if renders:
+        dot_text = export(node, "dot", tree_id=tree_id)
+        for fmt in ("svg", "png"):
+            written.append(render(dot_text, stem.with_name(f"{stem.name}.{fmt}"), fmt))
+    return written

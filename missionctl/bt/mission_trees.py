@@ -1,0 +1,169 @@
+"""The trees an agent runs in a mission: task tree, default tree, and the root that switches.
+
+The root tree, as in the reference system::
+
+    ? Root
+    ├── → Run task
+    │   ├── (Has task)               primitive has_task
+    │   └── <task tree>
+    └── → Default behaviour
+        ├── (Idle timeout elapsed)   primitive idle_timeout_elapsed
+        └── <default tree>
+
+The agent provides both conditions in its :class:`~missionctl.bt.primitives.PrimitiveRegistry`.
+While a task is assigned the task tree runs; when none is, and the idle timeout has elapsed, the
+default tree (return home and land) runs. Otherwise the root fails: there is nothing to do and
+the vehicle holds. Both composites are memoryless at run time, so assigning a task pre-empts the
+default tree on the next tick (and halts its running action), and vice versa.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from missionctl.bt.export_btcpp import xml_id
+from missionctl.bt.formats import write_tree
+from missionctl.bt.synthesis import SynthesisResult, synthesize
+from missionctl.bt.tree import Node
+from missionctl.spec.model import CapabilityLibrary, Mission
+
+__all__ = [
+    "HAS_TASK",
+    "IDLE_TIMEOUT_ELAPSED",
+    "MissionTrees",
+    "mission_trees",
+    "root_tree",
+    "write_mission_trees",
+]
+
+#: Condition (primitive ``has_task``): a task is assigned to this agent.
+HAS_TASK = "Has task"
+#: Condition (primitive ``idle_timeout_elapsed``): no task for the mission's idle timeout.
+IDLE_TIMEOUT_ELAPSED = "Idle timeout elapsed"
+
+
+class MissionTrees(NamedTuple):
+    """The three trees of one agent and task type."""
+
+    task: Node
+    default: Node
+    root: Node
+
+
+def root_tree(task_tree: Node, default_tree: Node) -> Node:
+    """The root: ``task_tree`` while a task is assigned, ``default_tree`` once idle long enough."""
+    return Node.fallback(
+        "Root",
+        Node.sequence("Run task", Node.condition(HAS_TASK), task_tree),
+        Node.sequence("Default behaviour", Node.condition(IDLE_TIMEOUT_ELAPSED), default_tree),
+    )
+
+
+def _results(
+    library: CapabilityLibrary, task_type: str, alternatives: bool
+) -> tuple[SynthesisResult, SynthesisResult]:
+    task = synthesize(library, library.goal_for_task_type(task_type), alternatives=alternatives)
+    default = synthesize(library, library.default_goal, alternatives=alternatives)
+    return task, default
+
+
+def mission_trees(
+    library: CapabilityLibrary, task_type: str = "inspect", *, alternatives: bool = False
+) -> MissionTrees:
+    """The task tree for ``task_type``, the default tree and the root tree of ``library``.
+
+    Raises the errors of :func:`~missionctl.bt.synthesis.synthesize`.
+    """
+    task, default = _results(library, task_type, alternatives)
+    return MissionTrees(task.tree, default.tree, root_tree(task.tree, default.tree))
+
+
+def _safe(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
+
+
+def _task_types(mission: Mission) -> list[str]:
+    return list(dict.fromkeys(t.type for t in mission.tasks)) or ["inspect"]
+
+
+def _emit(
+    out_dir: Path,
+    stem: Path,
+    tree_id: str,
+    node: Node,
+    goal: tuple[str, ...] | None,
+    unexpanded: tuple[str, ...],
+    renders: bool | None,
+) -> dict[str, Any]:
+    files = write_tree(node, out_dir / stem, tree_id=tree_id, renders=renders)
+    return {
+        "tree": stem.name,
+        "goal": None if goal is None else list(goal),
+        "unexpanded": list(unexpanded),
+        "files": [f.relative_to(out_dir).as_posix() for f in files],
+    }
+
+
+def write_mission_trees(
+    mission: Mission, out_dir: Path, *, alternatives: bool = False, renders: bool | None = None
+) -> dict[str, Any]:
+    """Write every agent's trees in every format under ``out_dir``; return the summary.
+
+    Layout: ``<agent>/task_<type>.*``, ``<agent>/default.*`` and ``<agent>/root_<type>.*`` with
+    extensions ``txt``, ``json``, ``dot``, ``xml`` (BehaviorTree.CPP) and, when ``renders`` (by
+    default: when Graphviz ``dot`` is on the PATH), ``svg`` and ``png``. One root tree is written
+    per task type of the mission's tasks (``inspect`` when there are none). The summary, also
+    written to ``summary.json``, lists each tree's goal (``null`` for a root), its unexpanded
+    (sensed) conditions, and its files relative to ``out_dir``.
+    """
+    out_dir.mkdir(parents=True, exist_ok=True)
+    agents: list[dict[str, Any]] = []
+    for agent in mission.agents:
+        folder = Path(_safe(agent.name))
+        trees: list[dict[str, Any]] = []
+        default: SynthesisResult | None = None
+        for task_type in _task_types(mission):
+            task, default = _results(agent.library, task_type, alternatives)
+            kind = _safe(task_type)
+            trees.append(
+                _emit(
+                    out_dir,
+                    folder / f"task_{kind}",
+                    xml_id(f"{task_type} task"),
+                    task.tree,
+                    task.goal,
+                    task.unexpanded,
+                    renders,
+                )
+            )
+            sensed = (HAS_TASK, *task.unexpanded, IDLE_TIMEOUT_ELAPSED, *default.unexpanded)
+            trees.append(
+                _emit(
+                    out_dir,
+                    folder / f"root_{kind}",
+                    "Root",
+                    root_tree(task.tree, default.tree),
+                    None,
+                    tuple(dict.fromkeys(sensed)),
+                    renders,
+                )
+            )
+        assert default is not None  # _task_types is never empty
+        trees.append(
+            _emit(
+                out_dir,
+                folder / "default",
+                "DefaultBehaviour",
+                default.tree,
+                default.goal,
+                default.unexpanded,
+                renders,
+            )
+        )
+        agents.append({"agent": agent.name, "library": agent.library.name, "trees": trees})
+    summary: dict[str, Any] = {"mission": mission.name, "agents": agents}
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    return summary

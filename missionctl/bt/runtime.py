@@ -1,0 +1,133 @@
+"""Execution of a synthesized tree on py_trees, bound to vehicle primitives by name.
+
+Fallbacks become ``py_trees.composites.Selector(memory=False)`` and Sequences
+``py_trees.composites.Sequence(memory=False)``: memoryless, so every tick re-checks conditions
+from the root, and a world event that falsifies a condition satisfied earlier makes the tree
+re-run the action that restores it. py_trees does the ticking; when a higher-priority branch
+takes over, py_trees stops the running branch with ``Status.INVALID``, and the Action leaf then
+calls its primitive's halt.
+
+This is the only module of :mod:`missionctl.bt` that imports py_trees; building and exporting
+trees never does.
+"""
+
+from __future__ import annotations
+
+import py_trees
+from py_trees.common import Status
+
+from missionctl.bt.primitives import ActionFn, ConditionFn, HaltFn, Outcome, PrimitiveRegistry
+from missionctl.bt.tree import Node
+from missionctl.spec.model import CapabilityLibrary
+
+__all__ = ["ActionLeaf", "ConditionLeaf", "TreeRunner", "build_behaviour"]
+
+_STATUS = {Outcome.RUNNING: Status.RUNNING, Outcome.SUCCESS: Status.SUCCESS}
+_OUTCOME = {Status.RUNNING: Outcome.RUNNING, Status.SUCCESS: Outcome.SUCCESS}
+
+
+class ConditionLeaf(py_trees.behaviour.Behaviour):
+    """Succeeds when the sensed condition holds, fails otherwise; never runs."""
+
+    def __init__(self, name: str, primitive: str, sense: ConditionFn) -> None:
+        super().__init__(name=name)
+        self.primitive = primitive
+        self._sense = sense
+
+    def update(self) -> Status:
+        return Status.SUCCESS if self._sense() else Status.FAILURE
+
+
+class ActionLeaf(py_trees.behaviour.Behaviour):
+    """Calls its primitive on every tick while it runs; halts it when pre-empted."""
+
+    def __init__(self, name: str, primitive: str, act: ActionFn, halt: HaltFn | None) -> None:
+        super().__init__(name=name)
+        self.primitive = primitive
+        self._act = act
+        self._halt = halt
+
+    def update(self) -> Status:
+        return _STATUS.get(self._act(), Status.FAILURE)
+
+    def terminate(self, new_status: Status) -> None:
+        # py_trees calls terminate before it updates self.status: RUNNING -> INVALID is a
+        # pre-emption by a higher-priority branch, not a normal completion.
+        if new_status == Status.INVALID and self.status == Status.RUNNING and self._halt:
+            self._halt()
+
+
+def _leaf_primitive(node: Node, library: CapabilityLibrary | None) -> str:
+    if library is None:
+        return node.primitive
+    if node.type == "Condition":
+        return library.condition_primitive(node.name)
+    return next((a.primitive for a in library.actions if a.name == node.name), node.primitive)
+
+
+def build_behaviour(
+    node: Node, registry: PrimitiveRegistry, library: CapabilityLibrary | None = None
+) -> py_trees.behaviour.Behaviour:
+    """A fresh py_trees tree for ``node``, with every leaf bound to ``registry`` now.
+
+    Leaf primitives come from ``library`` when given, else from the nodes. Raises
+    :class:`~missionctl.bt.primitives.UnboundPrimitive` for a primitive the registry lacks, so a
+    missing binding shows before the first tick. A subtree shared in the model gets its own
+    behaviours at each place it occurs (a py_trees behaviour has one parent).
+    """
+    if node.type == "Condition":
+        primitive = _leaf_primitive(node, library)
+        return ConditionLeaf(node.name, primitive, registry.condition(primitive))
+    if node.type == "Action":
+        primitive = _leaf_primitive(node, library)
+        act, halt = registry.action(primitive)
+        return ActionLeaf(node.name, primitive, act, halt)
+    children = [build_behaviour(child, registry, library) for child in node.children]
+    if node.type == "Fallback":
+        return py_trees.composites.Selector(name=node.name, memory=False, children=children)
+    return py_trees.composites.Sequence(name=node.name, memory=False, children=children)
+
+
+class TreeRunner:
+    """Ticks a synthesized tree bound to a vehicle's primitives; what an agent holds.
+
+    Parameters
+    ----------
+    node
+        The tree, for example ``mission_trees(library, "inspect").root``.
+    registry
+        Primitives of the vehicle backend (and, for a root tree, the agent's ``has_task`` and
+        ``idle_timeout_elapsed`` conditions).
+    library
+        When given, leaf primitives are looked up in it rather than taken from the nodes.
+    """
+
+    def __init__(
+        self, node: Node, registry: PrimitiveRegistry, library: CapabilityLibrary | None = None
+    ) -> None:
+        self.node = node
+        self.root = build_behaviour(node, registry, library)
+        self._tree = py_trees.trees.BehaviourTree(self.root)
+
+    def tick(self) -> Outcome:
+        """Tick once from the root: SUCCESS when the goal holds, RUNNING, or FAILURE."""
+        self._tree.tick()
+        return _OUTCOME.get(self.root.status, Outcome.FAILURE)
+
+    def halt(self) -> None:
+        """Stop the tree, halting any running action (for example when the mission ends)."""
+        if self.root.status != Status.INVALID:
+            self.root.stop(Status.INVALID)
+
+    @property
+    def ticks(self) -> int:
+        """Ticks so far."""
+        return int(self._tree.count)
+
+    @property
+    def running_action(self) -> str | None:
+        """The name of the action running after the last tick, if any."""
+        tip = self.root.tip()
+        if isinstance(tip, ActionLeaf) and tip.status == Status.RUNNING:
+            return str(tip.name)
+        return None

@@ -1,0 +1,98 @@
+"""The behaviour-tree model: an immutable tree of Fallback, Sequence, Condition and Action nodes.
+
+Trees are built offline (by :mod:`missionctl.bt.synthesis`) from names only. Exporters turn them
+into JSON, text, Graphviz and BehaviorTree.CPP XML; :mod:`missionctl.bt.runtime` binds them to
+vehicle primitives. Synthesis shares the subtree of a condition wherever it is needed, so a
+:class:`Node` graph in memory may be a DAG; every consumer walks it as the tree it denotes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Literal, get_args
+
+from missionctl.spec.model import primitive_name
+
+__all__ = ["COMPOSITES", "LEAVES", "Node", "NodeType", "walk"]
+
+NodeType = Literal["Fallback", "Sequence", "Condition", "Action"]
+#: Types that have children.
+COMPOSITES: frozenset[str] = frozenset({"Fallback", "Sequence"})
+#: Types that bind to a vehicle primitive.
+LEAVES: frozenset[str] = frozenset({"Condition", "Action"})
+
+
+@dataclass(frozen=True)
+class Node:
+    """One node of a behaviour tree.
+
+    Parameters
+    ----------
+    type
+        ``"Fallback"`` (ticks children in order until one does not fail), ``"Sequence"`` (ticks
+        children in order until one does not succeed), ``"Condition"`` or ``"Action"``.
+    name
+        The condition or action name for leaves; free text for composites.
+    children
+        Children of a composite, in priority order; empty for leaves.
+    primitive
+        For leaves, the vehicle-primitive key (defaults to the snake_case of ``name``); empty for
+        composites.
+
+    Examples
+    --------
+    >>> Node.fallback("Is armed", Node.condition("Is armed"), Node.action("Arm")).children[1]
+    Node(type='Action', name='Arm', children=(), primitive='arm')
+    """
+
+    type: NodeType
+    name: str
+    children: tuple[Node, ...] = ()
+    primitive: str = ""
+
+    def __post_init__(self) -> None:
+        if self.type not in get_args(NodeType):
+            raise ValueError(f"unknown node type {self.type!r}")
+        if self.type in COMPOSITES:
+            if not self.children:
+                raise ValueError(f"{self.type} '{self.name}' needs at least one child")
+            if self.primitive:
+                raise ValueError(f"{self.type} '{self.name}' cannot have a primitive")
+        else:
+            if self.children:
+                raise ValueError(f"{self.type} '{self.name}' is a leaf and cannot have children")
+            if not self.primitive:
+                object.__setattr__(self, "primitive", primitive_name(self.name))
+
+    @classmethod
+    def fallback(cls, name: str, *children: Node) -> Node:
+        return cls("Fallback", name, tuple(children))
+
+    @classmethod
+    def sequence(cls, name: str, *children: Node) -> Node:
+        return cls("Sequence", name, tuple(children))
+
+    @classmethod
+    def condition(cls, name: str, primitive: str = "") -> Node:
+        return cls("Condition", name, (), primitive)
+
+    @classmethod
+    def action(cls, name: str, primitive: str = "") -> Node:
+        return cls("Action", name, (), primitive)
+
+    @property
+    def is_leaf(self) -> bool:
+        return self.type in LEAVES
+
+
+def walk(node: Node) -> Iterator[tuple[int, Node]]:
+    """Every node of the tree in pre-order, with its depth (the root has depth 0).
+
+    Iterative, so that deep trees do not hit Python's recursion limit.
+    """
+    stack: list[tuple[int, Node]] = [(0, node)]
+    while stack:
+        depth, current = stack.pop()
+        yield depth, current
+        stack.extend((depth + 1, child) for child in reversed(current.children))
