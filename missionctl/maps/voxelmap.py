@@ -1,0 +1,234 @@
+"""The occupancy voxel map: a uint8 state grid, its origin and its resolution.
+
+The centre of voxel ``(i, j, k)`` is ``origin_m + (i, j, k) * resolution_m`` (ENU metres, z up);
+voxel ``(i, j, k)`` covers the cube of side ``resolution_m`` around that centre. Index order is
+x, y, z. The ``.npz`` format is the one of the shared real maps: boolean arrays ``occupied`` and
+``free``, ``origin`` (m) and ``resolution`` (m); a voxel in neither array is unknown.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from missionctl.errors import MapError
+
+__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "VoxelMap", "format_point"]
+
+#: State of a voxel that is known to be empty.
+FREE = 0
+#: State of a voxel that is rock (or any obstacle); never traversed.
+OCCUPIED = 1
+#: State of a voxel nobody observed; traversable at the extra cost ``c_u`` (see docs/planning.md).
+UNKNOWN = 2
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+
+def format_point(point: Any) -> str:
+    """A point as ``(x, y, z)`` with two decimals, the way every error message names a point."""
+    p = np.asarray(point, dtype=float).reshape(-1)
+    return "(" + ", ".join(f"{v:.2f}" for v in p) + ")"
+
+
+class VoxelMap:
+    """An occupancy grid of FREE / OCCUPIED / UNKNOWN voxels.
+
+    Parameters
+    ----------
+    state : ndarray of uint8, shape (nx, ny, nz)
+        Voxel states, index order x, y, z. The array is copied and made read-only.
+    origin_m : array-like, shape (3,)
+        World position [m] of the centre of voxel (0, 0, 0).
+    resolution_m : float
+        Voxel edge length [m].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> m = VoxelMap(np.zeros((4, 4, 2), np.uint8), origin_m=(0, 0, 0), resolution_m=0.5)
+    >>> m.world_to_index((1.0, 0.2, 0.0)).tolist()
+    [2, 0, 0]
+    >>> m.is_free((1.0, 0.2, 0.0))
+    True
+    """
+
+    def __init__(
+        self, state: npt.ArrayLike, *, origin_m: npt.ArrayLike, resolution_m: float
+    ) -> None:
+        grid = np.array(state, dtype=np.uint8, copy=True)
+        if grid.ndim != 3:
+            raise MapError(f"voxel map state must be 3-D, got shape {grid.shape}")
+        if grid.size and int(grid.max()) > UNKNOWN:
+            raise MapError(f"voxel map state has value {int(grid.max())}; allowed: 0, 1, 2")
+        origin = np.array(origin_m, dtype=float).reshape(-1)
+        if origin.shape != (3,):
+            raise MapError(f"voxel map origin_m must have 3 values, got {origin.tolist()}")
+        if not resolution_m > 0:
+            raise MapError(f"voxel map resolution_m must be > 0, got {resolution_m}")
+        grid.flags.writeable = False
+        origin.flags.writeable = False
+        self._state = grid
+        self._origin = origin
+        self._resolution = float(resolution_m)
+        # Lazily built helpers (a KD-tree of free voxel centres); the map itself never changes.
+        self._cache: dict[str, Any] = {}
+
+    # -- basic properties -------------------------------------------------------------------
+    @property
+    def state(self) -> npt.NDArray[np.uint8]:
+        """The read-only uint8 state grid, index order x, y, z."""
+        return self._state
+
+    @property
+    def origin_m(self) -> FloatArray:
+        """World position [m] of the centre of voxel (0, 0, 0)."""
+        return self._origin
+
+    @property
+    def resolution_m(self) -> float:
+        """Voxel edge length [m]."""
+        return self._resolution
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        nx, ny, nz = self._state.shape
+        return (int(nx), int(ny), int(nz))
+
+    @property
+    def bounds_min_m(self) -> FloatArray:
+        """The lower corner [m] of the volume the voxels cover."""
+        return self._origin - 0.5 * self._resolution
+
+    @property
+    def bounds_max_m(self) -> FloatArray:
+        """The upper corner [m] of the volume the voxels cover."""
+        return self._origin + (np.array(self.shape, dtype=float) - 0.5) * self._resolution
+
+    def counts(self) -> dict[str, int]:
+        """Number of free, occupied and unknown voxels."""
+        tally = np.bincount(self._state.reshape(-1), minlength=3)
+        return {
+            "free": int(tally[FREE]),
+            "occupied": int(tally[OCCUPIED]),
+            "unknown": int(tally[UNKNOWN]),
+        }
+
+    # -- coordinates ------------------------------------------------------------------------
+    def world_to_index(self, point_m: npt.ArrayLike) -> IntArray:
+        """Index of the voxel containing each point, shape (3,) or (N, 3); may lie outside."""
+        p = np.asarray(point_m, dtype=float)
+        return np.floor((p - self._origin) / self._resolution + 0.5).astype(np.int64)
+
+    def index_to_world(self, index: npt.ArrayLike) -> FloatArray:
+        """Centre [m] of each voxel index, shape (3,) or (N, 3)."""
+        return self._origin + np.asarray(index, dtype=float) * self._resolution
+
+    def index_in_bounds(self, index: npt.ArrayLike) -> npt.NDArray[np.bool_]:
+        """Whether each index lies in the grid."""
+        ijk = np.asarray(index)
+        return np.all((ijk >= 0) & (ijk < np.array(self.shape)), axis=-1)
+
+    def contains(self, point_m: npt.ArrayLike) -> bool:
+        """Whether a point lies inside the map's bounds."""
+        return bool(self.index_in_bounds(self.world_to_index(point_m)))
+
+    def clamp_index(self, index: npt.ArrayLike) -> IntArray:
+        """Indices clipped into the grid."""
+        return np.clip(np.asarray(index, dtype=np.int64), 0, np.array(self.shape) - 1)
+
+    def states_at(self, points_m: npt.ArrayLike) -> npt.NDArray[np.int16]:
+        """State of the voxel containing each point of (N, 3); -1 outside the map."""
+        ijk = np.atleast_2d(self.world_to_index(points_m))
+        inside = self.index_in_bounds(ijk)
+        out = np.full(len(ijk), -1, dtype=np.int16)
+        c = ijk[inside]
+        out[inside] = self._state[c[:, 0], c[:, 1], c[:, 2]]
+        return out
+
+    def state_at(self, point_m: npt.ArrayLike) -> int:
+        """State of the voxel containing a point, or -1 outside the map."""
+        return int(self.states_at(np.reshape(np.asarray(point_m, dtype=float), (1, 3)))[0])
+
+    def is_free(self, point_m: npt.ArrayLike) -> bool:
+        """Whether the point lies in a FREE voxel of the map."""
+        return self.state_at(point_m) == FREE
+
+    def nearest_free(self, point_m: npt.ArrayLike) -> tuple[FloatArray, float]:
+        """The centre of the FREE voxel nearest to a point, and its distance [m].
+
+        Raises
+        ------
+        MapError
+            If the map has no free voxel.
+        """
+        from scipy.spatial import cKDTree
+
+        tree = self._cache.get("free_tree")
+        if tree is None:
+            free = np.argwhere(self._state == FREE)
+            if len(free) == 0:
+                raise MapError("the map has no free voxel")
+            tree = cKDTree(self.index_to_world(free))
+            self._cache["free_tree"] = tree
+        dist, i = tree.query(np.asarray(point_m, dtype=float).reshape(3))
+        return np.asarray(tree.data[int(i)], dtype=float), float(dist)
+
+    # -- files ------------------------------------------------------------------------------
+    def save(self, path: str | Path) -> None:
+        """Write the map as ``.npz`` (keys occupied, free, origin, resolution)."""
+        np.savez_compressed(
+            Path(path),
+            occupied=self._state == OCCUPIED,
+            free=self._state == FREE,
+            origin=self._origin,
+            resolution=np.float64(self._resolution),
+        )
+
+    @classmethod
+    def load(cls, path: str | Path) -> VoxelMap:
+        """Read a map written by :meth:`save`, or one of the shared ``*_0p5m.npz`` maps.
+
+        Raises
+        ------
+        MapError
+            If the file is missing, not an ``.npz`` or lacks a key.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise MapError(f"{path}: map file not found")
+        try:
+            with np.load(path) as data:
+                missing = [k for k in ("occupied", "free", "origin", "resolution") if k not in data]
+                if missing:
+                    raise MapError(f"{path}: not a voxel map; missing key(s) {', '.join(missing)}")
+                occupied = np.asarray(data["occupied"], dtype=bool)
+                free = np.asarray(data["free"], dtype=bool)
+                origin = np.asarray(data["origin"], dtype=float)
+                resolution = float(data["resolution"])
+        except (OSError, ValueError) as exc:
+            raise MapError(f"{path}: cannot read voxel map: {exc}") from exc
+        if occupied.shape != free.shape:
+            raise MapError(
+                f"{path}: 'occupied' {occupied.shape} and 'free' {free.shape} differ in shape"
+            )
+        if np.any(occupied & free):
+            raise MapError(
+                f"{path}: {int(np.sum(occupied & free))} voxels are both free and occupied"
+            )
+        state = np.full(occupied.shape, UNKNOWN, dtype=np.uint8)
+        state[free] = FREE
+        state[occupied] = OCCUPIED
+        return cls(state, origin_m=origin, resolution_m=resolution)
+
+    def __repr__(self) -> str:
+        c = self.counts()
+        return (
+            f"VoxelMap(shape={self.shape}, resolution_m={self._resolution:g}, "
+            f"origin_m={format_point(self._origin)}, free={c['free']}, "
+            f"occupied={c['occupied']}, unknown={c['unknown']})"
+        )

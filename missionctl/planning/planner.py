@@ -1,0 +1,229 @@
+"""The risk-aware planner: cost-to-go fields cached per goal voxel, bids and paths read off them."""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+
+import numpy as np
+import numpy.typing as npt
+
+from missionctl.errors import MapError, NoPath
+from missionctl.maps.voxelmap import OCCUPIED, UNKNOWN, VoxelMap, format_point
+from missionctl.planning.field import CostToGoField, compute_field
+from missionctl.planning.graph import VoxelGraph, build_graph
+from missionctl.planning.path import PlannedPath, polyline_length_m, simplify
+from missionctl.spec.model import RiskParams, Vec3
+
+__all__ = ["DEFAULT_UNKNOWN_REACH_M", "Planner"]
+
+#: How far [m] into unknown space, from the nearest free voxel, the planner may go by default.
+DEFAULT_UNKNOWN_REACH_M = 2.0
+
+
+class Planner:
+    """Risk-aware least-cost paths over a :class:`VoxelMap` (see docs/planning.md).
+
+    Parameters
+    ----------
+    voxel_map : VoxelMap
+        The map; it is not copied and must not change.
+    risk : RiskParams
+        Risk radius ``r`` [m], unknown cost ``c_u`` and distance cost ``c_d``.
+    unknown_reach_m : float
+        Unknown voxels within this distance [m] of a free voxel are traversable (at the extra
+        cost ``c_u``); ``math.inf`` makes every unknown voxel traversable, 0 none.
+    max_cached_fields : int, optional
+        Keep at most this many cost-to-go fields (least recently used are dropped); unbounded
+        by default. A field takes about 12 bytes per traversable voxel.
+
+    Examples
+    --------
+    >>> from missionctl.maps import generate_tunnels
+    >>> planner = Planner(generate_tunnels(seed=7), RiskParams())
+    >>> round(planner.length_m((4.0, 30.0, 1.0), (30.0, 30.0, 2.0)), 1) >= 26.0
+    True
+    """
+
+    def __init__(
+        self,
+        voxel_map: VoxelMap,
+        risk: RiskParams | None = None,
+        *,
+        unknown_reach_m: float = DEFAULT_UNKNOWN_REACH_M,
+        max_cached_fields: int | None = None,
+    ) -> None:
+        self.voxel_map = voxel_map
+        self.risk = risk if risk is not None else RiskParams()
+        self.unknown_reach_m = float(unknown_reach_m)
+        self.max_cached_fields = max_cached_fields
+        self.graph: VoxelGraph = build_graph(
+            voxel_map, self.risk, unknown_reach_m=self.unknown_reach_m
+        )
+        self._fields: OrderedDict[int, CostToGoField] = OrderedDict()
+
+    # -- points -----------------------------------------------------------------------------
+    def nodes_at(self, points_m: npt.ArrayLike) -> npt.NDArray[np.int64]:
+        """Graph node of each point of (N, 3); -1 outside the map or off the traversable space."""
+        pts = np.asarray(points_m, dtype=float).reshape(-1, 3)
+        return self.graph.node_of_index(self.voxel_map.world_to_index(pts))
+
+    def nearest_free(self, point_m: npt.ArrayLike) -> tuple[Vec3, float]:
+        """The centre of the free voxel nearest to a point, and its distance [m]."""
+        centre, dist = self.voxel_map.nearest_free(point_m)
+        return (float(centre[0]), float(centre[1]), float(centre[2])), dist
+
+    def node_at(self, point_m: npt.ArrayLike, role: str = "point") -> int:
+        """The graph node of a point, or :class:`NoPath` saying why there is none.
+
+        ``role`` ("start", "goal", ...) names the point in the message.
+        """
+        p = np.asarray(point_m, dtype=float).reshape(3)
+        node = int(self.nodes_at(p)[0])
+        if node >= 0:
+            return node
+        vm = self.voxel_map
+        if not np.all(np.isfinite(p)):
+            raise NoPath(f"{role} {format_point(p)} is not a finite point")
+        state = vm.state_at(p)
+        if state < 0:
+            why = (
+                f"is outside the map (bounds {format_point(vm.bounds_min_m)} to "
+                f"{format_point(vm.bounds_max_m)})"
+            )
+        elif state == OCCUPIED:
+            why = f"is inside rock (occupied voxel {vm.world_to_index(p).tolist()})"
+        elif state == UNKNOWN:
+            why = f"is in unknown space more than {self.unknown_reach_m:g} m from free space"
+        else:  # pragma: no cover - every free voxel is a node
+            why = "is not traversable"
+        try:
+            centre, dist = self.nearest_free(p)
+        except MapError:
+            raise NoPath(f"{role} {format_point(p)} {why}; the map has no free voxel") from None
+        raise NoPath(
+            f"{role} {format_point(p)} {why}; the nearest free voxel is {dist:.2f} m away, "
+            f"at {format_point(centre)}"
+        )
+
+    # -- fields -----------------------------------------------------------------------------
+    def field(self, goal_m: npt.ArrayLike) -> CostToGoField:
+        """The cost-to-go field of the goal's voxel (computed once, then cached).
+
+        Raises
+        ------
+        NoPath
+            If the goal is outside the map or not traversable.
+        """
+        return self._field_of(self.node_at(goal_m, "goal"))
+
+    def _field_of(self, goal_node: int) -> CostToGoField:
+        cached = self._fields.get(goal_node)
+        if cached is not None:
+            self._fields.move_to_end(goal_node)
+            return cached
+        field = compute_field(self.graph, goal_node)
+        self._fields[goal_node] = field
+        if self.max_cached_fields is not None:
+            while len(self._fields) > max(1, self.max_cached_fields):
+                self._fields.popitem(last=False)
+        return field
+
+    @property
+    def cached_fields(self) -> int:
+        return len(self._fields)
+
+    def clear_cache(self) -> None:
+        """Forget every cached cost-to-go field."""
+        self._fields.clear()
+
+    # -- lengths and costs ------------------------------------------------------------------
+    def lengths_m(self, starts_m: npt.ArrayLike, goal_m: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Least-cost path length [m] from each start (N, 3) to the goal; ``inf`` if unreachable.
+
+        A start outside the map or in rock also gives ``inf``. A bad goal raises NoPath.
+        """
+        field = self.field(goal_m)
+        return self._lookup(field.length_m, self.nodes_at(starts_m))
+
+    def costs(self, starts_m: npt.ArrayLike, goal_m: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Least cost from each start (N, 3) to the goal; ``inf`` if unreachable."""
+        field = self.field(goal_m)
+        return self._lookup(field.cost, self.nodes_at(starts_m))
+
+    def length_matrix_m(
+        self, starts_m: npt.ArrayLike, goals_m: npt.ArrayLike
+    ) -> npt.NDArray[np.float64]:
+        """Path lengths [m] from each start (N, 3) to each goal (M, 3), shape (N, M).
+
+        ``inf`` where a start cannot reach a goal. Every goal must be traversable (else NoPath).
+        """
+        starts = self.nodes_at(starts_m)
+        goals = np.asarray(goals_m, dtype=float).reshape(-1, 3)
+        out = np.empty((len(starts), len(goals)))
+        for j, goal in enumerate(goals):
+            out[:, j] = self._lookup(self.field(goal).length_m, starts)
+        return out
+
+    @staticmethod
+    def _lookup(
+        values: npt.NDArray[np.float32], nodes: npt.NDArray[np.int64]
+    ) -> npt.NDArray[np.float64]:
+        out = values[np.maximum(nodes, 0)].astype(np.float64)
+        out[nodes < 0] = np.inf
+        return out
+
+    def _pair(self, start_m: npt.ArrayLike, goal_m: npt.ArrayLike) -> tuple[int, CostToGoField]:
+        goal_node = self.node_at(goal_m, "goal")
+        start_node = self.node_at(start_m, "start")
+        field = self._field_of(goal_node)
+        if not math.isfinite(float(field.cost[start_node])):
+            raise NoPath(
+                f"no path from start {format_point(start_m)} to goal {format_point(goal_m)}: "
+                "they lie in separate open regions of the map"
+            )
+        return start_node, field
+
+    def length_m(self, start_m: npt.ArrayLike, goal_m: npt.ArrayLike) -> float:
+        """Length [m] of the least-cost path from start to goal (the bid).
+
+        Raises
+        ------
+        NoPath
+            If either point is outside the map or not traversable, or the goal is unreachable.
+        """
+        start_node, field = self._pair(start_m, goal_m)
+        return float(field.length_m[start_node])
+
+    def cost(self, start_m: npt.ArrayLike, goal_m: npt.ArrayLike) -> float:
+        """Cost of the least-cost path from start to goal (raises NoPath like :meth:`length_m`)."""
+        start_node, field = self._pair(start_m, goal_m)
+        return float(field.cost[start_node])
+
+    # -- paths ------------------------------------------------------------------------------
+    def path(self, start_m: npt.ArrayLike, goal_m: npt.ArrayLike) -> PlannedPath:
+        """The least-cost path from start to goal, simplified by clearance-keeping shortcuts.
+
+        Raises
+        ------
+        NoPath
+            As :meth:`length_m`.
+        """
+        start_node, field = self._pair(start_m, goal_m)
+        nodes = field.node_path(start_node)
+        vm = self.voxel_map
+        start = np.asarray(start_m, dtype=float).reshape(3)
+        goal = np.asarray(goal_m, dtype=float).reshape(3)
+        to_idx = 1.0 / vm.resolution_m
+        pts_idx = simplify(
+            self.graph, nodes, (start - vm.origin_m) * to_idx, (goal - vm.origin_m) * to_idx
+        )
+        pts = vm.origin_m + pts_idx * vm.resolution_m
+        pts[0], pts[-1] = start, goal
+        waypoints = tuple((float(x), float(y), float(z)) for x, y, z in pts)
+        return PlannedPath(
+            waypoints_m=waypoints,
+            length_m=float(field.length_m[start_node]),
+            cost=float(field.cost[start_node]),
+            flown_length_m=polyline_length_m(pts),
+        )
