@@ -1,0 +1,199 @@
+"""Cost oracles: path lengths between agents and tasks, the raw material of every bid.
+
+An oracle answers in metres and returns ``math.inf`` where no path exists; it never raises for an
+unreachable pair. Bids (scaled, possibly turned into time) are made from these lengths in
+:mod:`missionctl.allocation.round`. Oracles may also offer the batch methods ``agents_to_task``
+and ``tasks_to_task``; :func:`length_matrix` and :func:`task_length_matrix` use them when present,
+so that a planner answers one goal with one cached cost-to-go field instead of one call per pair.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from missionctl.allocation.state import AgentState, TaskState
+from missionctl.errors import AllocationError, NoPath
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+__all__ = [
+    "CostOracle",
+    "EuclideanCostOracle",
+    "MatrixCostOracle",
+    "PlannerCostOracle",
+    "length_matrix",
+    "task_length_matrix",
+]
+
+
+@runtime_checkable
+class CostOracle(Protocol):
+    """Path lengths [m] for bids; ``math.inf`` where unreachable."""
+
+    def agent_to_task(self, agent: AgentState, task: TaskState) -> float:
+        """Length of the path from the agent's position to the task's location [m]."""
+        ...
+
+    def task_to_task(self, a: TaskState, b: TaskState) -> float:
+        """Length of the path from task ``a``'s location to task ``b``'s [m]."""
+        ...
+
+
+def _as_lengths(values: Any, n: int) -> NDArray[np.float64]:
+    out = np.asarray(values, dtype=float).reshape(n)
+    # NaN or negative lengths would corrupt the profit; treat them as "no path".
+    return np.where(np.isfinite(out) & (out >= 0), out, math.inf)
+
+
+class EuclideanCostOracle:
+    """Straight-line distances: for tests, benchmarks and open spaces without a map."""
+
+    def agent_to_task(self, agent: AgentState, task: TaskState) -> float:
+        return math.dist(agent.position_m, task.location_m)
+
+    def task_to_task(self, a: TaskState, b: TaskState) -> float:
+        return math.dist(a.location_m, b.location_m)
+
+    def agents_to_task(self, agents: Sequence[AgentState], task: TaskState) -> NDArray[np.float64]:
+        starts = np.array([a.position_m for a in agents], dtype=float).reshape(-1, 3)
+        return np.linalg.norm(starts - np.asarray(task.location_m, dtype=float), axis=1)
+
+    def tasks_to_task(self, tasks: Sequence[TaskState], b: TaskState) -> NDArray[np.float64]:
+        starts = np.array([t.location_m for t in tasks], dtype=float).reshape(-1, 3)
+        return np.linalg.norm(starts - np.asarray(b.location_m, dtype=float), axis=1)
+
+
+class MatrixCostOracle:
+    """Lengths looked up by agent name and task id in given matrices (tests and benchmarks).
+
+    Parameters
+    ----------
+    agent_names, task_ids : sequence of str
+        Row and column labels.
+    agent_task : array (n_agents, n_tasks)
+        Agent-to-task lengths [m]; ``inf`` or ``nan`` for no path.
+    task_task : array (n_tasks, n_tasks), optional
+        Task-to-task lengths [m]; without it, ``task_to_task`` is ``inf`` except from a task to
+        itself.
+    """
+
+    def __init__(
+        self,
+        agent_names: Sequence[str],
+        task_ids: Sequence[str],
+        agent_task: NDArray[np.float64],
+        task_task: NDArray[np.float64] | None = None,
+    ) -> None:
+        at = np.asarray(agent_task, dtype=float)
+        if at.shape != (len(agent_names), len(task_ids)):
+            raise AllocationError(
+                f"agent_task matrix has shape {at.shape}, expected "
+                f"({len(agent_names)}, {len(task_ids)}) for the given agents and tasks"
+            )
+        n = len(task_ids)
+        tt = np.full((n, n), math.inf) if task_task is None else np.asarray(task_task, dtype=float)
+        if tt.shape != (n, n):
+            raise AllocationError(f"task_task matrix has shape {tt.shape}, expected ({n}, {n})")
+        if task_task is None:
+            np.fill_diagonal(tt, 0.0)
+        self._agents = {name: i for i, name in enumerate(agent_names)}
+        self._tasks = {tid: j for j, tid in enumerate(task_ids)}
+        self._at = np.where(np.isfinite(at) & (at >= 0), at, math.inf)
+        self._tt = np.where(np.isfinite(tt) & (tt >= 0), tt, math.inf)
+
+    def _task(self, task: TaskState) -> int:
+        try:
+            return self._tasks[task.id]
+        except KeyError:
+            raise AllocationError(f"task {task.id!r} is not in the cost matrix") from None
+
+    def agent_to_task(self, agent: AgentState, task: TaskState) -> float:
+        try:
+            i = self._agents[agent.name]
+        except KeyError:
+            raise AllocationError(f"agent {agent.name!r} is not in the cost matrix") from None
+        return float(self._at[i, self._task(task)])
+
+    def task_to_task(self, a: TaskState, b: TaskState) -> float:
+        return float(self._tt[self._task(a), self._task(b)])
+
+
+class PlannerCostOracle:
+    """Path lengths from the planning layer's cached cost-to-go fields.
+
+    ``planner`` is a :class:`missionctl.planning.Planner` (anything with ``lengths_m(starts (N,3),
+    goal_m) -> array`` and ``length_m(a, b) -> float`` raising :class:`NoPath`). One field is
+    computed per goal and cached by the planner, so all agents' bids on one task cost one lookup
+    each.
+    """
+
+    def __init__(self, planner: Any) -> None:
+        self.planner = planner
+
+    def _lengths(self, starts: NDArray[np.float64], goal_m: Any) -> NDArray[np.float64]:
+        try:
+            values = self.planner.lengths_m(starts, tuple(goal_m))
+        except NoPath:
+            # The goal itself is in rock or outside the map: nobody can bid on it.
+            return np.full(len(starts), math.inf)
+        return _as_lengths(values, len(starts))
+
+    def agent_to_task(self, agent: AgentState, task: TaskState) -> float:
+        starts = np.asarray([agent.position_m], dtype=float)
+        return float(self._lengths(starts, task.location_m)[0])
+
+    def task_to_task(self, a: TaskState, b: TaskState) -> float:
+        starts = np.asarray([a.location_m], dtype=float)
+        return float(self._lengths(starts, b.location_m)[0])
+
+    def agents_to_task(self, agents: Sequence[AgentState], task: TaskState) -> NDArray[np.float64]:
+        starts = np.array([a.position_m for a in agents], dtype=float).reshape(-1, 3)
+        return self._lengths(starts, task.location_m)
+
+    def tasks_to_task(self, tasks: Sequence[TaskState], b: TaskState) -> NDArray[np.float64]:
+        starts = np.array([t.location_m for t in tasks], dtype=float).reshape(-1, 3)
+        return self._lengths(starts, b.location_m)
+
+
+def length_matrix(
+    oracle: CostOracle,
+    agents: Sequence[AgentState],
+    tasks: Sequence[TaskState],
+    mask: NDArray[np.bool_] | None = None,
+) -> NDArray[np.float64]:
+    """Agent-to-task path lengths, shape (n_agents, n_tasks) [m]; ``inf`` where unreachable.
+
+    Pairs where ``mask`` is False are not asked for and come back as ``inf``.
+    """
+    out = np.full((len(agents), len(tasks)), math.inf)
+    batch = getattr(oracle, "agents_to_task", None)
+    for j, task in enumerate(tasks):
+        rows = np.arange(len(agents)) if mask is None else np.flatnonzero(mask[:, j])
+        if rows.size == 0:
+            continue
+        if batch is not None:
+            out[rows, j] = _as_lengths(batch([agents[int(i)] for i in rows], task), rows.size)
+        else:
+            out[rows, j] = _as_lengths(
+                [oracle.agent_to_task(agents[int(i)], task) for i in rows], rows.size
+            )
+    return out
+
+
+def task_length_matrix(oracle: CostOracle, tasks: Sequence[TaskState]) -> NDArray[np.float64]:
+    """Task-to-task path lengths, shape (n, n) [m], zero on the diagonal; ``inf`` if unreachable."""
+    n = len(tasks)
+    out = np.full((n, n), math.inf)
+    batch = getattr(oracle, "tasks_to_task", None)
+    for j, goal in enumerate(tasks):
+        if batch is not None:
+            out[:, j] = _as_lengths(batch(tasks, goal), n)
+        else:
+            out[:, j] = _as_lengths([oracle.task_to_task(a, goal) for a in tasks], n)
+    np.fill_diagonal(out, 0.0)
+    return out

@@ -1,0 +1,225 @@
+"""``missionctl plan``: one auction from a mission's start state, with the cost matrix behind it.
+
+The plan covers the tasks available at t = 0 (``added_at_s == 0``); tasks the operator adds later
+are listed as ``deferred``. Agents bid from their ``start_m``. For one-step policies the result is
+the first round's awards; for queue policies (``bundle``, ``tour``) each agent's full queue with
+its planned distance and makespan (straight flight along planned path lengths at cruise speed,
+plus dwell times; no takeoff or landing).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from missionctl.allocation.oracle import CostOracle, PlannerCostOracle
+from missionctl.allocation.policy import make_policy
+from missionctl.allocation.round import RoundResult, run_round
+from missionctl.allocation.state import AgentState, TaskState, agent_state, capable, task_state
+from missionctl.errors import NoPath
+from missionctl.spec.model import Mission
+
+__all__ = ["Award", "PlanResult", "plan_mission"]
+
+
+@dataclass(frozen=True)
+class Award:
+    """One planned (agent, task): ``cost`` is the bid-unit cost of the leg that reaches the task
+    (the agent's bid for a one-task award) and ``length_m`` that leg's path length."""
+
+    agent: str
+    task: str
+    cost: float
+    length_m: float
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A plan from a mission's start state (see the module docstring)."""
+
+    mission: str
+    policy: str
+    bid: str
+    agents: tuple[str, ...]
+    tasks: tuple[str, ...]
+    costs: np.ndarray
+    awards: tuple[Award, ...]
+    objective: str
+    objective_value: float
+    queues: dict[str, tuple[str, ...]] | None
+    planned_distance_m: float | None
+    planned_makespan_s: float | None
+    deferred: tuple[str, ...]
+    unassigned: tuple[str, ...]
+    warnings: tuple[str, ...]
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``--json`` document: finite numbers only, ``null`` where no bid is possible."""
+        doc: dict[str, Any] = {
+            "mission": self.mission,
+            "policy": self.policy,
+            "bid": self.bid,
+            "agents": list(self.agents),
+            "tasks": list(self.tasks),
+            "costs": [[_num(c) for c in row] for row in self.costs.tolist()],
+            "awards": [
+                {
+                    "agent": a.agent,
+                    "task": a.task,
+                    "cost": _num(a.cost),
+                    "length_m": _num(a.length_m),
+                }
+                for a in self.awards
+            ],
+            "objective": {"name": self.objective, "value": _num(self.objective_value)},
+        }
+        if self.queues is not None:
+            doc["queues"] = {k: list(v) for k, v in self.queues.items()}
+            doc["planned_distance_m"] = _num(self.planned_distance_m)
+            doc["planned_makespan_s"] = _num(self.planned_makespan_s)
+        doc["unassigned"] = list(self.unassigned)
+        doc["deferred"] = list(self.deferred)
+        doc["warnings"] = list(self.warnings)
+        return doc
+
+
+def _num(value: float | None) -> float | None:
+    if value is None or not math.isfinite(value):
+        return None
+    return round(float(value), 6)
+
+
+def plan_mission(
+    mission: Mission,
+    *,
+    policy: str | None = None,
+    planner: Any = None,
+    oracle: CostOracle | None = None,
+) -> PlanResult:
+    """Plan ``mission`` from its start state with ``policy`` (default: ``auction.policy``).
+
+    Parameters
+    ----------
+    mission : Mission
+        A loaded mission.
+    policy : str, optional
+        Override of ``auction.policy``.
+    planner : missionctl.planning.Planner, optional
+        A planner on the mission's map; built from ``mission.map`` if neither this nor ``oracle``
+        is given.
+    oracle : CostOracle, optional
+        Path lengths to use instead of a planner (tests).
+
+    Raises
+    ------
+    MapError
+        If the map cannot be loaded.
+    AllocationError
+        If the auction settings are unusable for the policy.
+    """
+    settings = mission.auction if policy is None else replace(mission.auction, policy=policy)  # type: ignore[arg-type]
+    chosen = make_policy(settings)
+    if oracle is None:
+        if planner is None:
+            planner = _planner_for(mission)
+        oracle = PlannerCostOracle(planner)
+    agents = [agent_state(a) for a in mission.agents]
+    now = [t for t in mission.tasks if t.added_at_s <= 0]
+    tasks = [task_state(t) for t in now]
+    deferred = tuple(t.id for t in mission.tasks if t.added_at_s > 0)
+    result = run_round(agents, tasks, chosen, oracle, preempt=False)
+    awards, distance, makespan = _routes(result, agents, tasks, oracle)
+    return PlanResult(
+        mission=mission.name,
+        policy=chosen.name,
+        bid=settings.bid,
+        agents=result.agents,
+        tasks=result.announced,
+        costs=result.bids,
+        awards=awards,
+        objective=result.objective,
+        objective_value=result.value,
+        queues=dict(result.awards) if chosen.plans_queues else None,
+        planned_distance_m=distance if chosen.plans_queues else None,
+        planned_makespan_s=makespan if chosen.plans_queues else None,
+        deferred=deferred,
+        unassigned=result.unassigned,
+        warnings=_warnings(result, agents, tasks, planner),
+    )
+
+
+def _planner_for(mission: Mission) -> Any:
+    from missionctl.maps import load_map
+    from missionctl.planning import Planner
+
+    base = mission.source.parent if mission.source is not None else None
+    voxel_map = load_map(mission.map, base, free_seeds_m=[a.start_m for a in mission.agents])
+    return Planner(voxel_map, mission.map.risk)
+
+
+def _routes(
+    result: RoundResult,
+    agents: list[AgentState],
+    tasks: list[TaskState],
+    oracle: CostOracle,
+) -> tuple[tuple[Award, ...], float, float]:
+    """Every award with its leg, the total planned length [m] and the latest finish [s]."""
+    by_id = {t.id: t for t in tasks}
+    awards: list[Award] = []
+    total = 0.0
+    makespan = 0.0
+    for i, agent in enumerate(agents):
+        finish = 0.0
+        prev: TaskState | None = None
+        for tid in result.awards[agent.name]:
+            task = by_id[tid]
+            if prev is None:
+                length = float(result.lengths_m[i, result.announced.index(tid)])
+            else:
+                length = oracle.task_to_task(prev, task)
+            awards.append(Award(agent.name, tid, length * float(result.scale[i]), length))
+            total += length
+            finish += length / agent.speed_mps + task.dwell_s
+            prev = task
+        makespan = max(makespan, finish)
+    return tuple(awards), total, makespan
+
+
+def _why_not(planner: Any, point: tuple[float, float, float], role: str) -> str:
+    """The planner's reason a point is unusable, or "" if it is traversable (or unknown)."""
+    if planner is None or not hasattr(planner, "node_at"):
+        return ""
+    try:
+        planner.node_at(point, role)
+    except NoPath as exc:
+        return f": {exc}"
+    return ""
+
+
+def _warnings(
+    result: RoundResult, agents: list[AgentState], tasks: list[TaskState], planner: Any
+) -> tuple[str, ...]:
+    """Why an agent cannot bid at all, or why a task has no bidder."""
+    out: list[str] = []
+    lengths = result.lengths_m
+    allowed = capable(agents, tasks)
+    for i, agent in enumerate(agents):
+        if tasks and not np.isfinite(lengths[i]).any():
+            out.append(
+                f"agent {agent.name!r} bids on no task"
+                + (_why_not(planner, agent.position_m, f"agent {agent.name} start_m"))
+            )
+    for j, task in enumerate(tasks):
+        if np.isfinite(lengths[:, j]).any():
+            continue
+        if not allowed[:, j].any():
+            out.append(f"task {task.id!r} requires {task.requires!r}, which no agent has")
+        else:
+            out.append(
+                f"task {task.id!r} has no bid"
+                + (_why_not(planner, task.location_m, f"task {task.id} location_m"))
+            )
+    return tuple(out)
