@@ -1,0 +1,41 @@
+"""The agent's side of the behaviour-tree runtime: bind the library, build the root, tick it.
+
+The trees come from :func:`missionctl.bt.mission_trees.mission_trees` and run on
+:class:`missionctl.bt.runtime.TreeRunner` (py_trees, memoryless composites).
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+from missionctl.bt.primitives import Outcome, PrimitiveRegistry, UnboundPrimitive
+from missionctl.spec.model import CapabilityLibrary
+
+__all__ = ["TreeRunnerLike", "check_bindings", "make_root_runner"]
+
+
+class TreeRunnerLike(Protocol):
+    """Anything with ``tick() -> Outcome``."""
+
+    def tick(self) -> Outcome: ...
+
+
+def check_bindings(library: CapabilityLibrary, registry: PrimitiveRegistry, *, agent: str) -> None:
+    """Fail early, naming the primitive, when the library uses one this agent does not provide."""
+    try:
+        for action in library.actions:
+            registry.action(action.primitive)
+            for cond in (*action.pre, *action.post):
+                registry.condition(library.condition_primitive(cond))
+    except UnboundPrimitive as exc:
+        raise UnboundPrimitive(f"agent '{agent}', library '{library.name}': {exc}") from None
+
+
+def make_root_runner(
+    library: CapabilityLibrary, task_type: str, registry: PrimitiveRegistry
+) -> TreeRunnerLike:
+    """The root tree of ``library`` for ``task_type``, bound to ``registry``, ready to tick."""
+    from missionctl.bt.mission_trees import mission_trees
+    from missionctl.bt.runtime import TreeRunner
+
+    return TreeRunner(mission_trees(library, task_type).root, registry, library)

@@ -1,0 +1,106 @@
+"""The append-only mission event log, and the scripted operator events.
+
+Event types (``Event.type``):
+
+``task_added``, ``task_cancelled``
+    The operator added or cancelled a task (cancelled tasks are never awarded again).
+``announced``
+    A round opened: ``data["tasks"]`` lists the announced task ids, ``data["round"]`` its number.
+``bid``
+    One agent's bids in a round: ``data["bids"]`` maps task id to cost [m] (unreachable omitted).
+``awarded``
+    A task went to an agent; ``data["position"]`` is its place in the agent's queue.
+``unassigned``
+    A queued (not started) task was taken back because the agent was lost.
+``started``, ``finished``
+    The agent began flying to the task, and finished its dwell there.
+``assumed_done``
+    Under ``assume_done``: the coordinator closes the task of a lost agent without reassigning it.
+``reassigned``
+    Under ``reassign``: the task of a lost agent is announced again after the timeout.
+``agent_failed``, ``comm_lost``, ``comm_restored``
+    Ground truth of the simulation: a scripted failure, and radio contact going down or up.
+``agent_lost``, ``agent_recovered``
+    What the coordinator concluded from heartbeats (no heartbeat for ``heartbeat_timeout_s``).
+``returned_home``, ``landed``
+    The default behaviour brought an agent home and landed it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+from missionctl.spec.model import Task
+
+__all__ = ["AddTask", "CancelTask", "Event", "EventLog", "OperatorEvent"]
+
+
+@dataclass(frozen=True)
+class Event:
+    """One entry of the event log."""
+
+    t_s: float
+    type: str
+    agent: str | None = None
+    task: str | None = None
+    data: dict[str, Any] = field(default_factory=dict, hash=False)
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"t_s": round(self.t_s, 3), "type": self.type}
+        if self.agent is not None:
+            out["agent"] = self.agent
+        if self.task is not None:
+            out["task"] = self.task
+        if self.data:
+            out["data"] = self.data
+        return out
+
+
+class EventLog:
+    """Events in the order they happened; nothing is ever removed or changed."""
+
+    def __init__(self) -> None:
+        self._events: list[Event] = []
+
+    def append(
+        self,
+        t_s: float,
+        type: str,
+        *,
+        agent: str | None = None,
+        task: str | None = None,
+        **data: Any,
+    ) -> Event:
+        event = Event(t_s=t_s, type=type, agent=agent, task=task, data=data)
+        self._events.append(event)
+        return event
+
+    def __iter__(self) -> Iterator[Event]:
+        return iter(self._events)
+
+    def __len__(self) -> int:
+        return len(self._events)
+
+    def of_type(self, type: str) -> list[Event]:
+        return [e for e in self._events if e.type == type]
+
+
+@dataclass(frozen=True)
+class AddTask:
+    """The operator adds ``task`` at ``at_s``."""
+
+    at_s: float
+    task: Task
+
+
+@dataclass(frozen=True)
+class CancelTask:
+    """The operator cancels task ``task_id`` at ``at_s``."""
+
+    at_s: float
+    task_id: str
+
+
+OperatorEvent = AddTask | CancelTask

@@ -1,0 +1,358 @@
+"""``run_mission``: the mission loop, the same for a dry run and for PX4.
+
+Each step at mission time t:
+
+1. scripted events due by t: operator adds and cancels, agent failures;
+2. the radio state of every agent (mesh range, loss windows), logged when it changes;
+3. every agent ticks its root tree (and sends its reports to its outbox);
+4. the coordinator reads what reached it, detects lost agents, reallocates, holds a round if due
+   (awards are delivered at once to agents whose link is up);
+5. the clock moves: a :class:`VirtualClock` is advanced by ``dt_s`` and every vehicle that has an
+   ``advance`` method (``SimVehicle``) integrates over it; on a :class:`WallClock` the loop sleeps
+   until the next step and the vehicles move by themselves.
+
+The mission ends when every task is closed (finished, cancelled or assumed done), no operator
+event is pending, and every agent that has not failed is landed at home with nothing to do.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from missionctl.errors import MissionError
+from missionctl.mission.agent import MissionAgent
+from missionctl.mission.bidding import FleetOracle
+from missionctl.mission.clock import Clock, VirtualClock, WallClock
+from missionctl.mission.comms import Comms
+from missionctl.mission.coordinator import Coordinator
+from missionctl.mission.events import AddTask, CancelTask, EventLog, OperatorEvent
+from missionctl.mission.reporting import build_report
+from missionctl.report.model import MissionReport
+from missionctl.spec.model import Fault, Mission, Vec3
+from missionctl.vehicles.base import VehicleBackend
+
+__all__ = ["AgentProgress", "MissionProgress", "run_mission"]
+
+
+@dataclass(frozen=True)
+class AgentProgress:
+    """One agent in a progress snapshot."""
+
+    name: str
+    state: str
+    task: str | None
+    distance_m: float
+
+
+@dataclass(frozen=True)
+class MissionProgress:
+    """What live progress shows: mission clock, tasks done out of the total, every agent."""
+
+    t_s: float
+    tasks_done: int
+    tasks_total: int
+    agents: tuple[AgentProgress, ...]
+
+
+def _check_faults(mission: Mission, faults: Sequence[Fault]) -> None:
+    names = {a.name for a in mission.agents}
+    for f in faults:
+        if f.agent not in names:
+            raise MissionError(
+                f"fault: unknown agent '{f.agent}' (agents: {', '.join(sorted(names))})"
+            )
+
+
+def _operator_events(mission: Mission, extra: Iterable[OperatorEvent]) -> list[OperatorEvent]:
+    events: list[OperatorEvent] = []
+    for t in mission.tasks:
+        if t.added_at_s > 0:
+            events.append(AddTask(t.added_at_s, t))
+        if t.cancel_at_s is not None:
+            events.append(CancelTask(t.cancel_at_s, t.id))
+    events.extend(extra)
+    known = {t.id for t in mission.tasks} | {e.task.id for e in events if isinstance(e, AddTask)}
+    for e in events:
+        if isinstance(e, CancelTask) and e.task_id not in known:
+            raise MissionError(
+                f"cancel: unknown task '{e.task_id}' (tasks: {', '.join(sorted(known))})"
+            )
+    # Adds before cancels at the same instant, otherwise in time order; stable for equal keys.
+    return sorted(events, key=lambda e: (e.at_s, isinstance(e, CancelTask)))
+
+
+def _make_planner(mission: Mission, voxel_map: Any) -> Any:
+    from missionctl.planning import Planner
+
+    return Planner(voxel_map, mission.map.risk)
+
+
+def _load_map(mission: Mission) -> Any:
+    from missionctl.maps import load_map
+
+    base = mission.source.parent if mission.source is not None else None
+    return load_map(mission.map, base)
+
+
+def run_mission(
+    mission: Mission,
+    *,
+    policy: str | None = None,
+    seed: int = 0,
+    faults: Sequence[Fault] = (),
+    operator_events: Sequence[OperatorEvent] = (),
+    realtime: bool = False,
+    progress: Callable[[MissionProgress], None] | None = None,
+    vehicles: Mapping[str, VehicleBackend] | None = None,
+    clock: Clock | None = None,
+    voxel_map: Any = None,
+    planner: Any = None,
+    dt_s: float = 0.2,
+    max_duration_s: float = 3600.0,
+) -> MissionReport:
+    """Run ``mission`` to its end and return the report.
+
+    Parameters
+    ----------
+    mission:
+        The loaded mission.
+    policy:
+        Override of ``auction.policy`` (``reactive``, ``bundle``, ...).
+    seed:
+        Seed of any randomness (the dry run itself is deterministic; kept for policies).
+    faults:
+        Extra scripted faults (``--fail``, ``--comm-loss``), added to ``mission.faults``.
+    operator_events:
+        Extra :class:`AddTask` / :class:`CancelTask` events, added to those of the mission.
+    realtime:
+        On the virtual clock, pace the dry run to wall time.
+    progress:
+        Called with a :class:`MissionProgress` after every step.
+    vehicles:
+        Vehicle backends by agent name (for example ``Px4Vehicle`` objects); default: a
+        ``SimVehicle`` per agent. With injected vehicles and no ``clock``, a :class:`WallClock`.
+    clock:
+        The mission clock; default :class:`VirtualClock` (or :class:`WallClock`, see above).
+    voxel_map, planner:
+        Reuse an already loaded map / planner (benchmarks); by default loaded from the mission.
+    dt_s:
+        Step of the loop [s of mission time].
+    max_duration_s:
+        Guard: raise :class:`MissionError` if the mission has not ended by then.
+    """
+    del seed  # the dry run has no randomness of its own
+    all_faults = (*mission.faults, *faults)
+    _check_faults(mission, all_faults)
+    pending = _operator_events(mission, operator_events)
+    settings = (
+        mission.auction if policy is None else dataclasses.replace(mission.auction, policy=policy)  # type: ignore[arg-type]
+    )
+    from missionctl.allocation.policy import make_policy
+
+    alloc_policy = make_policy(settings)
+    grid = voxel_map if voxel_map is not None else _load_map(mission)
+    planner = planner if planner is not None else _make_planner(mission, grid)
+    if clock is None:
+        clock = VirtualClock() if vehicles is None else WallClock()
+    fleet = _fleet(mission, grid, vehicles)
+    log = EventLog()
+    windows: dict[str, list[tuple[float, float]]] = {}
+    for f in all_faults:
+        if f.comm_loss_s is not None:
+            windows.setdefault(f.agent, []).append(f.comm_loss_s)
+    fail_at = sorted((f.fail_at_s, f.agent) for f in all_faults if f.fail_at_s is not None)
+    comms = Comms(mission.comms_nodes, windows)
+
+    def is_free(p: Vec3) -> bool:
+        from missionctl.vehicles.sim.occupancy import points_blocked
+
+        return not bool(points_blocked(grid, p)[0])
+
+    agents = {
+        a.name: MissionAgent(
+            a,
+            fleet[a.name],
+            planner,
+            idle_timeout_s=mission.default_behaviour.idle_timeout_s,
+            is_free=is_free,
+            log=log.append,
+        )
+        for a in mission.agents
+    }
+    link: dict[str, bool] = {name: True for name in agents}
+    coordinator = Coordinator(
+        settings,
+        agents,
+        policy=alloc_policy,
+        oracle=FleetOracle(agents, planner),
+        comms=comms,
+        link_up=lambda name: link[name],
+        log=log,
+    )
+    for t in mission.tasks:
+        if t.added_at_s <= 0:
+            coordinator.add_task(t, 0.0)
+    tracker = _Tracker(agents)
+    wall0 = time.monotonic()
+    while True:
+        now = clock.now_s()
+        while pending and pending[0].at_s <= now + 1e-9:
+            event = pending.pop(0)
+            if isinstance(event, AddTask):
+                coordinator.add_task(event.task, now)
+            else:
+                coordinator.cancel_task(event.task_id, now)
+        while fail_at and fail_at[0][0] <= now + 1e-9:
+            _, who = fail_at.pop(0)
+            if not agents[who].failed:
+                agents[who].fail()
+                log.append(
+                    now, "agent_failed", agent=who, position_m=list(agents[who].position_m())
+                )
+        for name, agent in agents.items():
+            up = not agent.failed and comms.in_contact(name, agent.position_m(), now)
+            if up != link[name] and not agent.failed:
+                log.append(now, "comm_restored" if up else "comm_lost", agent=name)
+            link[name] = up
+            agent.in_contact = up
+        for agent in agents.values():
+            agent.step(now)
+        coordinator.step(now)
+        tracker.record(now)
+        if progress is not None:
+            progress(_snapshot(now, coordinator, agents))
+        if (
+            not pending
+            and coordinator.all_closed
+            and all(a.failed or a.at_rest_home() for a in agents.values())
+        ):
+            break
+        if now >= max_duration_s:
+            raise MissionError(_timeout_message(now, coordinator, agents))
+        _advance(clock, fleet, dt_s, realtime, wall0)
+    return build_report(
+        duration_s=clock.now_s(),
+        mission=mission,
+        coordinator=coordinator,
+        agents=agents,
+        tracker=tracker,
+        log=log,
+    )
+
+
+def _fleet(
+    mission: Mission, grid: Any, vehicles: Mapping[str, VehicleBackend] | None
+) -> dict[str, VehicleBackend]:
+    from missionctl.vehicles.sim import SimVehicle
+
+    fleet: dict[str, VehicleBackend] = {}
+    for a in mission.agents:
+        if vehicles is not None:
+            if a.name not in vehicles:
+                raise MissionError(f"no vehicle backend given for agent '{a.name}'")
+            fleet[a.name] = vehicles[a.name]
+        else:
+            fleet[a.name] = SimVehicle(
+                a.name,
+                start_m=a.start_m,
+                grid=grid,
+                speed_mps=a.speed_mps,
+                vertical_speed_mps=a.vertical_speed_mps,
+            )
+    return fleet
+
+
+def _advance(
+    clock: Clock, fleet: Mapping[str, VehicleBackend], dt_s: float, realtime: bool, wall0: float
+) -> None:
+    if isinstance(clock, VirtualClock):
+        for vehicle in fleet.values():
+            advance = getattr(vehicle, "advance", None)
+            if advance is not None:
+                advance(dt_s)
+        clock.advance(dt_s)
+        if realtime:
+            delay = clock.now_s() - (time.monotonic() - wall0)
+            if delay > 0:
+                time.sleep(delay)
+    elif isinstance(clock, WallClock):
+        clock.sleep_until(clock.now_s() + dt_s)
+    else:
+        time.sleep(dt_s)
+
+
+class _Tracker:
+    """Paths flown and the distance at each agent's last finished task (distance to tasks)."""
+
+    def __init__(self, agents: Mapping[str, MissionAgent]) -> None:
+        self.agents = agents
+        self.paths: dict[str, list[Vec3]] = {n: [a.position_m()] for n, a in agents.items()}
+        self.track_m: dict[str, float] = dict.fromkeys(agents, 0.0)
+        self.to_tasks_m: dict[str, float] = dict.fromkeys(agents, 0.0)
+        self._finished: dict[str, int] = dict.fromkeys(agents, 0)
+
+    def distance_m(self, name: str) -> float:
+        value = getattr(self.agents[name].vehicle, "distance_m", None)
+        return float(value) if value is not None else self.track_m[name]
+
+    def record(self, now_s: float) -> None:
+        for name, agent in self.agents.items():
+            p = agent.position_m()
+            last = self.paths[name][-1]
+            step = math.dist(p, last)
+            if step > 1e-9:
+                self.track_m[name] += step
+                self.paths[name].append(p)
+            if len(agent.finished) != self._finished[name]:
+                self._finished[name] = len(agent.finished)
+                self.to_tasks_m[name] = self.distance_m(name)
+
+
+def _snapshot(
+    now_s: float, coordinator: Coordinator, agents: Mapping[str, MissionAgent]
+) -> MissionProgress:
+    recs = coordinator.tasks.values()
+    return MissionProgress(
+        t_s=now_s,
+        tasks_done=sum(1 for r in recs if r.closed),
+        tasks_total=len(coordinator.tasks),
+        agents=tuple(
+            AgentProgress(
+                name=n,
+                state=a.state() if a.in_contact or a.failed else a.state() + " (no link)",
+                task=None if a.task is None else a.task.id,
+                distance_m=float(getattr(a.vehicle, "distance_m", 0.0)),
+            )
+            for n, a in agents.items()
+        ),
+    )
+
+
+def _timeout_message(
+    now_s: float, coordinator: Coordinator, agents: Mapping[str, MissionAgent]
+) -> str:
+    open_tasks = [f"{r.task.id} ({r.status})" for r in coordinator.tasks.values() if not r.closed]
+    away = [n for n, a in agents.items() if not a.failed and not a.at_rest_home()]
+    parts = [f"mission did not end within {now_s:.0f} s of mission time"]
+    if open_tasks:
+        parts.append("tasks not done: " + ", ".join(open_tasks))
+        unreachable = [
+            r.task.id
+            for r in coordinator.tasks.values()
+            if not r.closed
+            and not any(
+                math.isfinite(a.bid_lengths_m([r.task.location_m])[0])
+                for a in agents.values()
+                if not a.failed
+            )
+        ]
+        if unreachable:
+            parts.append("no agent can reach: " + ", ".join(unreachable))
+    if away:
+        parts.append("agents not landed at home: " + ", ".join(away))
+    return "; ".join(parts)

@@ -1,0 +1,222 @@
+"""The dry-run vehicle: kinematic motion on a virtual clock, checked against the map.
+
+Commands follow :class:`~missionctl.vehicles.base.VehicleBackend`: they only set a goal and return
+RUNNING; :meth:`SimVehicle.advance` integrates the motion over ``dt_s`` seconds of mission time.
+Every segment flown is checked against the voxel map, so a bug that would fly an agent into rock
+raises :class:`~missionctl.errors.MissionError` instead of producing a plausible-looking report.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from missionctl.bt.primitives import Outcome
+from missionctl.errors import MissionError
+from missionctl.spec.model import Vec3
+from missionctl.vehicles.base import VehicleBackend
+from missionctl.vehicles.sim.occupancy import OccupancyGrid, first_blocked, points_blocked
+
+__all__ = ["SimVehicle"]
+
+#: Arrival tolerance [m]; the simulator lands exactly on targets, this only absorbs float error.
+_EPS_M = 1e-6
+
+
+@dataclass
+class _Command:
+    kind: str  # "climb" | "goto" | "land"
+    target_m: np.ndarray
+    done: bool = False
+
+
+def _vec(p: np.ndarray) -> Vec3:
+    return (float(p[0]), float(p[1]), float(p[2]))
+
+
+class SimVehicle(VehicleBackend):
+    """A point-mass quadrotor that flies straight lines at constant speed.
+
+    Parameters
+    ----------
+    name:
+        The agent's name (used in error messages).
+    start_m:
+        Start position on the ground, ENU [m]. Must be in free space.
+    grid:
+        The voxel map (``VoxelMap``); positions are checked against its occupied voxels.
+    speed_mps:
+        Horizontal/3D cruise speed of ``goto`` [m/s].
+    vertical_speed_mps:
+        Climb and descent speed of ``takeoff`` and ``land`` [m/s].
+    """
+
+    def __init__(
+        self,
+        name: str,
+        *,
+        start_m: Vec3,
+        grid: OccupancyGrid,
+        speed_mps: float,
+        vertical_speed_mps: float = 1.0,
+    ) -> None:
+        self.name = name
+        self._grid = grid
+        self._speed_mps = float(speed_mps)
+        self._vspeed_mps = float(vertical_speed_mps)
+        self._pos = np.asarray(start_m, dtype=float)
+        if bool(points_blocked(grid, self._pos)[0]):
+            raise MissionError(
+                f"agent '{name}': start position {_fmt(self._pos)} is in rock or outside the map"
+            )
+        self._ground_z = float(self._pos[2])
+        self._home: np.ndarray | None = None
+        self._armed = False
+        self._offboard = False
+        self._flying = False
+        self._failed = False
+        self._cmd: _Command | None = None
+        self.distance_m = 0.0
+        """Distance flown so far [m]."""
+
+    # -- sensed state ----------------------------------------------------------------------
+    def position_m(self) -> Vec3:
+        return _vec(self._pos)
+
+    def home_m(self) -> Vec3 | None:
+        return None if self._home is None else _vec(self._home)
+
+    def is_armed(self) -> bool:
+        return self._armed
+
+    def in_offboard(self) -> bool:
+        return self._offboard
+
+    def is_flying(self) -> bool:
+        return self._flying
+
+    def is_landed(self) -> bool:
+        return not self._flying and (self._cmd is None or self._cmd.kind != "climb")
+
+    def fault(self) -> str | None:
+        return "failed" if self._failed else None
+
+    @property
+    def failed(self) -> bool:
+        return self._failed
+
+    def busy(self) -> bool:
+        """True while a command is still moving the vehicle."""
+        return self._cmd is not None and not self._cmd.done and not self._failed
+
+    # -- commands ---------------------------------------------------------------------------
+    def set_home(self) -> Outcome:
+        if self._failed:
+            return Outcome.FAILURE
+        self._home = self._pos.copy()
+        return Outcome.SUCCESS
+
+    def arm(self) -> Outcome:
+        if self._failed:
+            return Outcome.FAILURE
+        self._armed = True
+        return Outcome.SUCCESS
+
+    def set_offboard(self) -> Outcome:
+        if self._failed:
+            return Outcome.FAILURE
+        self._offboard = True
+        return Outcome.SUCCESS
+
+    def takeoff(self, height_m: float) -> Outcome:
+        if self._failed or not (self._armed and self._offboard):
+            return Outcome.FAILURE
+        if self._flying:
+            return Outcome.SUCCESS
+        if self._cmd is not None and self._cmd.kind == "climb":
+            return self._progress()
+        self._ground_z = float(self._pos[2])
+        self._start(_Command("climb", self._pos + np.array([0.0, 0.0, float(height_m)])))
+        return Outcome.RUNNING
+
+    def goto(self, target_m: Vec3) -> Outcome:
+        if self._failed or not self._flying:
+            return Outcome.FAILURE
+        target = np.asarray(target_m, dtype=float)
+        cmd = self._cmd
+        if cmd is not None and cmd.kind == "goto" and np.allclose(cmd.target_m, target):
+            return self._progress()
+        if np.linalg.norm(target - self._pos) <= _EPS_M:
+            self._cmd = _Command("goto", target, done=True)
+            return Outcome.SUCCESS
+        self._start(_Command("goto", target))
+        return Outcome.RUNNING
+
+    def hold(self) -> None:
+        # A hover: drop whatever was moving the vehicle, stay where it is.
+        if self._cmd is not None and self._cmd.kind != "land":
+            self._cmd = None
+
+    def land(self) -> Outcome:
+        if self._failed:
+            return Outcome.FAILURE
+        if not self._flying:
+            return Outcome.SUCCESS
+        if self._cmd is not None and self._cmd.kind == "land":
+            return self._progress()
+        self._start(_Command("land", np.array([self._pos[0], self._pos[1], self._ground_z])))
+        return Outcome.RUNNING
+
+    def fail(self) -> None:
+        """Stop dead: no more motion, every later command fails (a scripted fault)."""
+        self._failed = True
+        self._cmd = None
+
+    # -- integration ------------------------------------------------------------------------
+    def advance(self, dt_s: float) -> None:
+        """Integrate the current command over ``dt_s`` seconds of mission time."""
+        cmd = self._cmd
+        if self._failed or cmd is None or cmd.done:
+            return
+        speed = self._speed_mps if cmd.kind == "goto" else self._vspeed_mps
+        delta = cmd.target_m - self._pos
+        dist = float(np.linalg.norm(delta))
+        step = speed * dt_s
+        new = cmd.target_m.copy() if step >= dist else self._pos + delta * (step / dist)
+        hit = first_blocked(self._grid, self._pos, new)
+        if hit is not None:
+            if cmd.kind != "land":
+                point = self._pos + (new - self._pos) * hit[0]
+                raise MissionError(
+                    f"agent '{self.name}' would enter rock at {_fmt(point)} flying from "
+                    f"{_fmt(self._pos)} to {_fmt(cmd.target_m)}"
+                )
+            # Landing meets the floor before the take-off height: touch down on it.
+            new = self._pos + (new - self._pos) * hit[1]
+            cmd.target_m = new.copy()
+        self.distance_m += float(np.linalg.norm(new - self._pos))
+        self._pos = new
+        if np.linalg.norm(cmd.target_m - self._pos) <= _EPS_M:
+            self._pos = cmd.target_m.copy()
+            self._finish(cmd)
+
+    def _start(self, cmd: _Command) -> None:
+        self._cmd = cmd
+
+    def _progress(self) -> Outcome:
+        assert self._cmd is not None
+        return Outcome.SUCCESS if self._cmd.done else Outcome.RUNNING
+
+    def _finish(self, cmd: _Command) -> None:
+        cmd.done = True
+        if cmd.kind == "climb":
+            self._flying = True
+        elif cmd.kind == "land":
+            # PX4 disarms on touchdown; the simulator does the same so that a re-take-off re-arms.
+            self._flying = False
+            self._armed = False
+
+
+def _fmt(p: np.ndarray) -> str:
+    return "(" + ", ".join(f"{float(v):.2f}" for v in p) + ")"
