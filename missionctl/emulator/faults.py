@@ -1,0 +1,183 @@
+"""Injectable faults for the emulator, and the YAML/JSON fault file of ``missionctl emulate``.
+
+A fault file looks like this (every key optional; times are emulator seconds since start)::
+
+    seed: 3
+    all:                      # applies to every vehicle
+      loss_in: 0.05           # fraction of GCS -> vehicle packets dropped
+      loss_out: 0.05          # fraction of vehicle -> GCS packets dropped
+    vehicles:
+      1:                      # by MAVLink system id (instance i has id i + 1)
+        delay_out_s: 0.2
+        ack_lost: 1           # the first COMMAND_ACK of each command is dropped
+        ack_duplicate: true
+        reject_first: 2       # the first 2 commands get TEMPORARILY_REJECTED
+        reject_commands: [176]
+        heartbeat_stop_at_s: 60
+        link_loss_s: [30, 40] # no traffic either way; [30, null] never comes back
+        reboot_at_s: 90
+        mode_change: {after_takeoff_s: 15, to: POSCTL}   # or {at_s: 50, to: AUTO_LOITER}
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from missionctl.emulator.modes import Mode
+from missionctl.errors import MissionError
+
+__all__ = ["FaultPlan", "VehicleFaults", "load_faults", "parse_faults"]
+
+
+@dataclass(frozen=True)
+class VehicleFaults:
+    """The faults of one emulated vehicle. The defaults inject nothing."""
+
+    loss_in: float = 0.0
+    loss_out: float = 0.0
+    delay_in_s: float = 0.0
+    delay_out_s: float = 0.0
+    ack_lost: int = 0
+    """Drop the first ``ack_lost`` COMMAND_ACKs of each command id."""
+    ack_loss: float = 0.0
+    """Drop each COMMAND_ACK with this probability."""
+    ack_duplicate: bool = False
+    reject_first: int = 0
+    """Answer the first ``reject_first`` matching commands with TEMPORARILY_REJECTED."""
+    reject_commands: tuple[int, ...] = ()
+    """MAV_CMD ids ``reject_first`` applies to; empty means every command."""
+    heartbeat_stop_at_s: float | None = None
+    link_loss_s: tuple[float, float | None] | None = None
+    reboot_at_s: float | None = None
+    mode_change_at_s: float | None = None
+    mode_change_after_takeoff_s: float | None = None
+    mode_change_to: Mode = Mode.POSCTL
+
+    def link_down(self, now_s: float) -> bool:
+        """True while a scripted link loss (or a stopped heartbeat) silences the vehicle."""
+        if self.link_loss_s is None:
+            return False
+        start, end = self.link_loss_s
+        return now_s >= start and (end is None or now_s < end)
+
+
+@dataclass(frozen=True)
+class FaultPlan:
+    """Faults for a fleet: ``all`` for every vehicle, overridden per system id."""
+
+    all: VehicleFaults = field(default_factory=VehicleFaults)
+    vehicles: dict[int, VehicleFaults] = field(default_factory=dict)
+    seed: int = 0
+
+    def for_vehicle(self, system_id: int) -> VehicleFaults:
+        return self.vehicles.get(system_id, self.all)
+
+
+_PROBABILITIES = ("loss_in", "loss_out", "ack_loss")
+_KEYS = {f.name for f in fields(VehicleFaults)} - {
+    "mode_change_at_s",
+    "mode_change_after_takeoff_s",
+    "mode_change_to",
+}
+
+
+def _vehicle_faults(raw: object, base: VehicleFaults, where: str) -> VehicleFaults:
+    if not isinstance(raw, dict):
+        raise MissionError(f"{where}: expected a mapping of fault names, got {raw!r}")
+    changes: dict[str, Any] = {}
+    for key, value in raw.items():
+        here = f"{where}.{key}"
+        if key == "mode_change":
+            changes.update(_mode_change(value, here))
+        elif key not in _KEYS:
+            known = ", ".join(sorted([*_KEYS, "mode_change"]))
+            raise MissionError(f"{here}: unknown fault '{key}' (known: {known})")
+        elif key in _PROBABILITIES:
+            if not isinstance(value, int | float) or not 0.0 <= value <= 1.0:
+                raise MissionError(f"{here}: must be a probability in [0, 1], got {value!r}")
+            changes[key] = float(value)
+        elif key in ("ack_lost", "reject_first"):
+            if not isinstance(value, int) or value < 0:
+                raise MissionError(f"{here}: must be a count >= 0, got {value!r}")
+            changes[key] = value
+        elif key == "ack_duplicate":
+            changes[key] = bool(value)
+        elif key == "reject_commands":
+            if not isinstance(value, list) or not all(isinstance(v, int) for v in value):
+                raise MissionError(f"{here}: must be a list of MAV_CMD ids, got {value!r}")
+            changes[key] = tuple(value)
+        elif key == "link_loss_s":
+            ok = isinstance(value, list) and len(value) == 2 and isinstance(value[0], int | float)
+            if not ok or not (value[1] is None or isinstance(value[1], int | float)):
+                raise MissionError(f"{here}: must be [start_s, end_s or null], got {value!r}")
+            changes[key] = (float(value[0]), None if value[1] is None else float(value[1]))
+        else:
+            if not isinstance(value, int | float) or value < 0:
+                raise MissionError(f"{here}: must be a number of seconds >= 0, got {value!r}")
+            changes[key] = float(value)
+    return replace(base, **changes)
+
+
+def _mode_change(value: object, where: str) -> dict[str, Any]:
+    if not isinstance(value, dict) or not ({"at_s", "after_takeoff_s"} & set(value)):
+        raise MissionError(f"{where}: expected {{at_s: S or after_takeoff_s: S, to: MODE}}")
+    to = value.get("to", "POSCTL")
+    try:
+        mode = Mode[str(to)]
+    except KeyError:
+        names = ", ".join(m.name for m in Mode)
+        raise MissionError(f"{where}.to: unknown PX4 mode '{to}' (known: {names})") from None
+    out: dict[str, Any] = {"mode_change_to": mode}
+    for key, name in (
+        ("at_s", "mode_change_at_s"),
+        ("after_takeoff_s", "mode_change_after_takeoff_s"),
+    ):
+        if key in value:
+            out[name] = float(value[key])
+    return out
+
+
+def parse_faults(data: object, source: str = "<faults>") -> FaultPlan:
+    """Build a :class:`FaultPlan` from a parsed document; errors name ``source`` and the key."""
+    if data is None:
+        return FaultPlan()
+    if not isinstance(data, dict):
+        raise MissionError(f"{source}: a fault file is a mapping with 'all' and/or 'vehicles'")
+    unknown = set(data) - {"all", "vehicles", "seed"}
+    if unknown:
+        raise MissionError(f"{source}: unknown top-level key(s) {sorted(unknown)}")
+    base = _vehicle_faults(data.get("all", {}), VehicleFaults(), f"{source}: all")
+    vehicles: dict[int, VehicleFaults] = {}
+    raw_vehicles = data.get("vehicles", {}) or {}
+    if not isinstance(raw_vehicles, dict):
+        raise MissionError(f"{source}: vehicles must map system ids to faults")
+    for key, raw in raw_vehicles.items():
+        try:
+            sysid = int(key)
+        except (TypeError, ValueError):
+            raise MissionError(
+                f"{source}: vehicles.{key}: expected a system id (1, 2, ...)"
+            ) from None
+        vehicles[sysid] = _vehicle_faults(raw, base, f"{source}: vehicles.{key}")
+    seed = data.get("seed", 0)
+    if not isinstance(seed, int):
+        raise MissionError(f"{source}: seed must be an integer, got {seed!r}")
+    return FaultPlan(all=base, vehicles=vehicles, seed=seed)
+
+
+def load_faults(path: Path) -> FaultPlan:
+    """Read a YAML or JSON fault file."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise MissionError(f"{path}: cannot read fault file ({exc.strerror})") from None
+    try:
+        data = json.loads(text) if str(path).endswith(".json") else yaml.safe_load(text)
+    except (json.JSONDecodeError, yaml.YAMLError) as exc:
+        raise MissionError(f"{path}: not valid YAML/JSON: {exc}") from None
+    return parse_faults(data, str(path))

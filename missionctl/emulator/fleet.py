@@ -1,0 +1,129 @@
+"""A fleet of emulated PX4 vehicles on loopback, in-process: ``start_fleet``."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from types import TracebackType
+from typing import Protocol
+
+from missionctl.emulator.faults import FaultPlan
+from missionctl.emulator.server import VehicleServer
+from missionctl.emulator.vehicle import Px4Params
+from missionctl.spec.model import Vec3
+from missionctl.vehicles.px4.clock import ScaledClock
+from missionctl.vehicles.px4.frames import LocalFrame
+
+__all__ = ["EmulatorFleet", "FreeSpace", "start_fleet"]
+
+GCS_BASE_PORT = 14540
+VEHICLE_BASE_PORT = 14580
+
+
+class FreeSpace(Protocol):
+    """Anything that says whether a world point is free, such as ``missionctl.maps.VoxelMap``."""
+
+    def is_free(self, point: Vec3) -> bool: ...
+
+
+class _Obstacle:
+    """Local NED point -> True if it is in rock, through the vehicle's own frame and the map."""
+
+    def __init__(self, world: FreeSpace, frame: LocalFrame) -> None:
+        self.world = world
+        self.frame = frame
+        # A VoxelMap also knows "unknown"; only occupied voxels are rock to crash into.
+        self._occupied = getattr(world, "is_occupied", None)
+
+    def __call__(self, ned: Vec3) -> bool:
+        p = self.frame.to_enu(ned)
+        if self._occupied is not None:
+            return bool(self._occupied(p))
+        return not self.world.is_free(p)
+
+
+class EmulatorFleet:
+    """Running emulated vehicles; a context manager that stops them on exit."""
+
+    def __init__(self, servers: list[VehicleServer], clock: ScaledClock, host: str) -> None:
+        self.servers = servers
+        self.clock = clock
+        self.host = host
+
+    @property
+    def urls(self) -> list[str]:
+        """The dispatcher URL of each vehicle: ``udpin:HOST:GCS_PORT``."""
+        return [f"udpin:{self.host}:{s.gcs_address[1]}" for s in self.servers]
+
+    def vehicle(self, index: int) -> VehicleServer:
+        """The server of instance ``index`` (system id ``index + 1``)."""
+        return self.servers[index]
+
+    def stop(self) -> None:
+        for server in self.servers:
+            server.stop()
+
+    def __enter__(self) -> EmulatorFleet:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.stop()
+
+
+def start_fleet(
+    n: int,
+    *,
+    map: FreeSpace | None = None,
+    faults: FaultPlan | None = None,
+    time_scale: float = 1.0,
+    clock: ScaledClock | None = None,
+    spawns_enu_m: Sequence[Vec3] | None = None,
+    gcs_ports: Sequence[int] | None = None,
+    vehicle_ports: Sequence[int] | None = None,
+    host: str = "127.0.0.1",
+    params: Px4Params | None = None,
+    seed: int = 0,
+    signing_key: bytes | None = None,
+) -> EmulatorFleet:
+    """Start ``n`` emulated PX4 vehicles, instance i with system id i + 1.
+
+    Instance i sends to ``host:gcs_ports[i]`` (default 14540 + i) from ``vehicle_ports[i]``
+    (default 0, any free port; ``missionctl emulate`` uses PX4's 14580 + i). ``spawns_enu_m`` puts
+    each vehicle's local origin in the world map for collisions (default: 2 m apart along x).
+    Pass the dispatcher's ``clock`` (or the same ``time_scale``) so both sides agree on time.
+    """
+    if n < 1:
+        raise ValueError(f"a fleet needs at least one vehicle, not {n}")
+    clock = clock or ScaledClock(time_scale)
+    plan = faults or FaultPlan()
+    servers: list[VehicleServer] = []
+    try:
+        for i in range(n):
+            spawn = spawns_enu_m[i] if spawns_enu_m is not None else (2.0 * i, 0.0, 0.0)
+            obstacle = _Obstacle(map, LocalFrame(spawn)) if map is not None else None
+            gcs_port = gcs_ports[i] if gcs_ports is not None else GCS_BASE_PORT + i
+            own_port = vehicle_ports[i] if vehicle_ports is not None else 0
+            servers.append(
+                VehicleServer(
+                    system_id=i + 1,
+                    gcs_address=(host, gcs_port),
+                    bind_address=(host, own_port),
+                    clock=clock,
+                    params=params,
+                    faults=plan.for_vehicle(i + 1),
+                    seed=plan.seed + seed,
+                    obstacle=obstacle,
+                    signing_key=signing_key,
+                )
+            )
+    except OSError:
+        for server in servers:
+            server.stop()
+        raise
+    for server in servers:
+        server.start()
+    return EmulatorFleet(servers, clock, host)

@@ -1,0 +1,27 @@
+"""PX4 dispatch over MAVLink (pymavlink): offboard position control in each vehicle's local frame.
+
+Importing this package does not import pymavlink; opening a link does. See docs/px4.md.
+"""
+
+from __future__ import annotations
+
+from missionctl.vehicles.px4.backend import Px4Tuning, Px4Vehicle
+from missionctl.vehicles.px4.clock import ScaledClock
+from missionctl.vehicles.px4.fleet import (
+    SIGNING_KEY_ENV,
+    Px4Fleet,
+    connect_fleet,
+    signing_key_from_env,
+)
+from missionctl.vehicles.px4.frames import LocalFrame
+
+__all__ = [
+    "SIGNING_KEY_ENV",
+    "LocalFrame",
+    "Px4Fleet",
+    "Px4Tuning",
+    "Px4Vehicle",
+    "ScaledClock",
+    "connect_fleet",
+    "signing_key_from_env",
+]

@@ -1,0 +1,435 @@
+"""``Px4Vehicle``: the :class:`VehicleBackend` of one PX4 flown in OFFBOARD over MAVLink.
+
+Every command is non-blocking: the first call sends, later calls read what the link heard. The
+rules it keeps are PX4's (see docs/px4.md): stream setpoints for 1 s before OFFBOARD; the mode is
+what the heartbeat says, never what an ACK says; TEMPORARILY_REJECTED is a refusal; take off
+soon after arming; arrival is "close and slow for N samples"; landing is done when disarmed on
+the ground. If PX4 leaves OFFBOARD unasked, :meth:`fault` says why and the vehicle is never
+switched back blindly.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from dataclasses import dataclass, field
+
+from missionctl.bt.primitives import Outcome
+from missionctl.errors import DispatchError
+from missionctl.spec.model import Vec3
+from missionctl.vehicles.base import VehicleBackend
+from missionctl.vehicles.px4.clock import ScaledClock
+from missionctl.vehicles.px4.commands import CommandChannel, CommandState, PendingCommand
+from missionctl.vehicles.px4.frames import LocalFrame
+from missionctl.vehicles.px4.link import Px4Link
+from missionctl.vehicles.px4.modes import Mode, custom_mode_word, mode_name
+from missionctl.vehicles.px4.setpoints import SetpointStreamer
+
+__all__ = ["Px4Tuning", "Px4Vehicle"]
+
+_CMD_NAV_LAND = 21
+_CMD_DO_SET_MODE = 176
+_CMD_DO_SET_HOME = 179
+_CMD_ARM_DISARM = 400
+_ARMED_BIT = 128
+_CUSTOM_MODE_ENABLED = 1
+_ON_GROUND, _IN_AIR = 1, 2
+_OFFBOARD_WORD = custom_mode_word(Mode.OFFBOARD)
+
+Ned = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Px4Tuning:
+    """Tolerances and timeouts of the dispatcher (clock seconds, metres, m/s)."""
+
+    arrival_tolerance_m: float = 0.3
+    arrival_speed_mps: float = 0.25
+    arrival_samples: int = 10
+    """Consecutive LOCAL_POSITION_NED samples (30 Hz) close and slow enough to count as arrived."""
+    stream_before_offboard_s: float = 1.0
+    confirm_timeout_s: float = 3.0
+    """How long a heartbeat (or HOME_POSITION) may take to confirm an ACCEPTED command."""
+    link_timeout_s: float = 3.0
+    ack_timeout_s: float = 1.0
+    retries: int = 5
+    setpoint_rate_hz: float = 20.0
+    land_timeout_s: float = 120.0
+
+
+@dataclass
+class _Op:
+    """One command in progress."""
+
+    key: object
+    started_s: float
+    cmd: PendingCommand | None = None
+    outcome: Outcome = Outcome.RUNNING
+    note: str = ""
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+class Px4Vehicle(VehicleBackend):
+    """One PX4 quadrotor. ``origin_enu_m`` is where its local NED frame starts in the ENU map."""
+
+    def __init__(
+        self,
+        name: str,
+        *,
+        url: str,
+        system_id: int,
+        origin_enu_m: Vec3,
+        clock: ScaledClock,
+        speed_mps: float = 1.0,
+        vertical_speed_mps: float = 1.0,
+        signing_key: bytes | None = None,
+        tuning: Px4Tuning | None = None,
+    ) -> None:
+        self.name = name
+        self.system_id = system_id
+        self.clock = clock
+        self.frame = LocalFrame(origin_enu_m)
+        self.speed_mps = speed_mps
+        self.vertical_speed_mps = vertical_speed_mps
+        self.tuning = tuning or Px4Tuning()
+        self.link = Px4Link(url, system_id=system_id, clock=clock, signing_key=signing_key)
+        self.commands = CommandChannel(
+            self.link, ack_timeout_s=self.tuning.ack_timeout_s, retries=self.tuning.retries
+        )
+        self.streamer = SetpointStreamer(self.link, rate_hz=self.tuning.setpoint_rate_hz)
+        self._lock = threading.RLock()
+        self._ops: dict[str, _Op] = {}
+        self._fault: str | None = None
+        self._want_offboard = False
+        self._flying_on_purpose = False
+        self._home_enu: Vec3 | None = None
+        self._arrival_ned: Ned | None = None
+        self._settled = 0
+        self.link.add_listener(self._on_message)
+        self.link.add_service(self._monitor)
+
+    # -- connection -----------------------------------------------------------------------------
+    def ready(self) -> str | None:
+        """None when ready to fly, else what is still missing."""
+        st, now = self.link.state, self.clock.now_s()
+        with self.link.lock:
+            if st.heartbeat_s is None:
+                others = sorted(st.other_systems)
+                heard = f" (heard PX4 system ids {others})" if others else ""
+                return f"no HEARTBEAT from a PX4 with system id {self.system_id}{heard}"
+            if st.position is None or now - st.position.received_s > 1.0:
+                return "LOCAL_POSITION_NED is not flowing (no local position estimate)"
+            if st.home_ned_m is None:
+                return "no HOME_POSITION yet"
+            if st.landed_state != _ON_GROUND:
+                return "EXTENDED_SYS_STATE does not say on ground"
+        return None
+
+    def wait_ready(self, timeout_s: float = 30.0) -> None:
+        """Block until :meth:`ready`; raise :class:`DispatchError` naming what is missing."""
+        deadline = self.clock.now_s() + timeout_s
+        while (missing := self.ready()) is not None:
+            if self.clock.now_s() > deadline:
+                raise DispatchError(
+                    f"{self.name} (system {self.system_id} on {self.link.url}): not ready after "
+                    f"{timeout_s:g} s: {missing}"
+                )
+            self.clock.sleep(0.05)
+
+    def close(self) -> None:
+        """Stop the setpoint stream and the link."""
+        self.streamer.close()
+        self.link.close()
+
+    # -- sensed state ---------------------------------------------------------------------------
+    def _ned(self) -> Ned | None:
+        with self.link.lock:
+            pos = self.link.state.position
+        return None if pos is None else pos.position_ned_m
+
+    def position_m(self) -> Vec3:
+        ned = self._ned()
+        return self.frame.origin_enu_m if ned is None else self.frame.to_enu(ned)
+
+    def home_m(self) -> Vec3 | None:
+        return self._home_enu
+
+    def is_armed(self) -> bool:
+        with self.link.lock:
+            return bool(self.link.state.base_mode & _ARMED_BIT)
+
+    def in_offboard(self) -> bool:
+        with self.link.lock:
+            st = self.link.state
+            return st.heartbeat_s is not None and st.custom_mode == _OFFBOARD_WORD
+
+    def is_flying(self) -> bool:
+        with self.link.lock:
+            return self.link.state.landed_state == _IN_AIR
+
+    def is_landed(self) -> bool:
+        with self.link.lock:
+            return self.link.state.landed_state == _ON_GROUND
+
+    def fault(self) -> str | None:
+        with self._lock:
+            return self._fault
+
+    # -- commands -------------------------------------------------------------------------------
+    def set_home(self) -> Outcome:
+        op = self._op("set_home", None)
+        if op.outcome is not Outcome.RUNNING:
+            return op.outcome
+        if op.cmd is None:
+            if self.ready() is not None:
+                return self._time_out(op, "set_home", self.tuning.confirm_timeout_s * 3)
+            op.cmd = self.commands.send(_CMD_DO_SET_HOME, 1.0)
+        if (failed := self._settle(op, "DO_SET_HOME")) is not None:
+            return failed
+        if op.cmd.state is CommandState.ACCEPTED:
+            with self.link.lock:
+                st = self.link.state
+                fresh = st.home_received_s is not None and st.home_received_s >= op.cmd.sent_s
+                home = st.home_ned_m
+            if fresh and home is not None:
+                self._home_enu = self.frame.to_enu(home)
+                return self._finish(op, Outcome.SUCCESS)
+            return self._time_out(op, "HOME_POSITION after DO_SET_HOME", self._confirm_s(op))
+        return Outcome.RUNNING
+
+    def arm(self) -> Outcome:
+        if self.fault() is not None:
+            return Outcome.FAILURE
+        op = self._op("arm", None)
+        if self.is_armed():
+            return self._finish(op, Outcome.SUCCESS, keep=False)
+        if op.cmd is None:
+            op.cmd = self.commands.send(_CMD_ARM_DISARM, 1.0)
+        if (failed := self._settle(op, "ARM")) is not None:
+            return failed
+        if op.cmd.state is CommandState.ACCEPTED:
+            return self._time_out(op, "armed bit in the HEARTBEAT", self._confirm_s(op))
+        return Outcome.RUNNING
+
+    def set_offboard(self) -> Outcome:
+        if self.fault() is not None:
+            return Outcome.FAILURE  # never switch back blindly after PX4 took over
+        op = self._op("set_offboard", None)
+        if self.in_offboard():
+            with self._lock:
+                self._want_offboard = True
+            return self._finish(op, Outcome.SUCCESS, keep=False)
+        if op.cmd is None:
+            if not self.is_flying():
+                ned = self._ned()
+                if ned is not None and self.streamer.goal() != ned and "held" not in op.extra:
+                    op.extra["held"] = 1.0
+                    self.streamer.hold(ned)  # an OFFBOARD switch on the ground must not move
+            if self.streamer.streaming_for_s() < self.tuning.stream_before_offboard_s:
+                return self._time_out(op, "a setpoint stream to start", 10.0)
+            # param1: custom mode enabled; param2: PX4 main mode; param3: sub mode. Never the
+            # packed heartbeat word: PX4 ACKs that as ACCEPTED and does nothing.
+            op.cmd = self.commands.send(
+                _CMD_DO_SET_MODE, _CUSTOM_MODE_ENABLED, Mode.OFFBOARD.main, Mode.OFFBOARD.sub
+            )
+        if (failed := self._settle(op, "DO_SET_MODE OFFBOARD")) is not None:
+            return failed
+        if op.cmd.state is CommandState.ACCEPTED:
+            # ACCEPTED is not the mode: only the heartbeat's custom_mode is.
+            return self._time_out(op, "OFFBOARD in the HEARTBEAT", self._confirm_s(op))
+        return Outcome.RUNNING
+
+    def takeoff(self, height_m: float) -> Outcome:
+        if self.fault() is not None:
+            return Outcome.FAILURE
+        op = self._op("takeoff", height_m)
+        if op.outcome is not Outcome.RUNNING:
+            return op.outcome
+        if not (self.is_armed() and self.in_offboard()):
+            return self._finish(op, Outcome.FAILURE, note="takeoff needs armed and OFFBOARD")
+        if "goal_d" not in op.extra:
+            ned = self._ned()
+            if ned is None:
+                return Outcome.RUNNING
+            goal = (ned[0], ned[1], ned[2] - height_m)
+            op.extra["goal_d"] = goal[2]
+            with self._lock:
+                self._flying_on_purpose = True
+            self._fly_to(ned, goal, self.vertical_speed_mps)
+        if self._arrived() and self.is_flying():
+            return self._finish(op, Outcome.SUCCESS)
+        return Outcome.RUNNING
+
+    def goto(self, target_m: Vec3) -> Outcome:
+        if self.fault() is not None:
+            return Outcome.FAILURE
+        goal = self.frame.to_ned(target_m)
+        op = self._op("goto", goal)
+        if op.outcome is not Outcome.RUNNING:
+            return op.outcome
+        if "started" not in op.extra:
+            op.extra["started"] = 1.0
+            start = self.streamer.target() or self._ned() or goal
+            self._fly_to(start, goal, self._line_speed(start, goal))
+        if not (self.is_armed() and self.in_offboard()):
+            return self._finish(op, Outcome.FAILURE, note="not armed in OFFBOARD")
+        if self._arrived():
+            return self._finish(op, Outcome.SUCCESS)
+        return Outcome.RUNNING
+
+    def hold(self) -> None:
+        with self._lock:
+            op = self._ops.get("goto")
+            if op is not None and op.outcome is Outcome.RUNNING:
+                del self._ops["goto"]
+        point = self.streamer.freeze()
+        if point is not None:
+            self._set_arrival(point)
+
+    def land(self) -> Outcome:
+        op = self._op("land", None)
+        if op.outcome is not Outcome.RUNNING:
+            return op.outcome
+        if op.cmd is None:
+            if self.is_landed() and not self.is_armed():
+                return self._finish(op, Outcome.SUCCESS, keep=False)
+            with self._lock:
+                # Leaving OFFBOARD is asked for now, so it is not a fault.
+                self._want_offboard = False
+            self.streamer.freeze()
+            nan = math.nan  # NaN: land here, keep the heading
+            op.cmd = self.commands.send(_CMD_NAV_LAND, 0.0, 0.0, 0.0, nan, nan, nan, nan)
+        if op.cmd.state in (CommandState.REFUSED, CommandState.NO_ACK):
+            with self._lock:
+                self._want_offboard = self.in_offboard()
+        if (failed := self._settle(op, "NAV_LAND")) is not None:
+            return failed
+        if op.cmd.state is CommandState.ACCEPTED:
+            if self.is_landed() and not self.is_armed():
+                ned = self._ned()
+                if ned is not None:
+                    self.streamer.hold(ned)
+                with self._lock:
+                    self._flying_on_purpose = False
+                    # A later flight starts afresh: its takeoff and gotos are new commands.
+                    for kind in ("takeoff", "goto", "arm", "set_offboard"):
+                        self._ops.pop(kind, None)
+                return self._finish(op, Outcome.SUCCESS, keep=False)
+            return self._time_out(op, "disarmed on the ground", self.tuning.land_timeout_s)
+        return Outcome.RUNNING
+
+    # -- helpers --------------------------------------------------------------------------------
+    def _op(self, kind: str, key: object) -> _Op:
+        """The op of this kind for ``key``, started now if absent, finished or for another key."""
+        with self._lock:
+            op = self._ops.get(kind)
+            restart = op is None or op.key != key or op.outcome is Outcome.FAILURE
+            if restart:
+                op = _Op(key=key, started_s=self.clock.now_s())
+                self._ops[kind] = op
+            assert op is not None
+            return op
+
+    def _finish(self, op: _Op, outcome: Outcome, *, note: str = "", keep: bool = True) -> Outcome:
+        with self._lock:
+            op.outcome, op.note = outcome, note
+            if not keep:
+                for kind, value in list(self._ops.items()):
+                    if value is op:
+                        del self._ops[kind]
+        return outcome
+
+    def _settle(self, op: _Op, what: str) -> Outcome | None:
+        """FAILURE if the op's command was refused or never answered, else None."""
+        assert op.cmd is not None
+        if op.cmd.state is CommandState.REFUSED:
+            texts = [t for _, _, t in list(self.link.statustexts)[-3:]]
+            return self._finish(op, Outcome.FAILURE, note=f"{what}: {op.cmd.result_name} {texts}")
+        if op.cmd.state is CommandState.NO_ACK:
+            return self._finish(op, Outcome.FAILURE, note=f"{what}: no COMMAND_ACK")
+        return None
+
+    def _confirm_s(self, op: _Op) -> float:
+        assert op.cmd is not None and op.cmd.acked_s is not None
+        return op.cmd.acked_s - op.started_s + self.tuning.confirm_timeout_s
+
+    def _time_out(self, op: _Op, what: str, limit_s: float) -> Outcome:
+        if self.clock.now_s() - op.started_s > limit_s:
+            return self._finish(op, Outcome.FAILURE, note=f"timed out waiting for {what}")
+        return Outcome.RUNNING
+
+    def last_note(self, kind: str) -> str:
+        """Why the last ``kind`` command (``arm``, ``goto`` ...) failed, for logs."""
+        with self._lock:
+            op = self._ops.get(kind)
+            return "" if op is None else op.note
+
+    def _line_speed(self, start: Ned, goal: Ned) -> float:
+        horizontal = math.dist(start[:2], goal[:2])
+        vertical = abs(goal[2] - start[2])
+        if vertical < 1e-6:
+            return self.speed_mps
+        # The line speed that keeps both the horizontal and the vertical limit.
+        t = max(horizontal / self.speed_mps, vertical / self.vertical_speed_mps)
+        return math.dist(start, goal) / t if t > 0 else self.speed_mps
+
+    def _fly_to(self, start: Ned, goal: Ned, speed_mps: float) -> None:
+        self._set_arrival(goal)
+        self.streamer.fly(start, goal, speed_mps)
+
+    def _set_arrival(self, goal: Ned) -> None:
+        with self._lock:
+            self._arrival_ned, self._settled = goal, 0
+
+    def _arrived(self) -> bool:
+        with self._lock:
+            return self._settled >= self.tuning.arrival_samples
+
+    # -- link callbacks (reader and housekeeping threads) ----------------------------------------
+    def _on_message(self, msg: object, now_s: float) -> None:
+        kind = msg.get_type()  # type: ignore[attr-defined]
+        if kind == "LOCAL_POSITION_NED":
+            if self.streamer.started_s is None:
+                # Stream from the first position on, holding where it is: by the time OFFBOARD
+                # is wanted the proof of life is long established.
+                self.streamer.hold((msg.x, msg.y, msg.z))  # type: ignore[attr-defined]
+            with self._lock:
+                goal = self._arrival_ned
+                if goal is None:
+                    return
+                p = (msg.x, msg.y, msg.z)  # type: ignore[attr-defined]
+                v = (msg.vx, msg.vy, msg.vz)  # type: ignore[attr-defined]
+                close = math.dist(p, goal) <= self.tuning.arrival_tolerance_m
+                slow = math.hypot(*v) <= self.tuning.arrival_speed_mps
+                self._settled = self._settled + 1 if close and slow else 0
+        elif kind == "STATUSTEXT":
+            text = str(getattr(msg, "text", ""))
+            if "collision" in text.lower():
+                self._set_fault(f"PX4 reports a collision: {text!r}")
+
+    def _set_fault(self, reason: str) -> None:
+        with self._lock:
+            if self._fault is None:
+                self._fault = f"{self.name} (system {self.system_id}): {reason}"
+                self._want_offboard = False
+        # Keep streaming, but stand still: if PX4 hands control back, the vehicle holds.
+        self.streamer.freeze()
+
+    def _monitor(self, now_s: float) -> None:
+        st = self.link.state
+        with self.link.lock:
+            hb, word, base = st.heartbeat_s, st.custom_mode, st.base_mode
+            rebooted, landed = st.rebooted, st.landed_state
+        with self._lock:
+            want_offboard, flying = self._want_offboard, self._flying_on_purpose
+        if hb is not None and now_s - hb > self.tuning.link_timeout_s:
+            self._set_fault(f"link lost: no HEARTBEAT for {now_s - hb:.1f} s")
+        elif rebooted:
+            self._set_fault("the autopilot rebooted")
+        elif want_offboard and hb is not None and word != _OFFBOARD_WORD:
+            self._set_fault(
+                f"PX4 left OFFBOARD unasked (now {mode_name(word)}: failsafe or RC override); "
+                "not switching back"
+            )
+        elif flying and not base & _ARMED_BIT and landed != _ON_GROUND:
+            self._set_fault("PX4 disarmed in the air")

@@ -1,0 +1,108 @@
+"""Connect a mission's agents to their PX4s: ``connect_fleet`` and the ``Px4Fleet`` it returns."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from types import TracebackType
+
+from missionctl.errors import DispatchError, MissionError
+from missionctl.spec.model import Mission
+from missionctl.vehicles.px4.backend import Px4Tuning, Px4Vehicle
+from missionctl.vehicles.px4.clock import ScaledClock
+from missionctl.vehicles.px4.mavlink import signing_key_from_text
+
+__all__ = ["SIGNING_KEY_ENV", "Px4Fleet", "connect_fleet", "signing_key_from_env"]
+
+#: Environment variable with the MAVLink 2 signing secret (64 hex digits or a passphrase).
+SIGNING_KEY_ENV = "MISSIONCTL_MAVLINK_KEY"
+
+
+class Px4Fleet(dict[str, Px4Vehicle]):
+    """Agent name -> :class:`Px4Vehicle`; closes every link on :meth:`close` or ``with`` exit."""
+
+    def close(self) -> None:
+        for vehicle in self.values():
+            vehicle.close()
+
+    def __enter__(self) -> Px4Fleet:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+def signing_key_from_env() -> bytes | None:
+    """The signing key from ``$MISSIONCTL_MAVLINK_KEY``, or None when unset."""
+    secret = os.environ.get(SIGNING_KEY_ENV, "")
+    return signing_key_from_text(secret) if secret.strip() else None
+
+
+def connect_fleet(
+    mission: Mission,
+    *,
+    clock: ScaledClock | None = None,
+    time_scale: float = 1.0,
+    signing_key: bytes | None = None,
+    urls: Mapping[str, str] | None = None,
+    system_ids: Mapping[str, int] | None = None,
+    tuning: Px4Tuning | None = None,
+    ready_timeout_s: float = 30.0,
+    wait_ready: bool = True,
+) -> Px4Fleet:
+    """Open one :class:`Px4Vehicle` per agent and (by default) wait until each is ready to fly.
+
+    The link of an agent is ``urls[name]`` or the agent's ``link:``; its system id is
+    ``system_ids[name]`` or, as PX4 SITL numbers instances, its index in the mission + 1. Its
+    local NED frame starts at its ``start_m``. The signing key defaults to
+    ``$MISSIONCTL_MAVLINK_KEY``. Raises :class:`MissionError` for an agent without a link and
+    :class:`DispatchError` for a vehicle that is not ready within ``ready_timeout_s``.
+    """
+    clock = clock or ScaledClock(time_scale)
+    key = signing_key if signing_key is not None else signing_key_from_env()
+    fleet = Px4Fleet()
+    try:
+        for index, agent in enumerate(mission.agents):
+            url = (urls or {}).get(agent.name) or agent.link
+            if not url:
+                where = f"{mission.source}: " if mission.source else ""
+                raise MissionError(
+                    f"{where}agents.{agent.name}: no 'link:' URL to reach its PX4 "
+                    "(for example udpin:0.0.0.0:14540)"
+                )
+            fleet[agent.name] = Px4Vehicle(
+                agent.name,
+                url=url,
+                system_id=(system_ids or {}).get(agent.name, index + 1),
+                origin_enu_m=agent.start_m,
+                clock=clock,
+                speed_mps=agent.speed_mps,
+                vertical_speed_mps=agent.vertical_speed_mps,
+                signing_key=key,
+                tuning=tuning,
+            )
+        if wait_ready:
+            _wait_all(list(fleet.values()), ready_timeout_s, clock)
+    except (DispatchError, MissionError):
+        fleet.close()
+        raise
+    return fleet
+
+
+def _wait_all(vehicles: Sequence[Px4Vehicle], timeout_s: float, clock: ScaledClock) -> None:
+    deadline = clock.now_s() + timeout_s
+    while True:
+        missing = [(v, m) for v in vehicles if (m := v.ready()) is not None]
+        if not missing:
+            return
+        if clock.now_s() > deadline:
+            lines = "; ".join(
+                f"{v.name} (system {v.system_id}, {v.link.url}): {m}" for v, m in missing
+            )
+            raise DispatchError(f"vehicles not ready after {timeout_s:g} s: {lines}")
+        clock.sleep(0.05)

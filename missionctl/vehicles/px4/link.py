@@ -1,0 +1,197 @@
+"""One MAVLink connection to one PX4: GCS heartbeat, a reader thread, and the latest state.
+
+Only messages from the expected system id and its autopilot component count, and a heartbeat
+counts only if it says MAV_AUTOPILOT_PX4: on a shared network anything else is somebody else's
+vehicle (or a GCS). All times are in the given clock's seconds.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from missionctl.errors import DispatchError
+from missionctl.vehicles.px4.clock import ScaledClock
+from missionctl.vehicles.px4.mavlink import PX4_AUTOPILOT, mavutil
+
+__all__ = ["LinkState", "LocalPosition", "Px4Link"]
+
+_MAV_TYPE_GCS = 6
+_MAV_AUTOPILOT_INVALID = 8
+_MAV_STATE_ACTIVE = 4
+_MAV_COMP_ID_AUTOPILOT1 = 1
+_MAV_COMP_ID_MISSIONPLANNER = 190
+
+
+@dataclass(frozen=True)
+class LocalPosition:
+    """One LOCAL_POSITION_NED sample (local NED metres and m/s) and when it arrived."""
+
+    time_boot_ms: int
+    position_ned_m: tuple[float, float, float]
+    velocity_ned_mps: tuple[float, float, float]
+    received_s: float
+
+
+@dataclass
+class LinkState:
+    """What the link has heard from the vehicle so far; read under :attr:`Px4Link.lock`."""
+
+    heartbeat_s: float | None = None
+    base_mode: int = 0
+    custom_mode: int = 0
+    system_status: int = 0
+    position: LocalPosition | None = None
+    positions_received: int = 0
+    home_ned_m: tuple[float, float, float] | None = None
+    home_received_s: float | None = None
+    landed_state: int | None = None
+    rebooted: bool = False
+    other_systems: frozenset[int] = frozenset()
+
+
+class Px4Link:
+    """A pymavlink connection to the PX4 with ``system_id``, with its own reader and GCS heartbeat.
+
+    ``on_message(msg, now_s)`` callbacks run on the reader thread for every accepted message.
+    """
+
+    def __init__(
+        self,
+        url: str,
+        *,
+        system_id: int,
+        clock: ScaledClock,
+        signing_key: bytes | None = None,
+        source_system: int = 255,
+        source_component: int = _MAV_COMP_ID_MISSIONPLANNER,
+    ) -> None:
+        self.url = url
+        self.system_id = system_id
+        self.clock = clock
+        self.source_system = source_system
+        self.lock = threading.RLock()
+        self.state = LinkState()
+        self.statustexts: deque[tuple[float, int, str]] = deque(maxlen=50)
+        self._send_lock = threading.Lock()
+        self._stop = threading.Event()
+        self._listeners: list[Callable[[Any, float], None]] = []
+        self._services: list[Callable[[float], None]] = []
+        try:
+            self._conn = mavutil().mavlink_connection(
+                url,
+                source_system=source_system,
+                source_component=source_component,
+                dialect="common",
+            )
+        except (OSError, ValueError) as exc:
+            raise DispatchError(f"cannot open MAVLink link {url!r}: {exc}") from None
+        if signing_key is not None:
+            # The key itself is never logged or put in a message.
+            self._conn.setup_signing(signing_key, sign_outgoing=True)
+        self._threads = [
+            threading.Thread(target=self._read, name=f"px4-read-{system_id}", daemon=True),
+            threading.Thread(target=self._housekeep, name=f"px4-gcs-{system_id}", daemon=True),
+        ]
+        for thread in self._threads:
+            thread.start()
+
+    # -- API ------------------------------------------------------------------------------------
+    @property
+    def mav(self) -> Any:
+        """The pymavlink MAVLink codec; call its ``*_send`` methods through :meth:`send`."""
+        return self._conn.mav
+
+    def send(self, name: str, *args: Any) -> None:
+        """Call ``mav.<name>_send(*args)`` under the send lock (threads share one sequence)."""
+        # A UDP send can fail while the network is down; the retries and monitors cope.
+        with self._send_lock, contextlib.suppress(OSError):
+            getattr(self._conn.mav, f"{name}_send")(*args)
+
+    def add_listener(self, fn: Callable[[Any, float], None]) -> None:
+        self._listeners.append(fn)
+
+    def add_service(self, fn: Callable[[float], None]) -> None:
+        """``fn(now_s)`` runs on the housekeeping thread at about 20 Hz (retries, monitors)."""
+        self._services.append(fn)
+
+    def heartbeat_age_s(self) -> float:
+        with self.lock:
+            hb = self.state.heartbeat_s
+        return float("inf") if hb is None else self.clock.now_s() - hb
+
+    def close(self) -> None:
+        self._stop.set()
+        for thread in self._threads:
+            if thread is not threading.current_thread():
+                thread.join(timeout=2.0)
+        self._conn.close()
+
+    # -- threads --------------------------------------------------------------------------------
+    def _read(self) -> None:
+        while not self._stop.is_set():
+            try:
+                msg = self._conn.recv_match(blocking=True, timeout=0.05)
+            except (OSError, ValueError, TypeError):
+                if self._stop.is_set():
+                    return
+                continue
+            if msg is None or msg.get_type() == "BAD_DATA":
+                continue
+            now = self.clock.now_s()
+            if msg.get_srcSystem() != self.system_id:
+                if msg.get_type() == "HEARTBEAT" and msg.autopilot == PX4_AUTOPILOT:
+                    with self.lock:
+                        self.state.other_systems |= {msg.get_srcSystem()}
+                continue
+            if msg.get_srcComponent() != _MAV_COMP_ID_AUTOPILOT1:
+                continue
+            self._update(msg, now)
+            for fn in list(self._listeners):
+                fn(msg, now)
+
+    def _update(self, msg: Any, now_s: float) -> None:
+        kind = msg.get_type()
+        with self.lock:
+            st = self.state
+            if kind == "HEARTBEAT":
+                if msg.autopilot != PX4_AUTOPILOT:
+                    return
+                st.heartbeat_s = now_s
+                st.base_mode, st.custom_mode = msg.base_mode, msg.custom_mode
+                st.system_status = msg.system_status
+            elif kind == "LOCAL_POSITION_NED":
+                old = st.position
+                if old is not None and msg.time_boot_ms + 1000 < old.time_boot_ms:
+                    st.rebooted = True  # the boot clock went back: the autopilot restarted
+                st.position = LocalPosition(
+                    msg.time_boot_ms, (msg.x, msg.y, msg.z), (msg.vx, msg.vy, msg.vz), now_s
+                )
+                st.positions_received += 1
+            elif kind == "HOME_POSITION":
+                st.home_ned_m = (msg.x, msg.y, msg.z)
+                st.home_received_s = now_s
+            elif kind == "EXTENDED_SYS_STATE":
+                st.landed_state = msg.landed_state
+            elif kind == "STATUSTEXT":
+                text = msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace")
+                self.statustexts.append((now_s, msg.severity, text))
+
+    def _housekeep(self) -> None:
+        next_heartbeat = 0.0
+        while not self._clock_wait(0.05):
+            now = self.clock.now_s()
+            if now >= next_heartbeat:
+                next_heartbeat = now + 1.0
+                self.send(
+                    "heartbeat", _MAV_TYPE_GCS, _MAV_AUTOPILOT_INVALID, 0, 0, _MAV_STATE_ACTIVE
+                )
+            for fn in list(self._services):
+                fn(now)
+
+    def _clock_wait(self, dt_s: float) -> bool:
+        return self.clock.wait(self._stop, dt_s)
