@@ -200,6 +200,107 @@ def synth(
 # ---------------------------------------------------------------------------------------------
 # run  (mission loop, dry run and PX4)
 
+
+@app.command()
+def run(
+    mission_path: Annotated[Path, typer.Argument(metavar="MISSION", help="Mission YAML file.")],
+    policy: Annotated[
+        str | None,
+        typer.Option(help="Override auction.policy: reactive, bundle, local, tour or greedy."),
+    ] = None,
+    seed: Annotated[int, typer.Option(help="Seed of any randomness (the dry run is exact).")] = 0,
+    report: Annotated[
+        Path | None, typer.Option(help="Write the report JSON (the documented contract) here.")
+    ] = None,
+    plot: Annotated[
+        Path | None, typer.Option(help="Write a top-down plot of the agents' paths (PNG).")
+    ] = None,
+    realtime: Annotated[
+        bool, typer.Option("--realtime", help="Pace the dry run to wall-clock time.")
+    ] = False,
+    fail: Annotated[
+        list[str] | None,
+        typer.Option("--fail", metavar="AGENT@T", help="The agent stops dead at T s (repeat)."),
+    ] = None,
+    comm_loss: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--comm-loss", metavar="AGENT@T0-T1", help="The agent's radio is down T0..T1 s."
+        ),
+    ] = None,
+    add_task: Annotated[
+        list[str] | None,
+        typer.Option("--add-task", metavar="ID:x,y,z@T", help="The operator adds a task at T s."),
+    ] = None,
+    cancel_task: Annotated[
+        list[str] | None,
+        typer.Option("--cancel-task", metavar="ID@T", help="The operator cancels a task at T s."),
+    ] = None,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the report JSON on stdout (tables to stderr).")
+    ] = False,
+) -> None:
+    """Run a mission in the dry-run simulator: auction rounds, behaviour trees, faults, report."""
+    from rich.console import Console
+    from rich.live import Live
+
+    from missionctl.mission import MissionProgress, run_mission
+    from missionctl.mission.scripting import (
+        parse_add_task,
+        parse_cancel_task,
+        parse_comm_loss,
+        parse_fail,
+    )
+    from missionctl.report import agent_table, mission_table, report_json, task_table
+    from missionctl.report.live import progress_table
+    from missionctl.spec import load_mission
+
+    mission = load_mission(mission_path)
+    faults = [parse_fail(f, mission) for f in fail or []]
+    faults += [parse_comm_loss(c, mission) for c in comm_loss or []]
+    adds = tuple(parse_add_task(a, mission) for a in add_task or [])
+    cancels = [parse_cancel_task(c, mission, adds) for c in cancel_task or []]
+    err = Console(stderr=True)
+    live = Live(console=err, refresh_per_second=8, transient=True) if err.is_terminal else None
+    last: list[MissionProgress] = []
+
+    def on_progress(snapshot: MissionProgress) -> None:
+        # Rendering every simulated step would dominate a dry run; rich refreshes at 8 Hz.
+        if live is not None and (not last or snapshot.t_s - last[0].t_s >= 1.0 or realtime):
+            last[:] = [snapshot]
+            live.update(progress_table(snapshot))
+
+    if live is not None:
+        live.start()
+    try:
+        result = run_mission(
+            mission,
+            policy=policy,
+            seed=seed,
+            faults=faults,
+            operator_events=[*adds, *cancels],
+            realtime=realtime,
+            progress=on_progress,
+        )
+    finally:
+        if live is not None:
+            live.stop()
+    if report is not None:
+        report.write_text(report_json(result), encoding="utf-8")
+        _stderr(f"wrote {report}")
+    if plot is not None:
+        from missionctl.maps import load_map
+        from missionctl.report.plot import plot_paths
+
+        plot_paths(result, load_map(mission.map), plot, title=mission.name)
+        _stderr(f"wrote {plot}")
+    out = err if as_json else Console()
+    for table in (mission_table(result), task_table(result), agent_table(result)):
+        out.print(table)
+    if as_json:
+        sys.stdout.write(report_json(result))
+
+
 # ---------------------------------------------------------------------------------------------
 # emulate  (PX4-like vehicles)
 

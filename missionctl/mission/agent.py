@@ -79,6 +79,8 @@ class MissionAgent:
         self._was_flying = False
         self._default_active = False
         self._task_type = "inspect"
+        self._dirty = True
+        self._last_contact = True
         self.primitives = AgentPrimitives(
             vehicle,
             planner,
@@ -145,6 +147,7 @@ class MissionAgent:
     def receive_award(self, queue: Sequence[Task]) -> None:
         """The agent's new ordered queue; the task in execution, if kept, is at its head."""
         ids = [t.id for t in queue]
+        self._dirty = True
         if self.task is not None and self.task.id not in ids:
             self._log(self._now_s, "preempted", agent=self.name, task=self.task.id)
             self._drop_current()
@@ -152,6 +155,7 @@ class MissionAgent:
 
     def receive_cancel(self, task_id: str) -> None:
         """The operator cancelled the task, or another agent finished it first."""
+        self._dirty = True
         self.queue = [t for t in self.queue if t.id != task_id]
         if self.task is not None and self.task.id == task_id:
             self._drop_current()
@@ -179,11 +183,28 @@ class MissionAgent:
             self._runners[task_type] = runner
         return runner
 
+    def _can_skip_tick(self) -> bool:
+        """Whether this tick would only repeat the last one (dry-run speed-up, exact there).
+
+        Only a vehicle that reports ``busy()`` (the simulator) qualifies: while its command is in
+        progress no condition of the tree can change, so unless the agent itself changed (an
+        award, a cancel, the link) the tree would re-issue the same command.
+        """
+        busy = getattr(self.vehicle, "busy", None)
+        return busy is not None and not self._dirty and self._dwell_start_s is None and busy()
+
     def step(self, now_s: float) -> None:
         """One tick of the agent at mission time ``now_s``."""
         if self.failed:
             return
         self._now_s = now_s
+        if self.in_contact != self._last_contact:
+            self._last_contact = self.in_contact
+            self._dirty = True
+        if self._can_skip_tick():
+            self._note_transitions(now_s)
+            return
+        self._dirty = False
         if self.task is None and self.queue:
             self.task = self.queue.pop(0)
             self._dwell_start_s = None

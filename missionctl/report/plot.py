@@ -14,7 +14,11 @@ __all__ = ["draw_base_map", "plot_paths"]
 
 
 def draw_base_map(ax: Any, grid: OccupancyGrid) -> None:
-    """The maps package's renderer when it exists, else a max projection of occupied voxels."""
+    """The maps package's renderer when it exists, else a top-down projection of the rock.
+
+    A column of voxels is drawn as rock when none of its voxels is free (floors and roofs are
+    rock everywhere, so projecting occupied voxels would paint the whole map).
+    """
     import importlib
 
     try:
@@ -24,7 +28,7 @@ def draw_base_map(ax: Any, grid: OccupancyGrid) -> None:
     if draw_map is not None:
         draw_map(ax, grid, z=None)
         return
-    occupied = np.any(np.asarray(grid.state) == OCCUPIED, axis=2)
+    occupied = ~np.any(np.asarray(grid.state) != OCCUPIED, axis=2)
     origin = np.asarray(grid.origin_m, dtype=float)
     res = float(grid.resolution_m)
     nx, ny = occupied.shape

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from rich.markup import escape
 from rich.table import Table
 
 from missionctl.report.model import MissionReport
@@ -17,7 +18,7 @@ def mission_table(report: MissionReport, *, title: str = "Mission") -> Table:
     """Duration, distance to the tasks, total distance (with the return home), agents, tasks."""
     table = Table(title=title)
     for col in ("Duration [s]", "Distance to tasks [m]", "Total distance [m]", "Agents", "Tasks"):
-        table.add_column(col, justify="right")
+        table.add_column(escape(col), justify="right")
     done = sum(1 for t in report.tasks if t.finished_s is not None)
     table.add_row(
         _f(report.duration_s),
@@ -34,7 +35,7 @@ def task_table(report: MissionReport, *, title: str = "Tasks") -> Table:
     table = Table(title=title)
     table.add_column("Task")
     for col in ("Added [s]", "Finished [s]", "Execution [s]"):
-        table.add_column(col, justify="right")
+        table.add_column(escape(col), justify="right")
     table.add_column("Agent")
     table.add_column("Status")
     for t in report.tasks:
@@ -48,7 +49,7 @@ def agent_table(report: MissionReport, *, title: str = "Agents") -> Table:
     """Per agent: distance flown, tasks finished, and whether it failed."""
     table = Table(title=title)
     table.add_column("Agent")
-    table.add_column("Distance [m]", justify="right")
+    table.add_column(escape("Distance [m]"), justify="right")
     table.add_column("Tasks")
     table.add_column("Failed")
     for a in report.agents:

@@ -183,25 +183,27 @@ class SimVehicle(VehicleBackend):
         delta = cmd.target_m - self._pos
         dist = float(np.linalg.norm(delta))
         step = speed * dt_s
-        new = cmd.target_m.copy() if step >= dist else self._pos + delta * (step / dist)
-        hit = first_blocked(self._grid, self._pos, new)
+        if step >= dist - _EPS_M:
+            self.distance_m += dist
+            self._pos = cmd.target_m.copy()
+            self._finish(cmd)
+        else:
+            self.distance_m += step
+            self._pos = self._pos + delta * (step / dist)
+
+    def _start(self, cmd: _Command) -> None:
+        # Motion is a straight line to the target, so checking the whole segment once when the
+        # command starts is the same as checking every step, and much cheaper.
+        hit = first_blocked(self._grid, self._pos, cmd.target_m)
         if hit is not None:
             if cmd.kind != "land":
-                point = self._pos + (new - self._pos) * hit[0]
+                point = self._pos + (cmd.target_m - self._pos) * hit[0]
                 raise MissionError(
                     f"agent '{self.name}' would enter rock at {_fmt(point)} flying from "
                     f"{_fmt(self._pos)} to {_fmt(cmd.target_m)}"
                 )
             # Landing meets the floor before the take-off height: touch down on it.
-            new = self._pos + (new - self._pos) * hit[1]
-            cmd.target_m = new.copy()
-        self.distance_m += float(np.linalg.norm(new - self._pos))
-        self._pos = new
-        if np.linalg.norm(cmd.target_m - self._pos) <= _EPS_M:
-            self._pos = cmd.target_m.copy()
-            self._finish(cmd)
-
-    def _start(self, cmd: _Command) -> None:
+            cmd.target_m = self._pos + (cmd.target_m - self._pos) * hit[1]
         self._cmd = cmd
 
     def _progress(self) -> Outcome:

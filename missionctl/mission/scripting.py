@@ -1,0 +1,71 @@
+"""Faults and operator events written on the command line: ``AGENT@T``, ``ID:x,y,z@T``, ...
+
+Each parser checks the syntax and the names against the mission, and raises
+:class:`~missionctl.errors.MissionError` naming the flag and the offending value.
+"""
+
+from __future__ import annotations
+
+import re
+
+from missionctl.errors import MissionError
+from missionctl.mission.events import AddTask, CancelTask
+from missionctl.spec.model import Fault, Mission, Task
+
+__all__ = ["parse_add_task", "parse_cancel_task", "parse_comm_loss", "parse_fail"]
+
+_NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)"
+
+
+def _agent(mission: Mission, flag: str, name: str) -> str:
+    names = [a.name for a in mission.agents]
+    if name not in names:
+        raise MissionError(f"{flag}: unknown agent '{name}' (agents: {', '.join(names)})")
+    return name
+
+
+def parse_fail(text: str, mission: Mission) -> Fault:
+    """``--fail AGENT@T``: the agent stops dead at mission time T [s]."""
+    m = re.fullmatch(rf"([^@\s]+)@({_NUM})", text.strip())
+    if not m:
+        raise MissionError(f"--fail: expected AGENT@T (for example uav2@120), got '{text}'")
+    return Fault(agent=_agent(mission, "--fail", m.group(1)), fail_at_s=float(m.group(2)))
+
+
+def parse_comm_loss(text: str, mission: Mission) -> Fault:
+    """``--comm-loss AGENT@T0-T1``: the agent's radio is down from T0 to T1 [s]."""
+    m = re.fullmatch(rf"([^@\s]+)@({_NUM})-({_NUM})", text.strip())
+    if not m:
+        raise MissionError(
+            f"--comm-loss: expected AGENT@T0-T1 (for example uav1@60-90), got '{text}'"
+        )
+    t0, t1 = float(m.group(2)), float(m.group(3))
+    if t1 <= t0:
+        raise MissionError(f"--comm-loss: end {t1:g} must be after start {t0:g} in '{text}'")
+    return Fault(agent=_agent(mission, "--comm-loss", m.group(1)), comm_loss_s=(t0, t1))
+
+
+def parse_add_task(text: str, mission: Mission, *, dwell_s: float = 5.0) -> AddTask:
+    """``--add-task ID:x,y,z@T``: the operator adds an inspection task at mission time T [s]."""
+    m = re.fullmatch(rf"([^:@\s]+):({_NUM}),({_NUM}),({_NUM})@({_NUM})", text.strip())
+    if not m:
+        raise MissionError(
+            f"--add-task: expected ID:x,y,z@T (for example T8:30,12,2@150), got '{text}'"
+        )
+    tid = m.group(1)
+    if any(t.id == tid for t in mission.tasks):
+        raise MissionError(f"--add-task: task id '{tid}' already exists in the mission")
+    at_s = float(m.group(5))
+    location = (float(m.group(2)), float(m.group(3)), float(m.group(4)))
+    return AddTask(at_s, Task(id=tid, location_m=location, dwell_s=dwell_s, added_at_s=at_s))
+
+
+def parse_cancel_task(text: str, mission: Mission, added: tuple[AddTask, ...] = ()) -> CancelTask:
+    """``--cancel-task ID@T``: the operator cancels task ID at mission time T [s]."""
+    m = re.fullmatch(rf"([^@\s]+)@({_NUM})", text.strip())
+    if not m:
+        raise MissionError(f"--cancel-task: expected ID@T (for example T3@60), got '{text}'")
+    ids = [t.id for t in mission.tasks] + [a.task.id for a in added]
+    if m.group(1) not in ids:
+        raise MissionError(f"--cancel-task: unknown task '{m.group(1)}' (tasks: {', '.join(ids)})")
+    return CancelTask(float(m.group(2)), m.group(1))
