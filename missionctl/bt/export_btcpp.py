@@ -15,9 +15,16 @@ import xml.etree.ElementTree as ET
 
 from missionctl.bt.tree import Node
 
-__all__ = ["IdAllocator", "to_btcpp", "xml_id"]
+__all__ = ["IdAllocator", "to_btcpp", "xml_id", "xml_text"]
 
 _COMPOSITE_TAG = {"Fallback": "ReactiveFallback", "Sequence": "ReactiveSequence"}
+# Characters XML 1.0 cannot carry at all, even escaped (control characters, lone surrogates).
+_NOT_XML = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
+
+
+def xml_text(text: str) -> str:
+    """``text`` with every character XML 1.0 cannot represent replaced by U+FFFD."""
+    return _NOT_XML.sub("\ufffd", text)
 
 
 def xml_id(name: str) -> str:
@@ -75,12 +82,15 @@ def to_btcpp(node: Node, *, tree_id: str = "MainTree") -> str:
     while stack:
         current, parent = stack.pop()
         if current.type in _COMPOSITE_TAG:
-            element = ET.SubElement(parent, _COMPOSITE_TAG[current.type], {"name": current.name})
+            tag = _COMPOSITE_TAG[current.type]
+            element = ET.SubElement(parent, tag, {"name": xml_text(current.name)})
             # Pushed in reverse so that siblings are popped, and appended, in priority order.
             stack.extend((child, element) for child in reversed(current.children))
         else:
             ET.SubElement(
-                parent, current.type, {"ID": ids(current.type, current.name), "name": current.name}
+                parent,
+                current.type,
+                {"ID": ids(current.type, current.name), "name": xml_text(current.name)},
             )
     model = ET.SubElement(root, "TreeNodesModel")
     for kind, ident in ids.models:

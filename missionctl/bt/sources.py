@@ -13,7 +13,7 @@ __all__ = ["load_source"]
 
 
 def load_source(path: Path) -> CapabilityLibrary | Mission:
-    """The validated library or mission in ``path``; raises :class:`~missionctl.errors.SpecError`."""
+    """The validated library or mission in ``path`` (raises ``SpecError``)."""
     kind = check_kind(load_document(path))
     if kind == "Mission":
         return load_mission(path)
