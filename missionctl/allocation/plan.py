@@ -22,7 +22,7 @@ from missionctl.allocation.state import AgentState, TaskState, agent_state, capa
 from missionctl.errors import NoPath
 from missionctl.spec.model import Mission
 
-__all__ = ["Award", "PlanResult", "plan_mission"]
+__all__ = ["Award", "PlanResult", "plan_mission", "planned_routes"]
 
 
 @dataclass(frozen=True)
@@ -131,7 +131,7 @@ def plan_mission(
     tasks = [task_state(t) for t in now]
     deferred = tuple(t.id for t in mission.tasks if t.added_at_s > 0)
     result = run_round(agents, tasks, chosen, oracle, preempt=False)
-    awards, distance, makespan = _routes(result, agents, tasks, oracle)
+    awards, distance, makespan = planned_routes(result, agents, tasks, oracle)
     return PlanResult(
         mission=mission.name,
         policy=chosen.name,
@@ -160,7 +160,7 @@ def _planner_for(mission: Mission) -> Any:
     return Planner(voxel_map, mission.map.risk)
 
 
-def _routes(
+def planned_routes(
     result: RoundResult,
     agents: list[AgentState],
     tasks: list[TaskState],
