@@ -21,6 +21,7 @@ NodeType = Literal["Fallback", "Sequence", "Condition", "Action"]
 COMPOSITES: frozenset[str] = frozenset({"Fallback", "Sequence"})
 #: Types that bind to a vehicle primitive.
 LEAVES: frozenset[str] = frozenset({"Condition", "Action"})
+_TYPES: frozenset[str] = frozenset(get_args(NodeType))
 
 
 @dataclass(frozen=True)
@@ -52,7 +53,7 @@ class Node:
     primitive: str = ""
 
     def __post_init__(self) -> None:
-        if self.type not in get_args(NodeType):
+        if self.type not in _TYPES:
             raise ValueError(f"unknown node type {self.type!r}")
         if self.type in COMPOSITES:
             if not self.children:
