@@ -18,7 +18,22 @@ import numpy.typing as npt
 from missionctl.maps.voxelmap import OCCUPIED, UNKNOWN, VoxelMap
 from missionctl.spec.model import RiskParams
 
-__all__ = ["clearance_m", "risk_field"]
+__all__ = ["clearance_m", "open_box", "risk_field"]
+
+
+def open_box(voxel_map: VoxelMap, pad: int = 1) -> tuple[slice, slice, slice]:
+    """The index box around every non-occupied voxel, grown by ``pad`` voxels (clipped)."""
+    open_space = voxel_map.state != OCCUPIED
+    if not open_space.any():
+        return (slice(0, 0), slice(0, 0), slice(0, 0))
+    box = []
+    for axis in range(3):
+        others = tuple(a for a in range(3) if a != axis)
+        hit = np.flatnonzero(open_space.any(axis=others))
+        box.append(
+            slice(max(int(hit[0]) - pad, 0), min(int(hit[-1]) + 1 + pad, voxel_map.shape[axis]))
+        )
+    return (box[0], box[1], box[2])
 
 
 def clearance_m(voxel_map: VoxelMap) -> npt.NDArray[np.float32]:
@@ -28,22 +43,33 @@ def clearance_m(voxel_map: VoxelMap) -> npt.NDArray[np.float32]:
     """
     from scipy.ndimage import distance_transform_edt
 
-    open_space = voxel_map.state != OCCUPIED
-    if open_space.all():
-        return np.full(voxel_map.shape, np.inf, dtype=np.float32)
-    d = distance_transform_edt(open_space, sampling=voxel_map.resolution_m)
-    return np.asarray(d, dtype=np.float32)
+    state = voxel_map.state
+    out = np.zeros(voxel_map.shape, dtype=np.float32)
+    box = open_box(voxel_map)
+    open_space = state[box] != OCCUPIED
+    if open_space.all() and not (state == OCCUPIED).any():
+        out[:] = np.inf
+        return out
+    # Only the box around open space matters: outside it everything is rock, and the box's
+    # one-voxel rim of rock is at least as near to any voxel inside as rock farther out.
+    out[box] = distance_transform_edt(open_space, sampling=voxel_map.resolution_m)
+    return out
 
 
 def risk_field(voxel_map: VoxelMap, risk: RiskParams) -> npt.NDArray[np.float32]:
     """The cost rate ``k = c_r + c_u * [unknown]`` of every voxel; ``inf`` for occupied voxels."""
     d = clearance_m(voxel_map)
     c_u = np.float32(risk.unknown_cost)
-    # c_u / (d + 1) only where d < r; computed in place to keep a 1 M-voxel field cheap.
-    k = d + np.float32(1.0)
-    np.divide(c_u, k, out=k)
-    k[d >= np.float32(risk.radius_m)] = 0.0
     state = voxel_map.state
-    k[state == UNKNOWN] += c_u
-    k[state == OCCUPIED] = np.inf
+    k = np.full(voxel_map.shape, np.inf, dtype=np.float32)
+    box = open_box(voxel_map)
+    # c_u / (d + 1) only where d < r, computed on the open box to keep a 1 M-voxel field cheap.
+    db = d[box]
+    kb = db + np.float32(1.0)
+    np.divide(c_u, kb, out=kb)
+    kb[db >= np.float32(risk.radius_m)] = 0.0
+    sb = state[box]
+    kb[sb == UNKNOWN] += c_u
+    kb[sb == OCCUPIED] = np.inf
+    k[box] = kb
     return k

@@ -122,7 +122,8 @@ class VoxelMap:
     def world_to_index(self, point_m: npt.ArrayLike) -> IntArray:
         """Index of the voxel containing each point, shape (3,) or (N, 3); may lie outside."""
         p = np.asarray(point_m, dtype=float)
-        return np.floor((p - self._origin) / self._resolution + 0.5).astype(np.int64)
+        with np.errstate(invalid="ignore"):  # NaN becomes a far-outside index, never a voxel
+            return np.floor((p - self._origin) / self._resolution + 0.5).astype(np.int64)
 
     def index_to_world(self, index: npt.ArrayLike) -> FloatArray:
         """Centre [m] of each voxel index, shape (3,) or (N, 3)."""

@@ -4,6 +4,8 @@ Nodes are the traversable voxels: every FREE voxel, and every UNKNOWN voxel with
 ``unknown_reach_m`` of a free voxel (see docs/planning.md for why the reach is bounded). The edge
 between 26-neighbours ``a`` and ``b`` costs ``|a - b| * (c_d + (k(a) + k(b)) / 2)``, with
 ``|a - b|`` in metres and ``k`` the risk field of :func:`missionctl.maps.risk.risk_field`.
+A diagonal edge exists only if every voxel of the box it spans is traversable (no corner
+cutting), so a path never touches rock, not even along a voxel edge.
 """
 
 from __future__ import annotations
@@ -92,7 +94,11 @@ def traversable_mask(voxel_map: VoxelMap, unknown_reach_m: float) -> npt.NDArray
 
 
 def build_graph(voxel_map: VoxelMap, risk: RiskParams, *, unknown_reach_m: float) -> VoxelGraph:
-    """The planner's graph over a map, vectorized over the 13 neighbour offsets."""
+    """The planner's graph over a map, vectorized over the 26 neighbour offsets.
+
+    The CSR matrix is assembled directly from an (n, 26) neighbour table, row by row, so no
+    sort of the edge list is needed.
+    """
     from scipy.sparse import csr_matrix
 
     shape = voxel_map.shape
@@ -100,37 +106,45 @@ def build_graph(voxel_map: VoxelMap, risk: RiskParams, *, unknown_reach_m: float
     trav = traversable_mask(voxel_map, unknown_reach_m)
     voxels = np.flatnonzero(trav).astype(np.int64)
     n = len(voxels)
-    rate_grid = risk_field(voxel_map, risk)
-    rate = rate_grid.reshape(-1)[voxels]
-    del rate_grid
-    node_id = np.full(shape, -1, dtype=np.int32)
-    node_id.reshape(-1)[voxels] = np.arange(n, dtype=np.int32)
-    c_d = float(risk.distance_cost)
-    rows: list[npt.NDArray[np.int32]] = []
-    cols: list[npt.NDArray[np.int32]] = []
-    costs: list[npt.NDArray[np.float64]] = []
-    for d in NEIGHBOUR_OFFSETS:
-        src = tuple(slice(max(0, -o), s - max(0, o)) for o, s in zip(d, shape, strict=True))
-        dst = tuple(slice(max(0, o), s - max(0, -o)) for o, s in zip(d, shape, strict=True))
-        a = node_id[src]
-        b = node_id[dst]
-        both = (a >= 0) & (b >= 0)
-        a = a[both]
-        b = b[both]
-        step_m = res * math.sqrt(sum(abs(o) for o in d))
-        w = step_m * (c_d + 0.5 * (rate[a].astype(np.float64) + rate[b]))
-        rows += [a, b]
-        cols += [b, a]
-        costs += [w, w]
-    del node_id
-    row = np.concatenate(rows) if rows else np.zeros(0, np.int32)
-    col = np.concatenate(cols) if cols else np.zeros(0, np.int32)
-    data = np.concatenate(costs) if costs else np.zeros(0)
+    coords = np.stack(np.unravel_index(voxels, shape), axis=1).astype(np.int32)
+    rate = risk_field(voxel_map, risk).reshape(-1)[voxels]
+    # Node ids on the box around the nodes, padded by one voxel of "no node" so that every
+    # neighbour lookup stays in bounds. C order inside the box is the order of the sorted flat
+    # indices, so node ids follow it.
+    lo = coords.min(axis=0) if n else np.zeros(3, dtype=np.int32)
+    hi = coords.max(axis=0) + 1 if n else np.zeros(3, dtype=np.int32)
+    box = tuple(slice(int(a), int(b)) for a, b in zip(lo, hi, strict=True))
+    node_id = np.full(tuple(int(b - a) + 2 for a, b in zip(lo, hi, strict=True)), -1, np.int32)
+    node_id[1:-1, 1:-1, 1:-1][trav[box]] = np.arange(n, dtype=np.int32)
+    del trav
+    strides = np.array([node_id.shape[1] * node_id.shape[2], node_id.shape[2], 1], np.int64)
+    here = (coords - lo + 1).astype(np.int64) @ strides
+    flat_ids = node_id.reshape(-1)
+    offsets = [d for d in itertools.product((-1, 0, 1), repeat=3) if d != (0, 0, 0)]
+    neighbours = np.empty((n, len(offsets)), dtype=np.int32)
+    for col, d in enumerate(offsets):
+        neighbours[:, col] = flat_ids[here + int(np.dot(d, strides))]
+    del node_id, flat_ids, here
+    step_m = res * np.sqrt(np.abs(np.array(offsets)).sum(axis=1))
+    exists = neighbours >= 0
+    # No corner cutting: a diagonal step is an edge only if every voxel of the box it spans is a
+    # node, so a straight move between voxel centres never touches rock, not even an edge of it.
+    column = {d: c for c, d in enumerate(offsets)}
+    valid = exists.copy()
+    for col, d in enumerate(offsets):
+        for sub in itertools.product(*[(0, o) if o else (0,) for o in d]):
+            if sub != (0, 0, 0) and sub != d:
+                valid[:, col] &= exists[:, column[sub]]
+    rows, cols = np.nonzero(valid)
+    nbr = neighbours[rows, cols]
+    rate64 = rate.astype(np.float64)
+    data = step_m[cols] * (risk.distance_cost + 0.5 * (rate64[rows] + rate64[nbr]))
     # Zero-cost edges (c_d = 0 far from walls) would vanish from a sparse matrix; keep them as a
     # tiny positive cost so the graph's connectivity is the map's.
     np.maximum(data, 1e-12, out=data)
-    matrix = csr_matrix((data, (row, col)), shape=(n, n))
-    coords = np.stack(np.unravel_index(voxels, shape), axis=1).astype(np.int32)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(valid.sum(axis=1), out=indptr[1:])
+    matrix = csr_matrix((data, nbr, indptr), shape=(n, n))
     return VoxelGraph(
         shape=shape, resolution_m=res, voxels=voxels, coords=coords, rate=rate, matrix=matrix
     )

@@ -8,6 +8,7 @@ never passes closer to rock, or deeper into unknown space, than the least-cost p
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,11 +51,13 @@ def polyline_length_m(points: npt.ArrayLike) -> float:
 def segment_voxels(
     a_idx: npt.NDArray[np.float64], b_idx: npt.NDArray[np.float64]
 ) -> npt.NDArray[np.int64]:
-    """Every voxel a segment passes through, given its ends in continuous voxel coordinates.
+    """Every voxel whose closed cube a segment touches, given its ends in voxel coordinates.
 
     Continuous coordinate ``c`` lies in voxel ``round(c)``; voxel boundaries sit at half-integers.
-    The segment is cut where it crosses a boundary on any axis and the midpoint of each piece
-    names a voxel, so no voxel the segment enters is missed (unlike fixed-step sampling).
+    The segment is cut where it crosses a boundary on any axis: the midpoint of each piece names
+    the voxel it runs through, and each crossing point adds every voxel meeting there, so a
+    segment that grazes a voxel's edge or corner counts that voxel too (unlike fixed-step
+    sampling, nothing is missed).
     """
     d = b_idx - a_idx
     ts = [np.array([0.0, 1.0])]
@@ -64,8 +67,17 @@ def segment_voxels(
             bounds = np.arange(np.ceil(lo - 0.5), np.floor(hi - 0.5) + 1) + 0.5
             ts.append((bounds - a_idx[axis]) / d[axis])
     t = np.unique(np.clip(np.concatenate(ts), 0.0, 1.0))
-    mid = 0.5 * (t[:-1] + t[1:]) if len(t) > 1 else t
-    return np.floor(a_idx + mid[:, None] * d + 0.5).astype(np.int64)
+    mid = 0.5 * (t[:-1] + t[1:])
+    inner = np.floor(a_idx + mid[:, None] * d + 0.5)
+    ends = a_idx + t[:, None] * d + 0.5
+    eps = 1e-9
+    lo_i, hi_i = np.floor(ends - eps), np.floor(ends + eps)
+    corners = [
+        np.where(np.array(pick, dtype=bool), hi_i, lo_i)
+        for pick in itertools.product((0, 1), repeat=3)
+    ]
+    cells = np.concatenate([inner, *corners]).astype(np.int64)
+    return np.unique(cells, axis=0)
 
 
 def _turn_points(coords: npt.NDArray[np.int32]) -> npt.NDArray[np.int64]:

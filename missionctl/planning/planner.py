@@ -18,7 +18,7 @@ from missionctl.spec.model import RiskParams, Vec3
 __all__ = ["DEFAULT_UNKNOWN_REACH_M", "Planner"]
 
 #: How far [m] into unknown space, from the nearest free voxel, the planner may go by default.
-DEFAULT_UNKNOWN_REACH_M = 2.0
+DEFAULT_UNKNOWN_REACH_M = 1.0
 
 
 class Planner:
