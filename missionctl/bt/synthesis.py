@@ -75,6 +75,10 @@ class _Synthesizer:
         self.library = library
         self.alternatives = alternatives
         self.achievers: dict[str, list[Action]] = {}
+        # Preconditions without repeats, once per action (a library may list one twice).
+        self.pre: dict[str, tuple[str, ...]] = {
+            a.name: tuple(dict.fromkeys(a.pre)) for a in library.actions
+        }
         for action in library.actions:
             for post in dict.fromkeys(action.post):
                 self.achievers.setdefault(post, []).append(action)
@@ -95,7 +99,9 @@ class _Synthesizer:
             cond = frontier.pop()
             if cond in graph:
                 continue
-            deps = list(dict.fromkeys(p for a in self.achievers.get(cond, ()) for p in a.pre))
+            deps = list(
+                dict.fromkeys(p for a in self.achievers.get(cond, ()) for p in self.pre[a.name])
+            )
             graph[cond] = deps
             frontier.extend(p for p in deps if p not in graph)
         return graph
@@ -136,7 +142,7 @@ class _Synthesizer:
             if bad is not None:
                 blocked = blocked or _Blocked(action, bad)
                 continue
-            total = action.cost + sum(self.cost[p] for p in dict.fromkeys(action.pre))
+            total = action.cost + sum(self.cost[p] for p in self.pre[action.name])
             options.append((total, self.order_index[action.name], action))
         if not options:
             assert blocked is not None
@@ -154,7 +160,7 @@ class _Synthesizer:
 
     def body(self, action: Action) -> Node:
         leaf = Node.action(action.name, action.primitive)
-        pre = list(dict.fromkeys(action.pre))
+        pre = self.pre[action.name]
         if not pre:
             return leaf
         return Node.sequence(action.name, *(self.nodes[p] for p in pre), leaf)

@@ -24,7 +24,7 @@ LEAVES: frozenset[str] = frozenset({"Condition", "Action"})
 _TYPES: frozenset[str] = frozenset(get_args(NodeType))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Node:
     """One node of a behaviour tree.
 
