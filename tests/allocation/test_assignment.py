@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pytest
@@ -37,7 +37,7 @@ def brute_force(rho: np.ndarray) -> tuple[float, int]:
     """Exhaustive search over partial matchings: best profit, and most pairs among the optima."""
     n, m = rho.shape
 
-    @lru_cache(maxsize=None)
+    @cache
     def best(i: int, used: int) -> tuple[float, int]:
         if i == n:
             return 0.0, 0

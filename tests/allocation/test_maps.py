@@ -35,7 +35,9 @@ def free_points(vm: VoxelMap, rng: np.random.Generator, n: int) -> list[tuple[fl
 
 
 @pytest.fixture(scope="module", params=CASES, ids=lambda c: f"{c[0]}-{c[1]}")
-def instance(request: pytest.FixtureRequest) -> tuple[list[AgentState], list[TaskState], PlannerCostOracle]:
+def instance(
+    request: pytest.FixtureRequest,
+) -> tuple[list[AgentState], list[TaskState], PlannerCostOracle]:
     kind, seed, size, n_agents, n_tasks = request.param
     make = generate_tunnels if kind == "tunnels" else generate_cave
     vm = make(seed=seed, size_m=size)
@@ -66,9 +68,7 @@ def test_planner_bids_are_path_lengths_at_least_the_straight_line(
 ) -> None:
     agents, tasks, oracle = instance
     result = run_round(agents, tasks, make_policy(AuctionSettings()), oracle)
-    straight = np.array(
-        [[math.dist(a.position_m, t.location_m) for t in tasks] for a in agents]
-    )
+    straight = np.array([[math.dist(a.position_m, t.location_m) for t in tasks] for a in agents])
     assert np.all(np.isfinite(result.lengths_m))
     assert np.all(result.lengths_m >= straight - 1e-6)
     assert oracle.agent_to_task(agents[0], tasks[0]) == pytest.approx(result.lengths_m[0, 0])

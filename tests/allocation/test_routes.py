@@ -68,7 +68,7 @@ def test_insertion_delta_is_the_best_place(
     delta, pos = insertion_deltas(start, D, order, np.array([new]), first=first)
     base = route_length(start, D, order)
     tries = [
-        route_length(start, D, order[:p] + [new] + order[p:]) - base
+        route_length(start, D, [*order[:p], new, *order[p:]]) - base
         for p in range(first, len(order) + 1)
     ]
     assert delta[0] == pytest.approx(min(tries))

@@ -1,0 +1,149 @@
+"""``missionctl plan``: every policy on the field demo, the JSON contract, and bad inputs."""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from missionctl.cli import main
+from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY
+
+Run = Callable[..., tuple[int, str, str]]
+POLICIES = ("reactive", "bundle", "local", "tour", "greedy")
+QUEUE_POLICIES = ("bundle", "tour")
+
+
+@pytest.fixture
+def cli(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> Run:
+    def run(*args: str) -> tuple[int, str, str]:
+        monkeypatch.setattr(sys, "argv", ["missionctl", *args])
+        with pytest.raises(SystemExit) as info:
+            main()
+        out, err = capsys.readouterr()
+        code = info.value.code
+        return (0 if code is None else int(code)), out, err
+
+    return run
+
+
+@pytest.mark.parametrize("policy", POLICIES)
+def test_plan_json_on_the_field_demo(cli: Run, policy: str) -> None:
+    code, out, err = cli("plan", str(FIELD_DEMO), "--policy", policy, "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert {"agents", "tasks", "costs", "awards", "objective"} <= set(doc)
+    assert doc["agents"] == ["uav1", "uav2", "uav3"]
+    # T7 is added by the operator at 116 s: not in the start-state plan, and said so.
+    assert doc["tasks"] == ["T1", "T2", "T3", "T4", "T5", "T6"]
+    assert doc["deferred"] == ["T7"]
+    assert "not planned, added later by the operator: T7" in err
+    costs = doc["costs"]
+    assert len(costs) == 3 and all(len(row) == 6 for row in costs)
+    # T4 requires gas_sensor, which only uav2 carries.
+    assert costs[0][3] is None and costs[2][3] is None and costs[1][3] > 0
+    awarded = [(a["agent"], a["task"]) for a in doc["awards"]]
+    assert len({t for _, t in awarded}) == len(awarded)
+    assert ("uav2", "T4") in awarded or doc["policy"] == "local"
+    for award in doc["awards"]:
+        assert set(award) == {"agent", "task", "cost", "length_m"}
+        assert award["cost"] >= 0
+    if policy in QUEUE_POLICIES:
+        assert set(doc["queues"]) == {"uav1", "uav2", "uav3"}
+        assert sorted(t for q in doc["queues"].values() for t in q) == doc["tasks"]
+        legs = sum(a["length_m"] for a in doc["awards"])
+        assert doc["planned_distance_m"] == pytest.approx(legs, abs=1e-4)
+        assert doc["planned_makespan_s"] > 0
+    else:
+        assert "queues" not in doc and "planned_distance_m" not in doc
+        assert len(doc["awards"]) == 3
+        for award in doc["awards"]:
+            row = doc["agents"].index(award["agent"])
+            assert award["cost"] == costs[row][doc["tasks"].index(award["task"])]
+
+
+def test_plan_text_prints_tables(cli: Run) -> None:
+    code, out, _ = cli("plan", str(FIELD_DEMO), "--policy", "bundle")
+    assert code == 0
+    assert "bids (distance, m x cost_scale)" in out
+    assert "policy bundle: queues" in out
+    assert "planned distance" in out
+
+
+def test_plan_local_radius_override(cli: Run) -> None:
+    code, out, _ = cli("plan", str(FIELD_DEMO), "-p", "local", "--radius-m", "30", "--json")
+    assert code == 0
+    doc = json.loads(out)
+    columns = list(zip(*doc["costs"], strict=True))
+    # T1 is within 30 m of everyone; every other task is out of everyone's radius and keeps
+    # only its nearest capable agent as a bidder.
+    assert all(c is not None and c <= 30 for c in columns[0])
+    for column in columns[1:]:
+        bids = [c for c in column if c is not None]
+        assert len(bids) == 1 and bids[0] > 30
+
+
+def _mission(tmp_path: Path, agents: str, tasks: str) -> Path:
+    path = tmp_path / "mission.yaml"
+    path.write_text(
+        f"""kind: Mission
+name: broken
+map:
+  generator: {{type: tunnels, seed: 7, size_m: [120, 60, 8], resolution_m: 0.5}}
+agents:
+{agents}
+tasks:
+{tasks}
+""",
+        encoding="utf-8",
+    )
+    return path
+
+
+def test_unreachable_points_give_null_bids_and_warnings(cli: Run, tmp_path: Path) -> None:
+    lib = REFERENCE_LIBRARY.as_posix()
+    path = _mission(
+        tmp_path,
+        f"""  - {{name: ok, library: {lib}, start_m: [4, 30, 1], speed_mps: 1}}
+  - {{name: buried, library: {lib}, start_m: [4, 1, 1], speed_mps: 1}}""",
+        """  - {id: rock, location_m: [60, 1, 1]}
+  - {id: fine, location_m: [30, 30, 2]}""",
+    )
+    code, out, err = cli("plan", str(path), "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["costs"][0][0] is None and doc["costs"][1] == [None, None]
+    assert doc["awards"] == [
+        {"agent": "ok", "task": "fine", "cost": doc["costs"][0][1], "length_m": doc["costs"][0][1]}
+    ]
+    assert (
+        "warning: agent 'buried' bids on no task: agent buried start_m (4.00, 1.00, 1.00) is inside rock (occupied"
+        in err
+    )
+    assert (
+        "warning: task 'rock' has no bid: task rock location_m (60.00, 1.00, 1.00) is inside rock (occupied"
+        in err
+    )
+    assert "Infinity" not in out and "NaN" not in out
+
+
+def test_plan_of_a_missing_file_is_exit_1(cli: Run, tmp_path: Path) -> None:
+    code, out, err = cli("plan", str(tmp_path / "nope.yaml"))
+    assert code == 1 and out == ""
+    assert err.startswith("error: ") and "nope.yaml" in err
+
+
+def test_plan_unknown_policy_is_a_usage_error(cli: Run) -> None:
+    code, _, err = cli("plan", str(FIELD_DEMO), "--policy", "auction")
+    assert code == 2 and "auction" in err
+
+
+def test_plan_help_names_every_option(cli: Run) -> None:
+    code, out, _ = cli("plan", "--help")
+    assert code == 0
+    for option in ("--policy", "--radius-m", "--k-nearest", "--json"):
+        assert option in out
+    assert "tasks available at t = 0" in " ".join(out.split())
