@@ -197,6 +197,99 @@ def synth(
 # ---------------------------------------------------------------------------------------------
 # plan  (allocation)
 
+
+class PlanPolicy(StrEnum):
+    reactive = "reactive"
+    bundle = "bundle"
+    local = "local"
+    tour = "tour"
+    greedy = "greedy"
+
+
+def _plan_cell(value: float | None) -> str:
+    return "-" if value is None else f"{value:.1f}"
+
+
+@app.command()
+def plan(
+    mission_path: Annotated[Path, typer.Argument(metavar="MISSION", help="A Mission file.")],
+    policy: Annotated[
+        PlanPolicy | None,
+        typer.Option(
+            "--policy", "-p", help="Allocation policy; default: the mission's auction.policy."
+        ),
+    ] = None,
+    radius_m: Annotated[
+        float | None,
+        typer.Option(
+            "--radius-m", min=0.0, help="Local policy: bid only within this path length [m]."
+        ),
+    ] = None,
+    k_nearest: Annotated[
+        int | None,
+        typer.Option("--k-nearest", min=1, help="Local policy: bid only on the k nearest tasks."),
+    ] = None,
+    as_json: Annotated[
+        bool,
+        typer.Option("--json", help="Print one JSON document (agents, tasks, costs, awards...)."),
+    ] = False,
+) -> None:
+    """Plan the first auction from the mission's start state, for the tasks available at t = 0."""
+    from dataclasses import replace
+
+    from missionctl.allocation import plan_mission
+    from missionctl.spec import load_mission
+
+    mission = load_mission(mission_path)
+    if radius_m is not None or k_nearest is not None:
+        auction = replace(
+            mission.auction,
+            radius_m=mission.auction.radius_m if radius_m is None else radius_m,
+            k_nearest=mission.auction.k_nearest if k_nearest is None else k_nearest,
+        )
+        mission = replace(mission, auction=auction)
+    result = plan_mission(mission, policy=None if policy is None else policy.value)
+    for warning in result.warnings:
+        _stderr(f"warning: {warning}")
+    if result.deferred:
+        _stderr(f"note: not planned, added later by the operator: {', '.join(result.deferred)}")
+    doc = result.to_json()
+    if as_json:
+        _emit_json(doc)
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    unit = "s" if result.bid == "time" else "m"
+    costs = Table(title=f"{result.mission}: bids ({result.bid}, {unit} x cost_scale)")
+    costs.add_column("agent")
+    for task in doc["tasks"]:
+        costs.add_column(task, justify="right")
+    for agent, row in zip(doc["agents"], doc["costs"], strict=True):
+        costs.add_row(agent, *(_plan_cell(c) for c in row))
+    awards = Table(title=f"policy {result.policy}: " + ("queues" if result.queues else "awards"))
+    awards.add_column("agent")
+    awards.add_column("task")
+    awards.add_column("cost", justify="right")
+    awards.add_column("leg (m)", justify="right")
+    for award in doc["awards"]:
+        awards.add_row(
+            award["agent"], award["task"], _plan_cell(award["cost"]), _plan_cell(award["length_m"])
+        )
+    console = Console(file=sys.stdout)
+    console.print(costs)
+    console.print(awards)
+    summary = f"objective {doc['objective']['name']} = {_plan_cell(doc['objective']['value'])}"
+    if result.queues is not None:
+        summary += (
+            f"; planned distance {_plan_cell(doc['planned_distance_m'])} m"
+            f", makespan {_plan_cell(doc['planned_makespan_s'])} s"
+        )
+    if result.unassigned:
+        summary += f"; unassigned: {', '.join(result.unassigned)}"
+    console.print(summary)
+
+
 # ---------------------------------------------------------------------------------------------
 # run  (mission loop, dry run and PX4)
 
