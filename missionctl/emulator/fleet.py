@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import socket
 from collections.abc import Sequence
 from types import TracebackType
 from typing import Protocol
@@ -13,10 +14,25 @@ from missionctl.spec.model import Vec3
 from missionctl.vehicles.px4.clock import ScaledClock
 from missionctl.vehicles.px4.frames import LocalFrame
 
-__all__ = ["EmulatorFleet", "FreeSpace", "start_fleet"]
+__all__ = ["EmulatorFleet", "FreeSpace", "free_udp_ports", "start_fleet"]
 
 GCS_BASE_PORT = 14540
 VEHICLE_BASE_PORT = 14580
+
+
+def free_udp_ports(n: int, host: str = "127.0.0.1") -> list[int]:
+    """``n`` UDP ports free right now on ``host`` (for tests and rehearsals that run in parallel).
+
+    All are held open together while choosing, so they are distinct.
+    """
+    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
+    try:
+        for s in socks:
+            s.bind((host, 0))
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
 
 
 class FreeSpace(Protocol):

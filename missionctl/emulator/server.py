@@ -91,6 +91,8 @@ class VehicleServer:
         self._mode_changed = False
         self._rebooted = False
         self.packets_in = self.packets_out = 0
+        #: (MAV_CMD, confirmation) of every command addressed to this vehicle, in order.
+        self.commands_seen: list[tuple[int, int]] = []
         self._thread = threading.Thread(
             target=self._run, name=f"px4-emulator-{system_id}", daemon=True
         )
@@ -298,6 +300,7 @@ class VehicleServer:
         m, f = self.model, self.faults
         if not m.targets_me(msg.target_system, msg.target_component):
             return  # PX4 does not answer a command meant for someone else
+        self.commands_seen.append((msg.command, msg.confirmation))
         params = (
             msg.param1,
             msg.param2,

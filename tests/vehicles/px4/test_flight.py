@@ -1,0 +1,60 @@
+"""A whole single-vehicle flight through the Px4Vehicle API against the emulator on loopback."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from missionctl.bt.primitives import Outcome
+from missionctl.emulator import Mode
+from missionctl.errors import DispatchError
+from tests.vehicles.px4.rig import ORIGIN, Rig
+
+
+def test_set_home_arm_offboard_takeoff_goto_hold_land(make_rig: Callable[..., Rig]) -> None:
+    rig = make_rig()
+    v = rig.vehicle
+    assert v.ready() is None
+    assert v.home_m() is None
+    assert rig.drive(v.set_home) is Outcome.SUCCESS
+    home = v.home_m()
+    assert home is not None and math.dist(home, ORIGIN) < 0.1
+    assert v.set_home() is Outcome.SUCCESS  # done stays done
+    rig.fly_up(1.5)
+    assert v.is_flying() and v.in_offboard() and v.is_armed()
+    assert abs(v.position_m()[2] - (ORIGIN[2] + 1.5)) < 0.3
+    for wp in [(14.0, 20.0, 2.5), (14.0, 23.0, 3.0), (11.0, 21.0, 2.5)]:
+        assert rig.drive(lambda wp=wp: v.goto(wp)) is Outcome.SUCCESS
+        assert math.dist(v.position_m(), wp) < 0.35
+        assert v.goto(wp) is Outcome.SUCCESS
+    v.hold()
+    here = v.position_m()
+    rig.clock.sleep(3.0)  # a dwell: nobody ticks, the stream keeps PX4 in OFFBOARD
+    assert v.in_offboard() and v.fault() is None
+    assert math.dist(v.position_m(), here) < 0.2
+    assert rig.drive(v.land) is Outcome.SUCCESS
+    assert v.is_landed() and not v.is_armed()
+    assert math.dist(v.position_m()[:2], (11.0, 21.0)) < 0.3
+    assert rig.model(lambda m: m.mode) is Mode.AUTO_LAND
+    assert v.fault() is None
+
+
+def test_the_vehicle_flies_again_after_landing(make_rig: Callable[..., Rig]) -> None:
+    rig = make_rig()
+    v = rig.vehicle
+    rig.fly_up(1.0)
+    assert rig.drive(v.land) is Outcome.SUCCESS
+    rig.fly_up(1.0)
+    assert rig.drive(lambda: v.goto((12.0, 20.0, 2.0))) is Outcome.SUCCESS
+    assert v.fault() is None
+
+
+def test_wait_ready_names_the_missing_system_id(make_rig: Callable[..., Rig]) -> None:
+    rig = make_rig(connect=False, system_id=3)
+    try:
+        rig.vehicle.wait_ready(2.0)
+    except DispatchError as exc:
+        assert "no HEARTBEAT from a PX4 with system id 3 (heard PX4 system ids [1])" in str(exc)
+        assert str(exc).startswith("uav1 (system 3 on udpin:127.0.0.1:")
+    else:
+        raise AssertionError("a vehicle with another system id must not count as ready")
