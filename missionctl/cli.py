@@ -155,6 +155,7 @@ def synth(
 ) -> None:
     """Synthesize behaviour trees by back-chaining, and export them."""
     from missionctl.bt import export, synthesize, write_mission_trees
+    from missionctl.bt.formats import write_text
     from missionctl.bt.sources import load_source
     from missionctl.spec import Mission
 
@@ -187,7 +188,7 @@ def synth(
     if output is None:
         sys.stdout.write(text if text.endswith("\n") else text + "\n")
     else:
-        output.write_text(text, encoding="utf-8")
+        write_text(output, text)
         _stderr(f"wrote {output}")
 
 

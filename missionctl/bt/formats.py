@@ -11,8 +11,9 @@ from missionctl.bt.export_dot import dot_available, render, to_dot
 from missionctl.bt.export_json import to_json
 from missionctl.bt.export_text import to_text
 from missionctl.bt.tree import Node
+from missionctl.errors import SynthesisError
 
-__all__ = ["EXTENSIONS", "FORMATS", "Format", "export", "write_tree"]
+__all__ = ["EXTENSIONS", "FORMATS", "Format", "export", "make_folder", "write_text", "write_tree"]
 
 Format = Literal["text", "json", "dot", "btcpp"]
 
@@ -36,17 +37,34 @@ def export(node: Node, fmt: str, *, tree_id: str = "MainTree") -> str:
     return exporter(node, tree_id)
 
 
+def write_text(path: Path, text: str) -> Path:
+    """Write a UTF-8 file; an unwritable path is a :class:`SynthesisError` naming it."""
+    try:
+        path.write_text(text, encoding="utf-8")
+    except OSError as exc:
+        raise SynthesisError(f"{path}: cannot write: {exc.strerror or exc}") from None
+    return path
+
+
+def make_folder(path: Path) -> Path:
+    """Create a folder and its parents; a path that cannot be one is a :class:`SynthesisError`."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SynthesisError(f"{path}: cannot create folder: {exc.strerror or exc}") from None
+    return path
+
+
 def write_tree(node: Node, stem: Path, *, tree_id: str, renders: bool | None = None) -> list[Path]:
     """Write ``stem.txt``, ``.json``, ``.dot`` and ``.xml``, and ``.svg``/``.png`` renders.
 
     ``renders=None`` renders when Graphviz ``dot`` is on the PATH. Returns the files written.
     """
-    stem.parent.mkdir(parents=True, exist_ok=True)
+    make_folder(stem.parent)
     written: list[Path] = []
     for fmt, ext in EXTENSIONS.items():
         path = stem.with_name(f"{stem.name}.{ext}")
-        path.write_text(export(node, fmt, tree_id=tree_id), encoding="utf-8")
-        written.append(path)
+        written.append(write_text(path, export(node, fmt, tree_id=tree_id)))
     if renders is None:
         renders = dot_available()
     if renders:

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from missionctl.bt.export_btcpp import xml_id
-from missionctl.bt.formats import write_tree
+from missionctl.bt.formats import make_folder, write_text, write_tree
 from missionctl.bt.synthesis import SynthesisResult, synthesize
 from missionctl.bt.tree import Node
 from missionctl.spec.model import CapabilityLibrary, Mission
@@ -119,7 +119,7 @@ def write_mission_trees(
     written to ``summary.json``, lists each tree's goal (``null`` for a root), its unexpanded
     (sensed) conditions, and its files relative to ``out_dir``.
     """
-    out_dir.mkdir(parents=True, exist_ok=True)
+    make_folder(out_dir)
     agents: list[dict[str, Any]] = []
     for agent in mission.agents:
         folder = Path(_safe(agent.name))
@@ -165,5 +165,5 @@ def write_mission_trees(
         )
         agents.append({"agent": agent.name, "library": agent.library.name, "trees": trees})
     summary: dict[str, Any] = {"mission": mission.name, "agents": agents}
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
     return summary

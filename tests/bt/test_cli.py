@@ -172,3 +172,15 @@ def test_every_synth_option_has_help() -> None:
     assert command.help
     for param in command.params:
         assert getattr(param, "help", None), param.name
+
+
+def test_unwritable_output_exits_1(cli, tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    code, _, err = cli("synth", LIB, "-g", "At goal point", "-o", str(blocker / "t.json"))
+    assert (code, err) == (1, f"error: {blocker / 't.json'}: cannot write: Not a directory\n")
+    code, _, err = cli("synth", str(FIELD_DEMO), "-o", str(blocker / "trees"))
+    assert (code, err) == (
+        1,
+        f"error: {blocker / 'trees'}: cannot create folder: Not a directory\n",
+    )
