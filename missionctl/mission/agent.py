@@ -80,7 +80,8 @@ class MissionAgent:
         self._default_active = False
         self._task_type = "inspect"
         self._dirty = True
-        self._last_contact = True
+        self._last_signature: tuple[Any, ...] | None = None
+        self._last_outcome = Outcome.FAILURE
         self.primitives = AgentPrimitives(
             vehicle,
             planner,
@@ -183,39 +184,56 @@ class MissionAgent:
             self._runners[task_type] = runner
         return runner
 
-    def _can_skip_tick(self) -> bool:
-        """Whether this tick would only repeat the last one (dry-run speed-up, exact there).
+    def _signature(self) -> tuple[Any, ...] | None:
+        """Everything the tree's conditions read, or None when ticks cannot be skipped.
 
-        Only a vehicle that reports ``busy()`` (the simulator) qualifies: while its command is in
-        progress no condition of the tree can change, so unless the agent itself changed (an
-        award, a cancel, the link) the tree would re-issue the same command.
+        Only a vehicle that reports ``busy()`` (the simulator) qualifies. A memoryless tree over
+        unchanged conditions takes the same branch and re-issues the same idempotent command, so
+        a tick with the same signature as the last one can be skipped (exact in a dry run). While
+        a command is in progress (busy) no condition changes until it completes, so the position
+        is left out then.
         """
         busy = getattr(self.vehicle, "busy", None)
-        return busy is not None and not self._dirty and self._dwell_start_s is None and busy()
+        if busy is None:
+            return None
+        v = self.vehicle
+        moving = bool(busy())
+        return (
+            moving,
+            None if moving else v.position_m(),
+            v.is_flying(),
+            v.is_landed(),
+            v.is_armed(),
+            v.in_offboard(),
+            v.home_m(),
+            None if self.task is None else self.task.id,
+            self.idle_timeout_elapsed(),
+            self.in_contact,
+        )
 
     def step(self, now_s: float) -> None:
         """One tick of the agent at mission time ``now_s``."""
         if self.failed:
             return
         self._now_s = now_s
-        if self.in_contact != self._last_contact:
-            self._last_contact = self.in_contact
-            self._dirty = True
-        if self._can_skip_tick():
-            self._note_transitions(now_s)
-            return
-        self._dirty = False
         if self.task is None and self.queue:
             self.task = self.queue.pop(0)
             self._dwell_start_s = None
             self._default_active = False
             self._log(now_s, "started", agent=self.name, task=self.task.id)
             self.outbox.append({"type": "started", "task": self.task.id, "t_s": now_s})
-        self._default_active = self.task is None and self.idle_timeout_elapsed()
-        if self.task is None and not self._default_active and self.vehicle.is_flying():
-            self.vehicle.hold()  # waiting for an award: hover in place
-        outcome = self._runner().tick()
-        if self.task is not None and outcome is Outcome.SUCCESS:
+        sig = self._signature()
+        if self._dirty or sig is None or sig != self._last_signature:
+            self._dirty = False
+            self._default_active = self.task is None and self.idle_timeout_elapsed()
+            if self.task is None and not self._default_active and self.vehicle.is_flying():
+                self.vehicle.hold()  # waiting for an award: hover in place
+            self._last_outcome = self._runner().tick()
+            after = self._signature()
+            # Only a tick that changed nothing is known to repeat itself (a halt that ran after
+            # a new command, for one, leaves work for the next tick).
+            self._last_signature = after if after == sig else None
+        if self.task is not None and self._last_outcome is Outcome.SUCCESS:
             self._dwell(now_s)
         self._note_transitions(now_s)
 

@@ -7,7 +7,7 @@ from typing import Any
 from rich.markup import escape
 from rich.table import Table
 
-__all__ = ["progress_table", "progress_line"]
+__all__ = ["progress_line", "progress_table"]
 
 
 def progress_table(snapshot: Any) -> Table:

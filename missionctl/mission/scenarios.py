@@ -1,0 +1,122 @@
+"""Deterministic placement of start and task points in a map, for examples and experiments.
+
+The reference experiments need "5 starts and 25 inspection points in the cave" on maps nobody
+annotated. These functions pick them reproducibly: points in the largest connected free region,
+with room around them, spread by farthest-point sampling from a seeded first point.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from missionctl.errors import MapError
+from missionctl.spec.model import Vec3
+
+__all__ = ["largest_free_component", "pick_starts", "pick_task_points", "spread"]
+
+_FREE = 0
+_OCCUPIED = 1
+
+
+def largest_free_component(state: npt.NDArray[np.uint8]) -> npt.NDArray[np.bool_]:
+    """Mask of the largest 26-connected region of free voxels."""
+    from scipy import ndimage
+
+    labels, n = ndimage.label(state == _FREE, structure=np.ones((3, 3, 3), dtype=bool))
+    if n == 0:
+        raise MapError("the map has no free voxel to place points in")
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    return np.asarray(labels == int(np.argmax(sizes)))
+
+
+def _clearance(voxel_map: object) -> npt.NDArray[np.float32]:
+    from missionctl.maps import clearance_m
+
+    return clearance_m(voxel_map)  # type: ignore[arg-type]
+
+
+def spread(points: npt.NDArray[np.float64], n: int, first: int) -> npt.NDArray[np.int64]:
+    """Indices of ``n`` points chosen by farthest-point sampling, starting at index ``first``."""
+    chosen = [first]
+    d = np.linalg.norm(points - points[first], axis=1)
+    for _ in range(n - 1):
+        nxt = int(np.argmax(d))
+        chosen.append(nxt)
+        d = np.minimum(d, np.linalg.norm(points - points[nxt], axis=1))
+    return np.asarray(chosen, dtype=np.int64)
+
+
+def _world(voxel_map: object, idx: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
+    origin = np.asarray(voxel_map.origin_m, dtype=float)  # type: ignore[attr-defined]
+    return origin + idx * float(voxel_map.resolution_m)  # type: ignore[attr-defined]
+
+
+def _vecs(points: npt.NDArray[np.float64]) -> list[Vec3]:
+    return [(round(float(p[0]), 2), round(float(p[1]), 2), round(float(p[2]), 2)) for p in points]
+
+
+def pick_task_points(
+    voxel_map: object, n: int, *, seed: int, clearance_m: float = 1.5
+) -> list[Vec3]:
+    """``n`` inspection points spread over the largest free region, each ``clearance_m`` from rock.
+
+    Raises
+    ------
+    MapError
+        If fewer than ``n`` voxels qualify.
+    """
+    state = np.asarray(voxel_map.state)  # type: ignore[attr-defined]
+    ok = largest_free_component(state) & (_clearance(voxel_map) >= clearance_m)
+    idx = np.argwhere(ok)
+    if len(idx) < n:
+        raise MapError(f"only {len(idx)} voxels have {clearance_m} m of clearance; need {n}")
+    pts = _world(voxel_map, idx)
+    first = int(np.random.default_rng(seed).integers(len(pts)))
+    return _vecs(pts[spread(pts, n, first)])
+
+
+def pick_starts(
+    voxel_map: object,
+    n: int,
+    *,
+    near_m: Vec3,
+    spacing_m: float = 2.0,
+    headroom_m: float = 2.5,
+    clearance_m: float = 1.0,
+) -> list[Vec3]:
+    """``n`` take-off points on the floor nearest ``near_m``, at least ``spacing_m`` apart.
+
+    A take-off point is a free voxel just above rock, with ``clearance_m`` from the walls and
+    ``headroom_m`` of free space above it (room for the take-off climb).
+    """
+    state = np.asarray(voxel_map.state)  # type: ignore[attr-defined]
+    res = float(voxel_map.resolution_m)  # type: ignore[attr-defined]
+    free = largest_free_component(state)
+    floor = free.copy()
+    floor[:, :, 1:] &= state[:, :, :-1] == _OCCUPIED
+    floor[:, :, 0] = False
+    # Headroom: every voxel up to headroom_m above is free too (a cumulative AND along z).
+    up = max(1, int(np.ceil(headroom_m / res)))
+    for k in range(1, up + 1):
+        floor[:, :, :-k] &= free[:, :, k:]
+        floor[:, :, -k:] = False
+    # Measure wall clearance one voxel up: the floor voxel itself always touches rock.
+    lifted = np.zeros_like(floor)
+    lifted[:, :, :-1] = _clearance(voxel_map)[:, :, 1:] >= clearance_m
+    idx = np.argwhere(floor & lifted)
+    if len(idx) < n:
+        raise MapError(f"only {len(idx)} take-off points found; need {n}")
+    pts = _world(voxel_map, idx)
+    order = np.argsort(np.linalg.norm(pts - np.asarray(near_m, dtype=float), axis=1), kind="stable")
+    chosen: list[npt.NDArray[np.float64]] = []
+    for i in order:
+        p = pts[i]
+        if all(np.linalg.norm(p - q) >= spacing_m for q in chosen):
+            chosen.append(p)
+            if len(chosen) == n:
+                break
+    if len(chosen) < n:
+        raise MapError(f"cannot place {n} take-off points {spacing_m} m apart near {near_m}")
+    return _vecs(np.asarray(chosen))
