@@ -202,6 +202,7 @@ class Px4Vehicle(VehicleBackend):
             return Outcome.FAILURE
         op = self._op("arm", None)
         if self.is_armed():
+            self.commands.forget(_CMD_ARM_DISARM)
             return self._finish(op, Outcome.SUCCESS, keep=False)
         if op.cmd is None:
             op.cmd = self.commands.send(_CMD_ARM_DISARM, 1.0)
@@ -218,6 +219,7 @@ class Px4Vehicle(VehicleBackend):
         if self.in_offboard():
             with self._lock:
                 self._want_offboard = True
+            self.commands.forget(_CMD_DO_SET_MODE)
             return self._finish(op, Outcome.SUCCESS, keep=False)
         if op.cmd is None:
             if not self.is_flying():

@@ -79,6 +79,11 @@ class CommandChannel:
         self._transmit(cmd)
         return cmd
 
+    def forget(self, command: int) -> None:
+        """Stop retrying ``command``: its effect was seen (the heartbeat says armed) without ACK."""
+        with self._lock:
+            self._pending.pop(command, None)
+
     def _transmit(self, cmd: PendingCommand) -> None:
         # target_component 1: the autopilot. PX4 ignores a command for another system (or 0).
         self.link.send(

@@ -54,7 +54,12 @@ def make_rig() -> Iterator[Callable[..., Rig]]:
     opened: list[tuple[EmulatorFleet, Px4Vehicle | None]] = []
 
     def make(
-        faults: FaultPlan | None = None, *, connect: bool = True, system_id: int = 1, **kw: Any
+        faults: FaultPlan | None = None,
+        *,
+        connect: bool = True,
+        system_id: int = 1,
+        client_key: bytes | None = None,
+        **kw: Any,
     ) -> Rig:
         clock = ScaledClock(TIME_SCALE)
         (port,) = free_udp_ports(1)
@@ -70,7 +75,7 @@ def make_rig() -> Iterator[Callable[..., Rig]]:
             clock=clock,
             speed_mps=2.0,
             vertical_speed_mps=1.0,
-            signing_key=kw.get("signing_key"),
+            signing_key=client_key if client_key is not None else kw.get("signing_key"),
         )
         opened[-1] = (fleet, vehicle)
         if connect:
