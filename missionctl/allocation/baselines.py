@@ -4,7 +4,8 @@
 most announced tasks (ties: the shortest tour, then fleet order). Its route is an exact open-path
 Held-Karp dynamic program up to :data:`EXACT_TOUR_MAX` tasks; above that, networkx's Christofides
 (up to :data:`CHRISTOFIDES_MAX` tasks, greedy beyond) on the symmetrized lengths, refined by 2-opt
-on the exact ones. Other agents get nothing.
+on the exact ones, and a nearest-neighbour path, each refined by 2-opt and or-opt. Other agents
+get nothing.
 
 ``greedy`` is "nearest free agent first": repeatedly the globally smallest bid among free agents
 and unawarded tasks wins, one task per agent.
@@ -16,7 +17,7 @@ import numpy as np
 
 from missionctl.allocation.policy import Allocation, AllocationPolicy, RoundProblem, register_policy
 from missionctl.allocation.reactive import free_bids
-from missionctl.allocation.routes import route_length, two_opt
+from missionctl.allocation.routes import improve_route, route_length
 
 __all__ = [
     "CHRISTOFIDES_MAX",
@@ -97,11 +98,28 @@ def tour_path(start: np.ndarray, D: np.ndarray) -> tuple[list[int], float]:
     cycle = cycle[:-1]
     k = cycle.index(n)
     path = cycle[k + 1 :] + cycle[:k]
-    # The cycle may be walked either way from the agent; take the cheaper open path.
-    if route_length(start, D, path[::-1]) < route_length(start, D, path):
-        path = path[::-1]
-    path = two_opt(start, D, path)
-    return path, route_length(start, D, path)
+    # The cycle may be walked either way from the agent; the nearest-neighbour path is a third
+    # start. Each is refined by 2-opt and or-opt; the shortest wins.
+    best: list[int] = []
+    best_len = np.inf
+    for seed in (path, path[::-1], _nearest_neighbour(start, D)):
+        refined = improve_route(start, D, seed)
+        length = route_length(start, D, refined)
+        if length < best_len:
+            best, best_len = refined, length
+    return best, best_len
+
+
+def _nearest_neighbour(start: np.ndarray, D: np.ndarray) -> list[int]:
+    left = np.ones(len(start), dtype=bool)
+    row = start
+    path = []
+    for _ in range(len(start)):
+        j = int(np.argmin(np.where(left, row, np.inf)))
+        path.append(j)
+        left[j] = False
+        row = D[j]
+    return path
 
 
 @register_policy

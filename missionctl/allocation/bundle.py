@@ -7,7 +7,7 @@ time: every agent bids the marginal cost of inserting a task at the best place i
 the lowest bid over all (agent, task) pairs wins. Then the queues are improved: for the
 ``distance`` objective, a task moves to another place or agent while that lowers the total cost
 (up to :data:`RELOCATE_MAX_TASKS` tasks); each queue is then reordered exactly by Held-Karp (up to
-12 movable tasks) or by 2-opt.
+12 movable tasks) or by 2-opt and or-opt.
 
 Bids, by ``auction.objective``:
 
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from missionctl.allocation.policy import Allocation, AllocationPolicy, RoundProblem, register_policy
-from missionctl.allocation.routes import insertion_deltas, route_length, two_opt
+from missionctl.allocation.routes import improve_route, insertion_deltas, route_length
 
 __all__ = ["RELOCATE_MAX_TASKS", "BundlePolicy", "Insertion", "best_insertion", "build_queues"]
 
@@ -208,7 +208,7 @@ def _reorder(start: np.ndarray, D: np.ndarray, queue: list[int], fixed: int) -> 
     if len(tail) < 2:
         return queue
     if len(tail) > EXACT_TOUR_MAX:
-        return two_opt(start, D, queue, first=fixed)
+        return improve_route(start, D, queue, first=fixed)
     head = queue[:fixed]
     row = D[head[-1]] if head else start
     order, _ = held_karp_path(row[tail], D[np.ix_(tail, tail)])

@@ -10,6 +10,7 @@ so that a planner answers one goal with one cached cost-to-go field instead of o
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
@@ -126,20 +127,49 @@ class MatrixCostOracle:
 class PlannerCostOracle:
     """Path lengths from the planning layer's cached cost-to-go fields.
 
-    ``planner`` is a :class:`missionctl.planning.Planner` (anything with ``lengths_m(starts (N,3),
-    goal_m) -> array`` and ``length_m(a, b) -> float`` raising :class:`NoPath`). One field is
-    computed per goal and cached by the planner, so all agents' bids on one task cost one lookup
-    each.
+    ``planner`` is a :class:`missionctl.planning.Planner`. One field is computed per goal (by the
+    planner, which caches it), so all agents' bids on one task cost one array lookup each. The
+    oracle also keeps its own map from goal point to field, so that a round of many tasks does
+    not pay the planner's per-call point resolution again for every task; it follows the
+    planner's ``max_cached_fields`` bound. A planner without ``nodes_at``/``field`` (a test
+    double) is asked through ``lengths_m(starts (N,3), goal_m)`` instead.
     """
 
     def __init__(self, planner: Any) -> None:
         self.planner = planner
+        self._direct = hasattr(planner, "nodes_at") and hasattr(planner, "field")
+        self._fields: OrderedDict[tuple[float, ...], Any] = OrderedDict()
+        self._limit: int | None = getattr(planner, "max_cached_fields", None)
+
+    def _field(self, goal_m: Any) -> Any:
+        key = tuple(float(v) for v in goal_m)
+        if key in self._fields:
+            self._fields.move_to_end(key)
+            return self._fields[key]
+        try:
+            field = self.planner.field(key)
+        except NoPath:
+            field = None  # the goal is in rock or outside the map: nobody can bid on it
+        self._fields[key] = field
+        if self._limit is not None:
+            while len(self._fields) > max(1, self._limit):
+                self._fields.popitem(last=False)
+        return field
+
+    def _from_nodes(self, nodes: NDArray[np.int64], goal_m: Any) -> NDArray[np.float64]:
+        field = self._field(goal_m)
+        if field is None:
+            return np.full(len(nodes), math.inf)
+        out = field.length_m[np.maximum(nodes, 0)].astype(np.float64)
+        out[nodes < 0] = math.inf
+        return _as_lengths(out, len(nodes))
 
     def _lengths(self, starts: NDArray[np.float64], goal_m: Any) -> NDArray[np.float64]:
+        if self._direct:
+            return self._from_nodes(self.planner.nodes_at(starts), goal_m)
         try:
             values = self.planner.lengths_m(starts, tuple(goal_m))
         except NoPath:
-            # The goal itself is in rock or outside the map: nobody can bid on it.
             return np.full(len(starts), math.inf)
         return _as_lengths(values, len(starts))
 
@@ -159,6 +189,14 @@ class PlannerCostOracle:
         starts = np.array([t.location_m for t in tasks], dtype=float).reshape(-1, 3)
         return self._lengths(starts, b.location_m)
 
+    def start_nodes(self, points_m: NDArray[np.float64]) -> NDArray[np.int64] | None:
+        """Graph nodes of many points at once (None for a planner without ``nodes_at``)."""
+        return self.planner.nodes_at(points_m) if self._direct else None
+
+    def lengths_from_nodes(self, nodes: NDArray[np.int64], goal_m: Any) -> NDArray[np.float64]:
+        """Lengths [m] from already resolved start nodes to a goal."""
+        return self._from_nodes(nodes, goal_m)
+
 
 def length_matrix(
     oracle: CostOracle,
@@ -172,11 +210,17 @@ def length_matrix(
     """
     out = np.full((len(agents), len(tasks)), math.inf)
     batch = getattr(oracle, "agents_to_task", None)
+    nodes = None
+    if isinstance(oracle, PlannerCostOracle) and agents:
+        # Resolve the agents' voxels once for the whole round, not once per task.
+        nodes = oracle.start_nodes(np.array([a.position_m for a in agents], dtype=float))
     for j, task in enumerate(tasks):
         rows = np.arange(len(agents)) if mask is None else np.flatnonzero(mask[:, j])
         if rows.size == 0:
             continue
-        if batch is not None:
+        if nodes is not None and isinstance(oracle, PlannerCostOracle):
+            out[rows, j] = oracle.lengths_from_nodes(nodes[rows], task.location_m)
+        elif batch is not None:
             out[rows, j] = _as_lengths(batch([agents[int(i)] for i in rows], task), rows.size)
         else:
             out[rows, j] = _as_lengths(
@@ -190,8 +234,13 @@ def task_length_matrix(oracle: CostOracle, tasks: Sequence[TaskState]) -> NDArra
     n = len(tasks)
     out = np.full((n, n), math.inf)
     batch = getattr(oracle, "tasks_to_task", None)
+    nodes = None
+    if isinstance(oracle, PlannerCostOracle) and tasks:
+        nodes = oracle.start_nodes(np.array([t.location_m for t in tasks], dtype=float))
     for j, goal in enumerate(tasks):
-        if batch is not None:
+        if nodes is not None and isinstance(oracle, PlannerCostOracle):
+            out[:, j] = oracle.lengths_from_nodes(nodes, goal.location_m)
+        elif batch is not None:
             out[:, j] = _as_lengths(batch(tasks, goal), n)
         else:
             out[:, j] = _as_lengths([oracle.task_to_task(a, goal) for a in tasks], n)

@@ -11,7 +11,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["insertion_deltas", "route_legs", "route_length", "two_opt"]
+__all__ = [
+    "improve_route",
+    "insertion_deltas",
+    "or_opt",
+    "route_legs",
+    "route_length",
+    "two_opt",
+]
 
 
 def route_legs(start: np.ndarray, D: np.ndarray, order: Sequence[int]) -> np.ndarray:
@@ -109,3 +116,67 @@ def two_opt(start: np.ndarray, D: np.ndarray, order: Sequence[int], *, first: in
                     route, best, improved = cand[1:], length, True
                     break
     return route
+
+
+def or_opt(
+    start: np.ndarray, D: np.ndarray, order: Sequence[int], *, first: int = 0, max_segment: int = 3
+) -> list[int]:
+    """Improve an open route by moving segments of 1 to ``max_segment`` tasks, either way round.
+
+    Each candidate segment is cut out and priced at every other place at once (numpy); the first
+    move that shortens the exact route is taken, until none does.
+    """
+    route = list(order)
+    best = route_length(start, D, route)
+    improved = True
+    while improved:
+        improved = False
+        for size in range(1, max_segment + 1):
+            for i in range(first, len(route) - size + 1):
+                seg = route[i : i + size]
+                rest = route[:i] + route[i + size :]
+                for piece in (seg, seg[::-1]) if size > 1 else (seg,):
+                    cand = _best_segment_place(start, D, rest, piece, first)
+                    if cand is not None:
+                        length = route_length(start, D, cand)
+                        if length < best - 1e-9:
+                            route, best, improved = cand, length, True
+                            break
+                if improved:
+                    break
+            if improved:
+                break
+    return route
+
+
+def _best_segment_place(
+    start: np.ndarray, D: np.ndarray, rest: list[int], piece: list[int], first: int
+) -> list[int] | None:
+    """``rest`` with ``piece`` inserted where it adds least (positions >= ``first``)."""
+    o = np.asarray(rest, dtype=int)
+    a, b = piece[0], piece[-1]
+    into = np.concatenate([[start[a]], D[o, a]])
+    out = np.concatenate([D[b, o], [0.0]])
+    gone = np.concatenate([[start[o[0]]] if o.size else [], D[o[:-1], o[1:]], [0.0]])
+    with np.errstate(invalid="ignore"):
+        delta = into + out - gone
+    delta = np.where(np.isnan(delta), np.inf, delta)
+    delta[: min(first, delta.size)] = np.inf
+    p = int(np.argmin(delta))
+    if not np.isfinite(delta[p]):
+        return None
+    return rest[:p] + piece + rest[p:]
+
+
+def improve_route(
+    start: np.ndarray, D: np.ndarray, order: Sequence[int], *, first: int = 0
+) -> list[int]:
+    """2-opt and or-opt in turn until neither shortens the route."""
+    route = list(order)
+    length = route_length(start, D, route)
+    while True:
+        route = or_opt(start, D, two_opt(start, D, route, first=first), first=first)
+        new = route_length(start, D, route)
+        if new >= length - 1e-9:
+            return route
+        length = new

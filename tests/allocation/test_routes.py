@@ -12,7 +12,13 @@ from hypothesis import strategies as st
 
 from missionctl.allocation.baselines import held_karp_path, tour_path
 from missionctl.allocation.bundle import best_insertion, build_queues
-from missionctl.allocation.routes import insertion_deltas, route_length, two_opt
+from missionctl.allocation.routes import (
+    improve_route,
+    insertion_deltas,
+    or_opt,
+    route_length,
+    two_opt,
+)
 
 
 @st.composite
@@ -48,14 +54,14 @@ def test_heuristic_tour_visits_every_task_once(instance: tuple[np.ndarray, np.nd
     order, cost = tour_path(start, D)
     assert sorted(order) == list(range(len(start)))
     assert cost == pytest.approx(route_length(start, D, order))
-    # A TSP heuristic refined by 2-opt should not lose to the nearest-neighbour tour.
+    # The heuristic starts from the nearest-neighbour tour among others and only improves.
     left, here, nn = set(range(len(start))), None, []
     while left:
         row = start if here is None else D[here]
         here = min(left, key=lambda j: row[j])
         nn.append(here)
         left.remove(here)
-    assert cost <= route_length(start, D, nn) * 1.05
+    assert cost <= route_length(start, D, nn) + 1e-9
 
 
 @settings(max_examples=60, deadline=None)
@@ -73,6 +79,18 @@ def test_insertion_delta_is_the_best_place(
     ]
     assert delta[0] == pytest.approx(min(tries))
     assert int(pos[0]) == first + int(np.argmin(tries))
+
+
+@settings(max_examples=40, deadline=None)
+@given(points(lo=3, hi=8))
+def test_or_opt_and_improve_never_lengthen_and_keep_the_head(
+    instance: tuple[np.ndarray, np.ndarray],
+) -> None:
+    start, D = instance
+    order = list(range(len(start)))[::-1]
+    for better in (or_opt(start, D, order, first=1), improve_route(start, D, order, first=1)):
+        assert better[0] == order[0] and sorted(better) == sorted(order)
+        assert route_length(start, D, better) <= route_length(start, D, order) + 1e-9
 
 
 @settings(max_examples=40, deadline=None)
