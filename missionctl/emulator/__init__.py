@@ -7,7 +7,7 @@ stand-alone server. pymavlink is imported only when a server starts.
 from __future__ import annotations
 
 from missionctl.emulator.faults import FaultPlan, VehicleFaults, load_faults, parse_faults
-from missionctl.emulator.fleet import EmulatorFleet, start_fleet
+from missionctl.emulator.fleet import EmulatorFleet, free_udp_ports, start_fleet, start_for_mission
 from missionctl.emulator.modes import Mode
 from missionctl.emulator.vehicle import Px4Params, VehicleModel
 
@@ -18,7 +18,9 @@ __all__ = [
     "Px4Params",
     "VehicleFaults",
     "VehicleModel",
+    "free_udp_ports",
     "load_faults",
     "parse_faults",
     "start_fleet",
+    "start_for_mission",
 ]

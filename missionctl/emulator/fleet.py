@@ -10,12 +10,21 @@ from typing import Protocol
 from missionctl.emulator.faults import FaultPlan
 from missionctl.emulator.server import VehicleServer
 from missionctl.emulator.vehicle import Px4Params
-from missionctl.spec.model import Vec3
+from missionctl.errors import MissionError
+from missionctl.spec.model import Mission, Vec3
 from missionctl.vehicles.px4.clock import ScaledClock
 from missionctl.vehicles.px4.frames import LocalFrame
 
-__all__ = ["EmulatorFleet", "FreeSpace", "free_udp_ports", "start_fleet"]
+__all__ = [
+    "EmulatorFleet",
+    "FreeSpace",
+    "free_udp_ports",
+    "link_port",
+    "start_fleet",
+    "start_for_mission",
+]
 
+_OCCUPIED, _OUTSIDE = 1, -1
 GCS_BASE_PORT = 14540
 VEHICLE_BASE_PORT = 14580
 
@@ -47,13 +56,13 @@ class _Obstacle:
     def __init__(self, world: FreeSpace, frame: LocalFrame) -> None:
         self.world = world
         self.frame = frame
-        # A VoxelMap also knows "unknown"; only occupied voxels are rock to crash into.
-        self._occupied = getattr(world, "is_occupied", None)
+        # A VoxelMap also knows "unknown": only occupied voxels (and outside the map) are rock.
+        self._state_at = getattr(world, "state_at", None)
 
     def __call__(self, ned: Vec3) -> bool:
         p = self.frame.to_enu(ned)
-        if self._occupied is not None:
-            return bool(self._occupied(p))
+        if self._state_at is not None:
+            return int(self._state_at(p)) in (_OCCUPIED, _OUTSIDE)
         return not self.world.is_free(p)
 
 
@@ -143,3 +152,51 @@ def start_fleet(
     for server in servers:
         server.start()
     return EmulatorFleet(servers, clock, host)
+
+
+def link_port(url: str) -> tuple[str, int]:
+    """(host, port) of a ``udpin:HOST:PORT`` / ``udp:HOST:PORT`` link URL; raises ValueError."""
+    scheme, _, rest = url.partition(":")
+    host, _, port = rest.rpartition(":")
+    if scheme not in ("udpin", "udp") or not host or not port.isdigit():
+        raise ValueError(url)
+    return host, int(port)
+
+
+def start_for_mission(
+    mission: Mission,
+    *,
+    map: FreeSpace | None = None,
+    faults: FaultPlan | None = None,
+    time_scale: float = 1.0,
+    clock: ScaledClock | None = None,
+    seed: int = 0,
+    signing_key: bytes | None = None,
+) -> EmulatorFleet:
+    """One emulated PX4 per agent, for a rehearsal of ``mission`` (``run --px4 --emulate``).
+
+    Vehicle i (system id i + 1, as :func:`missionctl.vehicles.px4.connect_fleet` assumes) starts
+    at the agent's ``start_m`` and sends to the port of the agent's ``link:`` on 127.0.0.1 (a
+    ``udpin:0.0.0.0:P`` link listens there too).
+    """
+    ports: list[int] = []
+    for agent in mission.agents:
+        try:
+            _, port = link_port(agent.link or "")
+        except ValueError:
+            raise MissionError(
+                f"agents.{agent.name}.link: the emulator needs a 'udpin:HOST:PORT' link, "
+                f"not {agent.link!r}"
+            ) from None
+        ports.append(port)
+    return start_fleet(
+        len(mission.agents),
+        map=map,
+        faults=faults,
+        time_scale=time_scale,
+        clock=clock,
+        spawns_enu_m=[a.start_m for a in mission.agents],
+        gcs_ports=ports,
+        seed=seed,
+        signing_key=signing_key,
+    )
