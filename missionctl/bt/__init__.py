@@ -1,8 +1,12 @@
 """Behaviour trees: the tree model, back-chaining synthesis, exporters, and the py_trees runtime.
 
->>> from missionctl.spec import load_library          # doctest: +SKIP
->>> result = synthesize(load_library("capability_libraries/px4_quadrotor.yaml"), "At goal point")
->>> print(to_text(result.tree))                         # doctest: +SKIP
+Typical use::
+
+    from missionctl.bt import synthesize, to_text
+    from missionctl.spec import load_library
+
+    result = synthesize(load_library("capability_libraries/px4_quadrotor.yaml"), "At goal point")
+    print(to_text(result.tree))
 
 The runtime names (:func:`build_behaviour`, :class:`TreeRunner`, :class:`ActionLeaf`,
 :class:`ConditionLeaf`) are imported on first use, so that synthesis and export never import

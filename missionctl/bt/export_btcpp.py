@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import re
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 
 from missionctl.bt.tree import Node
 
@@ -68,20 +69,48 @@ class IdAllocator:
         return sorted(pairs, key=lambda p: p[0] != "Action")
 
 
-def to_btcpp(node: Node, *, tree_id: str = "MainTree") -> str:
-    """The tree as a BT.CPP v4 document with one ``<BehaviorTree ID=tree_id>``, main to execute.
+_XML_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*")
 
-    ``tree_id`` must be a valid XML name; leaf IDs never clash with it.
+
+def _check_id(tree_id: str) -> None:
+    if not _XML_NAME.fullmatch(tree_id):
+        raise ValueError(f"tree ID {tree_id!r} is not a valid XML name")
+
+
+def to_btcpp(
+    node: Node, *, tree_id: str = "MainTree", subtrees: Mapping[str, Node] | None = None
+) -> str:
+    """The tree as a BT.CPP v4 document: ``<BehaviorTree ID=tree_id>``, the main tree to execute.
+
+    ``subtrees`` maps further tree IDs to subtrees of ``node`` (the same objects, by identity):
+    each is written as its own ``<BehaviorTree>`` and referenced as ``<SubTree ID=.../>`` where it
+    occurs, as the root tree does with its task and default trees. Tree IDs must be valid XML
+    names; leaf IDs never clash with them.
     """
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_.-]*", tree_id):
-        raise ValueError(f"tree_id {tree_id!r} is not a valid XML name")
-    ids = IdAllocator(reserved=(tree_id,))
+    subtrees = dict(subtrees or {})
+    for ident in (tree_id, *subtrees):
+        _check_id(ident)
+    by_identity = {id(sub): ident for ident, sub in subtrees.items()}
+    ids = IdAllocator(reserved=(tree_id, *subtrees))
     root = ET.Element("root", {"BTCPP_format": "4", "main_tree_to_execute": tree_id})
-    tree = ET.SubElement(root, "BehaviorTree", {"ID": tree_id})
+    for ident, top in ((tree_id, node), *subtrees.items()):
+        tree = ET.SubElement(root, "BehaviorTree", {"ID": ident})
+        _emit(top, tree, ids, {k: v for k, v in by_identity.items() if v != ident})
+    model = ET.SubElement(root, "TreeNodesModel")
+    for kind, ident in ids.models:
+        ET.SubElement(model, kind, {"ID": ident})
+    ET.indent(root, space="  ")
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def _emit(node: Node, tree: ET.Element, ids: IdAllocator, refs: dict[int, str]) -> None:
+    """Append ``node`` under ``tree``; nodes in ``refs`` (by identity) become SubTree references."""
     stack: list[tuple[Node, ET.Element]] = [(node, tree)]
     while stack:
         current, parent = stack.pop()
-        if current.type in _COMPOSITE_TAG:
+        if id(current) in refs:
+            ET.SubElement(parent, "SubTree", {"ID": refs[id(current)]})
+        elif current.type in _COMPOSITE_TAG:
             tag = _COMPOSITE_TAG[current.type]
             element = ET.SubElement(parent, tag, {"name": xml_text(current.name)})
             # Pushed in reverse so that siblings are popped, and appended, in priority order.
@@ -92,8 +121,3 @@ def to_btcpp(node: Node, *, tree_id: str = "MainTree") -> str:
                 current.type,
                 {"ID": ids(current.type, current.name), "name": xml_text(current.name)},
             )
-    model = ET.SubElement(root, "TreeNodesModel")
-    for kind, ident in ids.models:
-        ET.SubElement(model, kind, {"ID": ident})
-    ET.indent(root, space="  ")
-    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Literal
 
@@ -17,24 +17,31 @@ __all__ = ["EXTENSIONS", "FORMATS", "Format", "export", "make_folder", "write_te
 
 Format = Literal["text", "json", "dot", "btcpp"]
 
-#: Exporter of each format. ``tree_id`` names the tree where the format has a tree name.
-FORMATS: dict[str, Callable[[Node, str], str]] = {
-    "text": lambda node, tree_id: to_text(node),
-    "json": lambda node, tree_id: to_json(node) + "\n",
-    "dot": lambda node, tree_id: to_dot(node, title=tree_id),
-    "btcpp": lambda node, tree_id: to_btcpp(node, tree_id=tree_id),
+#: Exporter of each format: (tree, tree ID, named subtrees) -> text. The tree ID names the tree
+#: where the format has a name; only BehaviorTree.CPP writes named subtrees as separate trees.
+FORMATS: dict[str, Callable[[Node, str, Mapping[str, Node]], str]] = {
+    "text": lambda node, tree_id, subtrees: to_text(node),
+    "json": lambda node, tree_id, subtrees: to_json(node) + "\n",
+    "dot": lambda node, tree_id, subtrees: to_dot(node, title=tree_id),
+    "btcpp": lambda node, tree_id, subtrees: to_btcpp(node, tree_id=tree_id, subtrees=subtrees),
 }
 #: File extension of each format.
 EXTENSIONS: dict[str, str] = {"text": "txt", "json": "json", "dot": "dot", "btcpp": "xml"}
 
 
-def export(node: Node, fmt: str, *, tree_id: str = "MainTree") -> str:
-    """The tree in format ``fmt`` (one of :data:`FORMATS`)."""
+def export(
+    node: Node,
+    fmt: str,
+    *,
+    tree_id: str = "MainTree",
+    subtrees: Mapping[str, Node] | None = None,
+) -> str:
+    """The tree in format ``fmt`` (one of :data:`FORMATS`); see :func:`to_btcpp` for subtrees."""
     try:
         exporter = FORMATS[fmt]
     except KeyError:
         raise ValueError(f"unknown format {fmt!r}; expected one of {', '.join(FORMATS)}") from None
-    return exporter(node, tree_id)
+    return exporter(node, tree_id, subtrees or {})
 
 
 def write_text(path: Path, text: str) -> Path:
@@ -55,7 +62,14 @@ def make_folder(path: Path) -> Path:
     return path
 
 
-def write_tree(node: Node, stem: Path, *, tree_id: str, renders: bool | None = None) -> list[Path]:
+def write_tree(
+    node: Node,
+    stem: Path,
+    *,
+    tree_id: str,
+    subtrees: Mapping[str, Node] | None = None,
+    renders: bool | None = None,
+) -> list[Path]:
     """Write ``stem.txt``, ``.json``, ``.dot`` and ``.xml``, and ``.svg``/``.png`` renders.
 
     ``renders=None`` renders when Graphviz ``dot`` is on the PATH. Returns the files written.
@@ -64,7 +78,8 @@ def write_tree(node: Node, stem: Path, *, tree_id: str, renders: bool | None = N
     written: list[Path] = []
     for fmt, ext in EXTENSIONS.items():
         path = stem.with_name(f"{stem.name}.{ext}")
-        written.append(write_text(path, export(node, fmt, tree_id=tree_id)))
+        text = export(node, fmt, tree_id=tree_id, subtrees=subtrees)
+        written.append(write_text(path, text))
     if renders is None:
         renders = dot_available()
     if renders:

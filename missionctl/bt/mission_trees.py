@@ -97,8 +97,9 @@ def _emit(
     goal: tuple[str, ...] | None,
     unexpanded: tuple[str, ...],
     renders: bool | None,
+    subtrees: dict[str, Node] | None = None,
 ) -> dict[str, Any]:
-    files = write_tree(node, out_dir / stem, tree_id=tree_id, renders=renders)
+    files = write_tree(node, out_dir / stem, tree_id=tree_id, subtrees=subtrees, renders=renders)
     return {
         "tree": stem.name,
         "goal": None if goal is None else list(goal),
@@ -128,11 +129,12 @@ def write_mission_trees(
         for task_type in _task_types(mission):
             task, default = _results(agent.library, task_type, alternatives)
             kind = _safe(task_type)
+            task_id = xml_id(f"{task_type} task")
             trees.append(
                 _emit(
                     out_dir,
                     folder / f"task_{kind}",
-                    xml_id(f"{task_type} task"),
+                    task_id,
                     task.tree,
                     task.goal,
                     task.unexpanded,
@@ -149,6 +151,7 @@ def write_mission_trees(
                     None,
                     tuple(dict.fromkeys(sensed)),
                     renders,
+                    {task_id: task.tree, "DefaultBehaviour": default.tree},
                 )
             )
         assert default is not None  # _task_types is never empty

@@ -162,6 +162,15 @@ def test_mission_writes_every_agent_tree_in_every_format(cli, tmp_path: Path) ->
     ]
     assert root["children"][1]["children"][0]["name"] == "Idle timeout elapsed"
     assert (uav1 / "task_inspect.png").read_bytes().startswith(b"\x89PNG")
+    xml = ET.parse(uav1 / "root_inspect.xml").getroot()
+    assert [t.get("ID") for t in xml.findall("BehaviorTree")] == [
+        "Root",
+        "InspectTask",
+        "DefaultBehaviour",
+    ]
+    assert (
+        ET.parse(uav1 / "task_inspect.xml").getroot().get("main_tree_to_execute") == "InspectTask"
+    )
     assert err == f"wrote 54 files for 3 agents under {out_dir}\n"
 
 

@@ -201,3 +201,28 @@ def test_btcpp_of_any_names_is_well_formed(tree: Node) -> None:
     root = ET.fromstring(to_btcpp(tree))
     names = [e.get("name") for e in root.iter() if e.get("name") is not None]
     assert names == [xml_text(n.name) for _, n in walk(tree)]
+
+
+@pytest.mark.parametrize("path", LIBRARY_FILES, ids=lambda p: p.stem)
+def test_btcpp_root_with_subtrees(path: Path) -> None:
+    task, default, root_node = mission_trees(load_library(path))
+    xml = to_btcpp(root_node, tree_id="Root", subtrees={"Task": task, "Default": default})
+    root = ET.fromstring(xml)
+    trees = {t.get("ID"): t for t in root.findall("BehaviorTree")}
+    assert list(trees) == ["Root", "Task", "Default"]
+    assert root.get("main_tree_to_execute") == "Root"
+    refs = [e.get("ID") for e in trees["Root"].iter("SubTree")]
+    assert refs == ["Task", "Default"]
+    assert not list(trees["Task"].iter("SubTree")) and not list(trees["Default"].iter("SubTree"))
+    # Each subtree replaces exactly its own nodes.
+    counts = {ident: sum(1 for _ in t.iter()) - 1 for ident, t in trees.items()}
+    assert counts["Task"] == sum(1 for _ in walk(task))
+    assert counts["Default"] == sum(1 for _ in walk(default))
+    assert counts["Root"] - 2 + counts["Task"] + counts["Default"] == sum(
+        1 for _ in walk(root_node)
+    )
+    used = {
+        e.get("ID") for t in trees.values() for e in t.iter() if e.tag in {"Action", "Condition"}
+    }
+    modelled = {e.get("ID") for e in root.findall("TreeNodesModel/*")}
+    assert used == modelled
