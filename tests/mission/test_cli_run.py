@@ -1,0 +1,83 @@
+"""``missionctl run``: flags, exit codes, exact error text, the JSON contract on stdout."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from missionctl.cli import app
+from tests.conftest import FIELD_DEMO
+
+REPORT_KEYS = {
+    "duration_s",
+    "total_distance_m",
+    "distance_to_tasks_m",
+    "rounds",
+    "bytes_exchanged",
+    "agents",
+    "tasks",
+    "events",
+}
+
+
+def _run(*args: str) -> tuple[int, str, str]:
+    from missionctl.errors import MissionctlError
+
+    # ``main()`` turns a MissionctlError into "error: ..." and exit 1; do the same here.
+    runner = CliRunner()
+    try:
+        result = runner.invoke(app, ["run", str(FIELD_DEMO), *args], catch_exceptions=False)
+    except MissionctlError as exc:
+        return 1, "", f"error: {exc}"
+    return result.exit_code, result.stdout, result.stderr
+
+
+@pytest.mark.parametrize(
+    ("flag", "value", "message"),
+    [
+        ("--fail", "uav2", "--fail: expected AGENT@T (for example uav2@120), got 'uav2'"),
+        ("--fail", "uav9@10", "--fail: unknown agent 'uav9' (agents: uav1, uav2, uav3)"),
+        ("--comm-loss", "uav1@50", "--comm-loss: expected AGENT@T0-T1 (for example uav1@60-90)"),
+        ("--comm-loss", "uav1@90-60", "--comm-loss: end 60 must be after start 90"),
+        ("--add-task", "T9:1,2@5", "--add-task: expected ID:x,y,z@T"),
+        ("--add-task", "T1:1,2,3@5", "--add-task: task id 'T1' already exists"),
+        ("--cancel-task", "T42@5", "--cancel-task: unknown task 'T42' (tasks: T1, T2"),
+    ],
+)
+def test_bad_flags_exit_1_naming_the_value(flag: str, value: str, message: str) -> None:
+    code, out, err = _run(flag, value)
+    assert code == 1
+    assert err.startswith("error: ") and message in err
+    assert out == ""
+
+
+def test_unknown_policy_is_named() -> None:
+    code, _, err = _run("--policy", "magic")
+    assert code == 1 and "unknown policy 'magic'" in err
+
+
+def test_json_report_plot(tmp_path: Path) -> None:
+    report = tmp_path / "r.json"
+    plot = tmp_path / "p.png"
+    code, out, err = _run(
+        "--json", "--report", str(report), "--plot", str(plot), "--add-task", "T8:30,30,2@150"
+    )
+    assert code == 0, err
+    doc = json.loads(out)
+    assert set(doc) == REPORT_KEYS
+    assert report.read_text() == out
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert {t["id"] for t in doc["tasks"]} == {f"T{i}" for i in range(1, 9)}
+    assert set(doc["agents"][0]) == {"name", "distance_m", "tasks", "failed"}
+    assert set(doc["tasks"][0]) == {
+        "id",
+        "added_s",
+        "assigned_s",
+        "finished_s",
+        "execution_s",
+        "agent",
+    }
+    assert "Duration" in err  # tables go to stderr with --json

@@ -1,0 +1,189 @@
+"""Mission invariants on the canonical field demo: tasks, rock, faults, operator, idle, determinism."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from missionctl.errors import MissionError
+from missionctl.maps import VoxelMap
+from missionctl.mission import AddTask, CancelTask, run_mission
+from missionctl.report import MissionReport, report_json
+from missionctl.spec import Fault, Mission, Task
+from missionctl.vehicles.sim import first_blocked, points_blocked
+from tests.mission.conftest import RunFn
+
+
+def _events(report: MissionReport, type_: str) -> list:
+    return [e for e in report.events if e.type == type_]
+
+
+def _finished_counts(report: MissionReport) -> Counter[str]:
+    return Counter(e.task for e in _events(report, "finished"))
+
+
+def _window(report: MissionReport, agent: str) -> tuple[str, float, float]:
+    """The agent's first task, when it started it and when it arrived there."""
+    started = next(e for e in _events(report, "started") if e.agent == agent)
+    arrived = next(
+        e for e in _events(report, "arrived") if e.agent == agent and e.task == started.task
+    )
+    assert started.task is not None
+    return started.task, started.t_s, arrived.t_s
+
+
+def test_every_task_finished_exactly_once(nominal: MissionReport) -> None:
+    counts = _finished_counts(nominal)
+    ids = [t.id for t in nominal.tasks]
+    assert sorted(ids) == [f"T{i}" for i in range(1, 8)]
+    assert all(counts[t] == 1 for t in ids), counts
+    assert all(t.finished_s is not None and t.execution_s is not None for t in nominal.tasks)
+    assert sorted(sum((a.tasks for a in nominal.agents), ())) == sorted(ids)
+
+
+def test_capability_is_respected(nominal: MissionReport) -> None:
+    # T4 requires gas_sensor, which only uav2 carries.
+    assert next(t for t in nominal.tasks if t.id == "T4").agent == "uav2"
+
+
+def test_no_agent_is_ever_inside_rock(nominal: MissionReport, field_map: VoxelMap) -> None:
+    for name, path in nominal.paths_m.items():
+        pts = np.asarray(path)
+        assert len(pts) > 10, name
+        assert not points_blocked(field_map, pts).any(), name
+        for a, b in itertools.pairwise(pts):
+            assert first_blocked(field_map, a, b) is None, (name, a, b)
+
+
+def test_operator_task_is_awarded_within_one_round(
+    field_mission: Mission, nominal: MissionReport
+) -> None:
+    period = 1.0 / field_mission.auction.rate_hz
+    t7 = next(t for t in nominal.tasks if t.id == "T7")
+    assert t7.added_s == pytest.approx(116.0)
+    assert t7.assigned_s is not None and 116.0 <= t7.assigned_s <= 116.0 + period
+    first_award = next(e for e in _events(nominal, "awarded") if e.task == "T7")
+    assert first_award.t_s <= 116.0 + period
+
+
+def test_task_added_from_outside_is_awarded_within_one_round(
+    field_mission: Mission, run_field: RunFn
+) -> None:
+    extra = AddTask(150.0, Task(id="T8", location_m=(30.0, 30.0, 2.0), added_at_s=150.0))
+    report = run_field(field_mission, operator_events=[extra])
+    t8 = next(t for t in report.tasks if t.id == "T8")
+    assert t8.assigned_s is not None and t8.assigned_s <= 150.0 + 5.0
+    assert _finished_counts(report)["T8"] == 1
+
+
+def test_cancelled_task_is_never_finished(field_mission: Mission, run_field: RunFn) -> None:
+    report = run_field(field_mission, operator_events=[CancelTask(10.0, "T5")])
+    t5 = next(t for t in report.tasks if t.id == "T5")
+    assert t5.status == "cancelled" and t5.finished_s is None
+    assert _finished_counts(report)["T5"] == 0
+    assert all(_finished_counts(report)[t.id] == 1 for t in report.tasks if t.id != "T5")
+
+
+def test_failed_agents_task_is_finished_by_another_under_reassign(
+    field_mission: Mission, nominal: MissionReport, run_field: RunFn
+) -> None:
+    task, started, arrived = _window(nominal, "uav3")
+    fail_at = round((started + arrived) / 2)
+    mission = dataclasses.replace(
+        field_mission,
+        auction=dataclasses.replace(field_mission.auction, reallocation="reassign"),
+    )
+    report = run_field(mission, faults=[Fault(agent="uav3", fail_at_s=fail_at)])
+    rec = next(t for t in report.tasks if t.id == task)
+    assert rec.agent not in (None, "uav3") and rec.finished_s is not None
+    assert all(n == 1 for n in _finished_counts(report).values())
+    assert len(_finished_counts(report)) == 7
+    lost = next(e for e in _events(report, "agent_lost") if e.agent == "uav3")
+    reassigned = next(e for e in _events(report, "reassigned") if e.task == task)
+    timeouts = mission.auction.heartbeat_timeout_s + mission.auction.reallocation_timeout_s
+    assert lost.t_s == pytest.approx(fail_at + mission.auction.heartbeat_timeout_s, abs=0.3)
+    assert reassigned.t_s == pytest.approx(fail_at + timeouts, abs=0.3)
+    failed = next(a for a in report.agents if a.name == "uav3")
+    assert failed.failed and task not in failed.tasks
+
+
+def test_failed_agents_task_is_assumed_done_under_assume_done(
+    field_mission: Mission, nominal: MissionReport, run_field: RunFn
+) -> None:
+    task, started, arrived = _window(nominal, "uav3")
+    report = run_field(
+        field_mission, faults=[Fault(agent="uav3", fail_at_s=round((started + arrived) / 2))]
+    )
+    rec = next(t for t in report.tasks if t.id == task)
+    assert rec.status == "assumed_done" and rec.finished_s is None
+    assert _finished_counts(report)[task] == 0
+    others = [t.id for t in report.tasks if t.id != task]
+    assert all(_finished_counts(report)[t] == 1 for t in others)
+
+
+def test_comm_loss_does_not_abort_the_current_task(
+    field_mission: Mission, nominal: MissionReport, run_field: RunFn
+) -> None:
+    task, started, _arrived = _window(nominal, "uav1")
+    nominal_finish = next(t for t in nominal.tasks if t.id == task).finished_s
+    assert nominal_finish is not None
+    # The link drops during the flight and comes back only after the task would be done.
+    window = (started + 2.0, nominal_finish + 15.0)
+    report = run_field(field_mission, faults=[Fault(agent="uav1", comm_loss_s=window)])
+    rec = next(t for t in report.tasks if t.id == task)
+    assert rec.agent == "uav1"
+    assert rec.finished_s == pytest.approx(nominal_finish)
+    assert [e.type for e in report.events if e.agent == "uav1" and e.type.startswith("comm")] == [
+        "comm_lost",
+        "comm_restored",
+    ]
+    assert all(n == 1 for n in _finished_counts(report).values())
+
+
+def test_idle_agents_return_home_after_the_idle_timeout_and_land(
+    field_mission: Mission, nominal: MissionReport
+) -> None:
+    idle = field_mission.default_behaviour.idle_timeout_s
+    for agent in nominal.agents:
+        last_finish = max(e.t_s for e in _events(nominal, "finished") if e.agent == agent.name)
+        landed = [e for e in _events(nominal, "landed") if e.agent == agent.name]
+        home = [e for e in _events(nominal, "returned_home") if e.agent == agent.name]
+        assert landed and landed[-1].data["at_home"] is True
+        assert home and home[-1].t_s >= last_finish + idle
+        path = np.asarray(nominal.paths_m[agent.name])
+        assert np.allclose(path[-1], nominal.homes_m[agent.name])
+    assert nominal.duration_s >= max(t.finished_s or 0 for t in nominal.tasks) + idle
+
+
+def test_agent_without_tasks_stays_landed(field_mission: Mission, run_field: RunFn) -> None:
+    mission = dataclasses.replace(field_mission, tasks=field_mission.tasks[:1])
+    report = run_field(mission)
+    flown = {a.name: a.distance_m for a in report.agents}
+    assert sum(1 for d in flown.values() if d > 0) == 1
+    assert len(_events(report, "landed")) == 1
+
+
+def test_report_is_deterministic(
+    field_mission: Mission, nominal: MissionReport, field_map: VoxelMap
+) -> None:
+    # A fresh planner (no cached fields) must not change a single byte.
+    again = run_mission(field_mission, voxel_map=field_map)
+    assert report_json(again) == report_json(nominal)
+
+
+def test_unreachable_task_hits_the_duration_guard(field_mission: Mission, run_field: RunFn) -> None:
+    rock = Task(id="TX", location_m=(100.0, 5.0, 2.0))  # inside rock in the generated mine
+    mission = dataclasses.replace(field_mission, tasks=(*field_mission.tasks, rock))
+    with pytest.raises(
+        MissionError, match=r"did not end within 400 s.*TX \(open\).*no agent can reach: TX"
+    ):
+        run_field(mission, max_duration_s=400)
+
+
+def test_unknown_fault_agent_is_named(field_mission: Mission, run_field: RunFn) -> None:
+    with pytest.raises(MissionError, match="unknown agent 'uav9'"):
+        run_field(field_mission, faults=[Fault(agent="uav9", fail_at_s=3)])

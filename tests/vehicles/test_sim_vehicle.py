@@ -1,0 +1,107 @@
+"""The dry-run vehicle: kinematics on the virtual clock, checked against the map."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from missionctl.bt.primitives import Outcome
+from missionctl.errors import MissionError
+from missionctl.maps import FREE, OCCUPIED, VoxelMap
+from missionctl.vehicles.sim import SimVehicle
+
+
+def _box_map() -> VoxelMap:
+    """A 20 x 10 x 6 m room at 0.5 m with a rock floor and a pillar at x 9-11 m, y 0-6 m."""
+    state = np.full((40, 20, 12), FREE, dtype=np.uint8)
+    state[:, :, 0] = OCCUPIED
+    state[18:22, 0:12, :] = OCCUPIED
+    return VoxelMap(state, origin_m=(0.0, 0.0, 0.0), resolution_m=0.5)
+
+
+def _flying(grid: VoxelMap, start=(2.0, 2.0, 0.5), speed: float = 2.0) -> SimVehicle:
+    v = SimVehicle("uav1", start_m=start, grid=grid, speed_mps=speed, vertical_speed_mps=0.5)
+    assert v.set_home() is Outcome.SUCCESS and v.arm() is Outcome.SUCCESS
+    assert v.set_offboard() is Outcome.SUCCESS
+    assert v.takeoff(1.5) is Outcome.RUNNING
+    for _ in range(30):
+        v.advance(0.1)
+    assert v.takeoff(1.5) is Outcome.SUCCESS and v.is_flying()
+    return v
+
+
+def test_takeoff_climbs_at_vertical_speed() -> None:
+    grid = _box_map()
+    v = SimVehicle("uav1", start_m=(2.0, 2.0, 0.5), grid=grid, speed_mps=2, vertical_speed_mps=0.5)
+    assert v.takeoff(1.5) is Outcome.FAILURE  # not armed, not in offboard
+    v.arm(), v.set_offboard()
+    assert v.takeoff(1.5) is Outcome.RUNNING
+    v.advance(1.0)
+    assert v.position_m()[2] == pytest.approx(1.0) and not v.is_flying()
+    v.advance(2.0)
+    assert v.position_m()[2] == pytest.approx(2.0) and v.is_flying()
+    assert v.distance_m == pytest.approx(1.5)
+
+
+def test_goto_moves_at_speed_and_lands_on_the_floor() -> None:
+    v = _flying(_box_map())
+    assert v.goto((6.0, 2.0, 2.0)) is Outcome.RUNNING
+    v.advance(1.0)
+    assert v.position_m() == pytest.approx((4.0, 2.0, 2.0))
+    v.advance(1.0)
+    assert v.goto((6.0, 2.0, 2.0)) is Outcome.SUCCESS
+    assert v.distance_m == pytest.approx(1.5 + 4.0)
+    assert v.land() is Outcome.RUNNING
+    for _ in range(40):
+        v.advance(0.1)
+    assert v.land() is Outcome.SUCCESS and v.is_landed() and not v.is_armed()
+    assert v.position_m() == pytest.approx((6.0, 2.0, 0.5))
+
+
+def test_flying_into_rock_raises_naming_agent_and_point() -> None:
+    v = _flying(_box_map())
+    with pytest.raises(
+        MissionError, match=r"agent 'uav1' would enter rock at \(8\.7\d, 2\.00, 2\.00\)"
+    ):
+        v.goto((15.0, 2.0, 2.0))
+
+
+def test_start_in_rock_is_refused() -> None:
+    with pytest.raises(
+        MissionError, match=r"agent 'uav7': start position \(10\.00, 1\.00, 1\.00\)"
+    ):
+        SimVehicle("uav7", start_m=(10.0, 1.0, 1.0), grid=_box_map(), speed_mps=1)
+
+
+def test_failed_vehicle_stops_dead() -> None:
+    v = _flying(_box_map())
+    v.goto((6.0, 2.0, 2.0))
+    v.advance(0.5)
+    here = v.position_m()
+    v.fail()
+    v.advance(5.0)
+    assert v.position_m() == here and v.fault() == "failed"
+    assert v.goto((2.0, 2.0, 2.0)) is Outcome.FAILURE and v.land() is Outcome.FAILURE
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    x=st.floats(0.5, 19.0),
+    y=st.floats(0.5, 9.0),
+    z=st.floats(1.0, 5.5),
+)
+def test_a_goto_either_stays_out_of_rock_or_is_refused(x: float, y: float, z: float) -> None:
+    grid = _box_map()
+    v = _flying(grid)
+    try:
+        v.goto((x, y, z))
+    except MissionError:
+        return
+    from missionctl.vehicles.sim import points_blocked
+
+    for _ in range(200):
+        v.advance(0.1)
+        assert not points_blocked(grid, v.position_m())[0]
+    assert v.position_m() == pytest.approx((x, y, z))
