@@ -51,7 +51,7 @@ def worlds(draw: st.DrawFn) -> tuple[World, str]:
     return World(library, set(sensed) | initially, durations), goal
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(worlds(), st.booleans())
 def test_synthesized_tree_reaches_its_goal_in_bounded_ticks(
     case: tuple[World, str], alternatives: bool

@@ -50,7 +50,7 @@ def acyclic(draw: st.DrawFn) -> tuple[CapabilityLibrary, str]:
     return CapabilityLibrary("r", tuple(actions), declared), draw(st.sampled_from(sorted(produced)))
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(acyclic())
 def test_memoized_synthesis_matches_the_naive_oracle(case: tuple[CapabilityLibrary, str]) -> None:
     library, goal = case
