@@ -193,3 +193,17 @@ def test_unwritable_output_exits_1(cli, tmp_path: Path) -> None:
         1,
         f"error: {blocker / 'trees'}: cannot create folder: Not a directory\n",
     )
+
+
+def test_alternatives_flag(cli, tmp_path: Path) -> None:
+    library = tmp_path / "lib.yaml"
+    library.write_text(
+        "kind: CapabilityLibrary\nname: alt\nactions:\n"
+        "  - {name: Walk, post: [There], cost: 5}\n"
+        "  - {name: Fly, post: [There], cost: 2}\n"
+    )
+    code, out, _ = cli("synth", str(library), "-g", "There", "--alternatives", "--json")
+    assert code == 0
+    assert [c["name"] for c in json.loads(out)["children"]] == ["There", "Fly", "Walk"]
+    code, out, _ = cli("synth", str(library), "-g", "There", "--json")
+    assert [c["name"] for c in json.loads(out)["children"]] == ["There", "Fly"]

@@ -19,12 +19,14 @@ from missionctl.bt import (
     export,
     from_dict,
     mission_trees,
+    render,
     synthesize,
     to_btcpp,
     to_dict,
     to_dot,
     to_text,
     walk,
+    write_tree,
     xml_id,
 )
 from missionctl.bt.export_btcpp import xml_text
@@ -226,3 +228,14 @@ def test_btcpp_root_with_subtrees(path: Path) -> None:
     }
     modelled = {e.get("ID") for e in root.findall("TreeNodesModel/*")}
     assert used == modelled
+
+
+def test_without_dot_no_renders_are_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))
+    tree = synthesize(load_library(REFERENCE_LIBRARY), "At goal point").tree
+    files = write_tree(tree, tmp_path / "t", tree_id="T")
+    assert sorted(f.name for f in files) == ["t.dot", "t.json", "t.txt", "t.xml"]
+    with pytest.raises(SynthesisError, match="Graphviz 'dot' is not on the PATH"):
+        render(to_dot(tree), tmp_path / "t.svg")
