@@ -1,24 +1,145 @@
-"""Import a user's map file (mesh, point cloud, OctoMap, SDF world) as a :class:`VoxelMap`."""
+"""Import a user's map file as a :class:`VoxelMap`: meshes, point clouds, OctoMaps, SDF worlds.
+
+Meshes and point clouds give the occupied (surface) voxels; free space is then labelled by a
+flood fill from seed points (:mod:`missionctl.maps.freespace`). OctoMaps carry their own free
+and occupied leaves. ``.npz`` files are read as they are.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Literal
+
+import numpy as np
 
 from missionctl.errors import MapError
+from missionctl.maps.freespace import label_free_space
+from missionctl.maps.octomap import MAX_VOXELS, octomap_to_map, read_octomap
+from missionctl.maps.surface import (
+    MESH_SUFFIXES,
+    POINT_SUFFIXES,
+    grid_for_bounds,
+    occupied_from_points,
+    read_mesh,
+    read_points,
+    sample_triangles,
+    y_up_to_z_up,
+)
 from missionctl.maps.voxelmap import VoxelMap
 from missionctl.spec.model import Vec3
 
-__all__ = ["import_map"]
+__all__ = ["SUPPORTED_SUFFIXES", "Report", "import_map"]
+
+#: Called with a stage description and the fraction of it done, for progress bars.
+Report = Callable[[str, float], None]
+
+WORLD_SUFFIXES = {".sdf", ".world"}
+OCTOMAP_SUFFIXES = {".bt", ".ot"}
+SUPPORTED_SUFFIXES = sorted(
+    {".npz"} | MESH_SUFFIXES | POINT_SUFFIXES | WORLD_SUFFIXES | OCTOMAP_SUFFIXES
+)
+
+
+def _noop(stage: str, fraction: float) -> None:
+    """Progress goes nowhere unless the caller asks for it."""
 
 
 def import_map(
-    path: Path,
+    path: str | Path,
     *,
     resolution_m: float | None = None,
+    up: Literal["z", "y"] = "z",
     free_seeds_m: Sequence[Vec3] = (),
+    gap_voxels: int = 1,
+    report: Report | None = None,
 ) -> VoxelMap:
-    """Voxelize a map file (importers land in a later commit; only ``.npz`` today)."""
-    if Path(path).suffix.lower() == ".npz":
+    """Read or voxelize a map file.
+
+    Parameters
+    ----------
+    path : path
+        ``.npz``, a mesh (STL, OBJ, PLY, OFF, glTF/GLB), a point cloud (PCD, PLY, XYZ), an
+        OctoMap (``.bt``, ``.ot``) or a Gazebo world (``.sdf``, ``.world``).
+    resolution_m : float, optional
+        Voxel size [m]; required for meshes, point clouds and worlds. OctoMaps default to their
+        own resolution; ``.npz`` files keep theirs.
+    up : "z" or "y"
+        The mesh's or cloud's up axis; ``"y"`` rotates Y-up data into the z-up ENU frame. Worlds
+        are placed by their SDF poses and ignore it.
+    free_seeds_m : sequence of (x, y, z)
+        Points in open space (a mission's agent starts) to flood-fill free space from; with none,
+        the largest enclosed open region is free.
+    gap_voxels : int
+        Holes in the surface up to twice this many voxels wide are closed before the fill.
+    report : callable(stage, fraction), optional
+        Progress callback.
+
+    Raises
+    ------
+    MapError
+        Unknown format, unreadable file, missing resolution, or a bad seed.
+    """
+    path = Path(path)
+    note = report or _noop
+    suffix = path.suffix.lower()
+    if not path.is_file():
+        raise MapError(f"{path}: map file not found")
+    if suffix not in SUPPORTED_SUFFIXES:
+        raise MapError(
+            f"{path}: unsupported map format '{path.suffix}'; "
+            f"supported: {', '.join(SUPPORTED_SUFFIXES)}"
+        )
+    if suffix == ".npz":
         return VoxelMap.load(path)
-    raise MapError(f"{path}: cannot import '{Path(path).suffix}' files yet")
+    if suffix in OCTOMAP_SUFFIXES:
+        note(f"reading {path.name}", 0.0)
+        leaves = read_octomap(path)
+        note(f"voxelizing {len(leaves.size):,} octree leaves", 0.5)
+        vm = octomap_to_map(leaves, resolution_m)
+        note(f"voxelizing {len(leaves.size):,} octree leaves", 1.0)
+        return vm
+    if resolution_m is None:
+        raise MapError(f"{path}: a resolution is needed to voxelize '{path.suffix}' files")
+    if not resolution_m > 0:
+        raise MapError(f"{path}: resolution must be > 0, got {resolution_m:g}")
+    note(f"reading {path.name}", 0.0)
+    if suffix in WORLD_SUFFIXES:
+        from missionctl.maps.sdf import world_triangles
+
+        vertices, triangles = world_triangles(path, note)
+        points = sample_triangles(vertices, triangles, resolution_m / 4)
+    else:
+        points = np.zeros((0, 3))
+        if suffix in MESH_SUFFIXES:
+            vertices, triangles = read_mesh(path)
+            if up == "y":
+                vertices = y_up_to_z_up(vertices)
+            points = sample_triangles(vertices, triangles, resolution_m / 4)
+        if len(points) == 0 and suffix in POINT_SUFFIXES:
+            points = read_points(path)
+            if up == "y":
+                points = y_up_to_z_up(points)
+    if len(points) == 0:
+        raise MapError(f"{path}: no triangles or points found in the file")
+    note(f"reading {path.name}", 1.0)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    origin, shape = grid_for_bounds(lo, hi, resolution_m, gap_voxels + 2)
+    n_voxels = int(np.prod(shape))
+    if n_voxels > MAX_VOXELS:
+        raise MapError(
+            f"{path}: at {resolution_m:g} m the grid would have {n_voxels:,} voxels "
+            f"(limit {MAX_VOXELS:,}); use a coarser resolution"
+        )
+    note("voxelizing surfaces", 0.0)
+    occupied = occupied_from_points(points, origin, shape, resolution_m)
+    note("labelling free space", 0.5)
+    vm = label_free_space(
+        occupied,
+        origin_m=origin,
+        resolution_m=resolution_m,
+        seeds_m=free_seeds_m,
+        gap_voxels=gap_voxels,
+    )
+    note("labelling free space", 1.0)
+    return vm

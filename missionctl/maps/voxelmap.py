@@ -118,6 +118,17 @@ class VoxelMap:
             "unknown": int(tally[UNKNOWN]),
         }
 
+    def info(self) -> dict[str, object]:
+        """Shape, resolution, origin, bounds and counts, as plain JSON-ready values."""
+        return {
+            "shape": list(self.shape),
+            "resolution_m": self._resolution,
+            "origin_m": [round(float(v), 9) for v in self._origin],
+            "bounds_min_m": [round(float(v), 9) for v in self.bounds_min_m],
+            "bounds_max_m": [round(float(v), 9) for v in self.bounds_max_m],
+            **self.counts(),
+        }
+
     # -- coordinates ------------------------------------------------------------------------
     def world_to_index(self, point_m: npt.ArrayLike) -> IntArray:
         """Index of the voxel containing each point, shape (3,) or (N, 3); may lie outside."""
