@@ -73,10 +73,12 @@ def profit_matrix(
     ok = np.isfinite(c)
     if max_cost is None:
         max_cost = float(c[ok].max()) if ok.any() else 0.0
-    rho = np.where(ok, max_cost - np.where(ok, c, 0.0) + 1.0, np.nan)
+    with np.errstate(invalid="ignore"):
+        rho = (max_cost + 1.0) - c  # inf costs give -inf, nan stays nan
+    rho[~ok] = np.nan
     if priorities is not None and priority_weight:
         p = np.asarray(priorities, dtype=float).reshape(1, c.shape[1])
-        rho = rho + priority_weight * p
+        rho += priority_weight * p
     return rho
 
 
@@ -106,8 +108,12 @@ def solve_profit(profit: ArrayLike, *, cardinality_first: bool = False) -> Assig
     if cardinality_first:
         # A bonus larger than any total profit difference makes every extra pair worth more.
         gain = gain + np.where(ok, np.abs(gain[ok]).sum() + 1.0, 0.0)
-    # Minimize -gain; idle columns (cost 0) let any agent stay unassigned.
-    cost = np.hstack([np.where(ok, -gain, np.inf), np.zeros((n, n))])
+    # Minimize -gain; n idle columns (cost 0) let every agent stay unassigned, so a complete
+    # assignment always exists. A forbidden pair costs +1: more than going idle, which is always
+    # possible, so an optimum never uses one (a finite value keeps scipy on its fast path).
+    cost = np.zeros((n, m + n))
+    np.negative(gain, out=cost[:, :m])
+    cost[:, :m][~ok] = 1.0
     rows, cols = linear_sum_assignment(cost)
     pairs = tuple(
         (int(r), int(c)) for r, c in zip(rows, cols, strict=True) if c < m and gain[r, c] > 0

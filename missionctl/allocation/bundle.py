@@ -58,19 +58,36 @@ def best_insertion(
 
     ``starts`` is (n_agents, n) lengths from each agent to every task, ``D`` (n, n) task-to-task,
     ``fixed[a]`` how many head tasks of agent ``a`` may not move (1 for a task in execution).
-    Returns None if no agent can reach the task.
+    Every insertion slot of every queue is priced at once: the queues are laid end to end in one
+    array, so the cost is a handful of numpy operations whatever the fleet size. Returns None if
+    no agent can reach the task.
     """
-    cand = np.array([task])
-    best: Insertion | None = None
-    best_bid = np.inf
-    for a, queue in enumerate(queues):
-        delta, pos = insertion_deltas(
-            starts[a], D, queue, cand, first=0 if fixed is None else fixed[a]
-        )
-        bid = float(delta[0] * scale[a])
-        if bid < best_bid:
-            best, best_bid = Insertion(a, int(pos[0]), float(delta[0])), bid
-    return best
+    n_agents = len(queues)
+    lens = np.array([len(q) for q in queues], dtype=np.int64)
+    flat = np.fromiter((t for q in queues for t in q), dtype=np.int64, count=int(lens.sum()))
+    first_task = np.concatenate([[0], np.cumsum(lens)[:-1]])
+    owner = np.repeat(np.arange(n_agents), lens + 1)
+    pos = np.arange(owner.size) - np.repeat(first_task + np.arange(n_agents), lens + 1)
+    at_start = pos == 0
+    at_end = pos == lens[owner]
+    k = first_task[owner] + pos  # the task now at this slot (if not at the end)
+    prev_task = flat[np.clip(k - 1, 0, max(flat.size - 1, 0))] if flat.size else k
+    next_task = flat[np.clip(k, 0, max(flat.size - 1, 0))] if flat.size else k
+    into = np.where(at_start, starts[owner, task], D[prev_task, task] if flat.size else 0.0)
+    out = np.where(at_end, 0.0, D[task, next_task] if flat.size else 0.0)
+    gone_start = starts[owner, next_task] if flat.size else np.zeros(owner.size)
+    gone_mid = D[prev_task, next_task] if flat.size else np.zeros(owner.size)
+    gone = np.where(at_end, 0.0, np.where(at_start, gone_start, gone_mid))
+    with np.errstate(invalid="ignore"):
+        delta = into + out - gone
+    delta = np.where(np.isnan(delta), np.inf, delta)
+    if fixed is not None:
+        delta[pos < np.asarray(fixed, dtype=np.int64)[owner]] = np.inf
+    bids = delta * np.asarray(scale, dtype=float)[owner]
+    best = int(np.argmin(bids))
+    if not np.isfinite(bids[best]):
+        return None
+    return Insertion(int(owner[best]), int(pos[best]), float(delta[best]))
 
 
 def build_queues(

@@ -68,6 +68,17 @@ class EuclideanCostOracle:
         starts = np.array([t.location_m for t in tasks], dtype=float).reshape(-1, 3)
         return np.linalg.norm(starts - np.asarray(b.location_m, dtype=float), axis=1)
 
+    def agent_task_lengths(
+        self, agents: Sequence[AgentState], tasks: Sequence[TaskState]
+    ) -> NDArray[np.float64]:
+        a = np.array([x.position_m for x in agents], dtype=float).reshape(-1, 3)
+        t = np.array([x.location_m for x in tasks], dtype=float).reshape(-1, 3)
+        return np.linalg.norm(a[:, None, :] - t[None, :, :], axis=2)
+
+    def task_task_lengths(self, tasks: Sequence[TaskState]) -> NDArray[np.float64]:
+        t = np.array([x.location_m for x in tasks], dtype=float).reshape(-1, 3)
+        return np.linalg.norm(t[:, None, :] - t[None, :, :], axis=2)
+
 
 class MatrixCostOracle:
     """Lengths looked up by agent name and task id in given matrices (tests and benchmarks).
@@ -113,15 +124,27 @@ class MatrixCostOracle:
         except KeyError:
             raise AllocationError(f"task {task.id!r} is not in the cost matrix") from None
 
-    def agent_to_task(self, agent: AgentState, task: TaskState) -> float:
+    def _agent(self, agent: AgentState) -> int:
         try:
-            i = self._agents[agent.name]
+            return self._agents[agent.name]
         except KeyError:
             raise AllocationError(f"agent {agent.name!r} is not in the cost matrix") from None
-        return float(self._at[i, self._task(task)])
+
+    def agent_to_task(self, agent: AgentState, task: TaskState) -> float:
+        return float(self._at[self._agent(agent), self._task(task)])
 
     def task_to_task(self, a: TaskState, b: TaskState) -> float:
         return float(self._tt[self._task(a), self._task(b)])
+
+    def agent_task_lengths(
+        self, agents: Sequence[AgentState], tasks: Sequence[TaskState]
+    ) -> NDArray[np.float64]:
+        rows = [self._agent(a) for a in agents]
+        return self._at[np.ix_(rows, [self._task(t) for t in tasks])]
+
+    def task_task_lengths(self, tasks: Sequence[TaskState]) -> NDArray[np.float64]:
+        cols = [self._task(t) for t in tasks]
+        return self._tt[np.ix_(cols, cols)]
 
 
 class PlannerCostOracle:
@@ -189,13 +212,42 @@ class PlannerCostOracle:
         starts = np.array([t.location_m for t in tasks], dtype=float).reshape(-1, 3)
         return self._lengths(starts, b.location_m)
 
-    def start_nodes(self, points_m: NDArray[np.float64]) -> NDArray[np.int64] | None:
-        """Graph nodes of many points at once (None for a planner without ``nodes_at``)."""
-        return self.planner.nodes_at(points_m) if self._direct else None
+    def _matrix(
+        self, starts: NDArray[np.float64], goals: Sequence[Any], mask: NDArray[np.bool_] | None
+    ) -> NDArray[np.float64]:
+        out = np.full((len(starts), len(goals)), math.inf)
+        if not self._direct:
+            for j, goal in enumerate(goals):
+                rows = np.arange(len(starts)) if mask is None else np.flatnonzero(mask[:, j])
+                if rows.size:
+                    out[rows, j] = self._lengths(starts[rows], goal)
+            return out
+        # Resolve every start's voxel once, then one array lookup per goal field.
+        nodes = self.planner.nodes_at(starts)
+        for j, goal in enumerate(goals):
+            sel = slice(None) if mask is None else np.flatnonzero(mask[:, j])
+            out[sel, j] = self._from_nodes(nodes[sel], goal)
+        return out
 
-    def lengths_from_nodes(self, nodes: NDArray[np.int64], goal_m: Any) -> NDArray[np.float64]:
-        """Lengths [m] from already resolved start nodes to a goal."""
-        return self._from_nodes(nodes, goal_m)
+    def agent_task_lengths(
+        self,
+        agents: Sequence[AgentState],
+        tasks: Sequence[TaskState],
+        mask: NDArray[np.bool_] | None = None,
+    ) -> NDArray[np.float64]:
+        """Lengths [m], shape (n_agents, n_tasks); only pairs where ``mask`` is True are read."""
+        starts = np.array([a.position_m for a in agents], dtype=float).reshape(-1, 3)
+        return self._matrix(starts, [t.location_m for t in tasks], mask)
+
+    def task_task_lengths(self, tasks: Sequence[TaskState]) -> NDArray[np.float64]:
+        """Lengths [m] between tasks, shape (n, n)."""
+        starts = np.array([t.location_m for t in tasks], dtype=float).reshape(-1, 3)
+        return self._matrix(starts, [t.location_m for t in tasks], None)
+
+    def task_to_tasks(self, a: TaskState, tasks: Sequence[TaskState]) -> NDArray[np.float64]:
+        """Lengths [m] from one task to each of ``tasks`` (its voxel resolved once)."""
+        starts = np.asarray([a.location_m], dtype=float)
+        return self._matrix(starts, [t.location_m for t in tasks], None)[0]
 
 
 def length_matrix(
@@ -206,43 +258,54 @@ def length_matrix(
 ) -> NDArray[np.float64]:
     """Agent-to-task path lengths, shape (n_agents, n_tasks) [m]; ``inf`` where unreachable.
 
-    Pairs where ``mask`` is False are not asked for and come back as ``inf``.
+    Pairs where ``mask`` is False are not asked for (when the oracle can skip them) and come back
+    as ``inf``. An oracle's ``agent_task_lengths`` (whole matrix) or ``agents_to_task`` (one
+    column) is used when it has one.
     """
-    out = np.full((len(agents), len(tasks)), math.inf)
-    batch = getattr(oracle, "agents_to_task", None)
-    nodes = None
-    if isinstance(oracle, PlannerCostOracle) and agents:
-        # Resolve the agents' voxels once for the whole round, not once per task.
-        nodes = oracle.start_nodes(np.array([a.position_m for a in agents], dtype=float))
-    for j, task in enumerate(tasks):
-        rows = np.arange(len(agents)) if mask is None else np.flatnonzero(mask[:, j])
-        if rows.size == 0:
-            continue
-        if nodes is not None and isinstance(oracle, PlannerCostOracle):
-            out[rows, j] = oracle.lengths_from_nodes(nodes[rows], task.location_m)
-        elif batch is not None:
-            out[rows, j] = _as_lengths(batch([agents[int(i)] for i in rows], task), rows.size)
-        else:
-            out[rows, j] = _as_lengths(
-                [oracle.agent_to_task(agents[int(i)], task) for i in rows], rows.size
+    n, m = len(agents), len(tasks)
+    if n == 0 or m == 0:
+        return np.full((n, m), math.inf)
+    whole = getattr(oracle, "agent_task_lengths", None)
+    if isinstance(oracle, PlannerCostOracle):
+        out = oracle.agent_task_lengths(agents, tasks, mask)
+    elif whole is not None:
+        out = np.asarray(whole(agents, tasks), dtype=float).reshape(n, m)
+    else:
+        out = np.full((n, m), math.inf)
+        column = getattr(oracle, "agents_to_task", None)
+        for j, task in enumerate(tasks):
+            rows = np.arange(n) if mask is None else np.flatnonzero(mask[:, j])
+            if rows.size == 0:
+                continue
+            chosen = [agents[int(i)] for i in rows]
+            values = (
+                column(chosen, task)
+                if column is not None
+                else [oracle.agent_to_task(a, task) for a in chosen]
             )
+            out[rows, j] = _as_lengths(values, rows.size)
+    out = np.where(np.isfinite(out) & (out >= 0), out, math.inf)
+    if mask is not None:
+        out[~mask] = math.inf
     return out
 
 
 def task_length_matrix(oracle: CostOracle, tasks: Sequence[TaskState]) -> NDArray[np.float64]:
     """Task-to-task path lengths, shape (n, n) [m], zero on the diagonal; ``inf`` if unreachable."""
     n = len(tasks)
-    out = np.full((n, n), math.inf)
-    batch = getattr(oracle, "tasks_to_task", None)
-    nodes = None
-    if isinstance(oracle, PlannerCostOracle) and tasks:
-        nodes = oracle.start_nodes(np.array([t.location_m for t in tasks], dtype=float))
-    for j, goal in enumerate(tasks):
-        if nodes is not None and isinstance(oracle, PlannerCostOracle):
-            out[:, j] = oracle.lengths_from_nodes(nodes, goal.location_m)
-        elif batch is not None:
-            out[:, j] = _as_lengths(batch(tasks, goal), n)
-        else:
-            out[:, j] = _as_lengths([oracle.task_to_task(a, goal) for a in tasks], n)
+    whole = getattr(oracle, "task_task_lengths", None)
+    if whole is not None and n:
+        out = np.asarray(whole(tasks), dtype=float).reshape(n, n)
+    else:
+        out = np.full((n, n), math.inf)
+        column = getattr(oracle, "tasks_to_task", None)
+        for j, goal in enumerate(tasks):
+            values = (
+                column(tasks, goal)
+                if column is not None
+                else [oracle.task_to_task(a, goal) for a in tasks]
+            )
+            out[:, j] = _as_lengths(values, n)
+    out = np.where(np.isfinite(out) & (out >= 0), out, math.inf)
     np.fill_diagonal(out, 0.0)
     return out

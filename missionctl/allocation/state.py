@@ -96,7 +96,11 @@ def task_state(task: Task) -> TaskState:
 
 def capable(agents: Sequence[AgentState], tasks: Sequence[TaskState]) -> np.ndarray:
     """Boolean (n_agents, n_tasks): the agent has the capability the task ``requires``."""
-    return np.array(
-        [[t.requires is None or t.requires in a.capabilities for t in tasks] for a in agents],
-        dtype=bool,
-    ).reshape(len(agents), len(tasks))
+    out = np.ones((len(agents), len(tasks)), dtype=bool)
+    needs = [t.requires for t in tasks]
+    # One column block per distinct requirement: a fleet has few capabilities, a round many tasks.
+    for need in {n for n in needs if n is not None}:
+        cols = np.array([n == need for n in needs])
+        has = np.array([need in a.capabilities for a in agents], dtype=bool)
+        out[np.ix_(~has, cols)] = False
+    return out

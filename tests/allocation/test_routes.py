@@ -145,3 +145,36 @@ def test_build_queues_leaves_out_what_nobody_may_take() -> None:
     starts = np.array([[1.0, math.inf]])
     D = np.array([[0.0, math.inf], [math.inf, 0.0]])
     assert build_queues(starts, D, [None], [0, 1], np.isfinite(starts), scale=np.ones(1)) == [[0]]
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 5), st.integers(0, 12))
+def test_best_insertion_equals_brute_force(seed: int, n_agents: int, n_held: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = n_held + 1
+    p = rng.uniform(0, 50, (n + n_agents, 2))
+    dist = np.linalg.norm(p[:, None] - p[None], axis=2)
+    starts, D = dist[n:, :n], dist[:n, :n]
+    owner = rng.integers(0, n_agents, n_held)
+    queues = [
+        [int(t) for t in rng.permutation(np.flatnonzero(owner == a))] for a in range(n_agents)
+    ]
+    fixed = [int(rng.integers(0, 2)) if q else 0 for q in queues]
+    scale = rng.uniform(0.5, 2.0, n_agents)
+    got = best_insertion(starts, D, queues, n_held, scale, fixed=fixed)
+    tries = [
+        (
+            (route_length(starts[a], D, [*q[:k], n_held, *q[k:]]) - route_length(starts[a], D, q))
+            * scale[a],
+            a,
+            k,
+        )
+        for a, q in enumerate(queues)
+        for k in range(fixed[a], len(q) + 1)
+    ]
+    bid, a, k = min(tries)
+    assert got is not None
+    assert got.delta_m * scale[got.agent] == pytest.approx(bid)
+    assert (got.agent, got.position) == (a, k) or got.delta_m * scale[got.agent] == pytest.approx(
+        tries[[t[1:] for t in tries].index((got.agent, got.position))][0]
+    )
