@@ -59,7 +59,7 @@ class MissionAgent:
         idle_timeout_s: float,
         is_free: Callable[[Vec3], bool],
         log: LogFn,
-        tolerance_m: float = 0.25,
+        tolerance_m: float | None = None,
     ) -> None:
         self.spec = spec
         self.name = spec.name
@@ -88,7 +88,11 @@ class MissionAgent:
             goal_m=lambda: None if self.task is None else self.task.location_m,
             home_fallback_m=spec.start_m,
             takeoff_height_m=spec.takeoff_height_m,
-            tolerance_m=tolerance_m,
+            # "At" a point means where the vehicle's own goto counts as arrived: exactly there
+            # for the simulator, within its position tolerance for PX4.
+            tolerance_m=tolerance_m
+            if tolerance_m is not None
+            else float(getattr(vehicle, "arrival_tolerance_m", 0.25)),
             is_free=is_free,
         )
         self.registry = PrimitiveRegistry()

@@ -7,6 +7,8 @@ with room around them, spread by farthest-point sampling from a seeded first poi
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
 
@@ -31,10 +33,10 @@ def largest_free_component(state: npt.NDArray[np.uint8]) -> npt.NDArray[np.bool_
     return np.asarray(labels == int(np.argmax(sizes)))
 
 
-def _clearance(voxel_map: object) -> npt.NDArray[np.float32]:
+def _clearance(voxel_map: Any) -> npt.NDArray[np.float32]:
     from missionctl.maps import clearance_m
 
-    return clearance_m(voxel_map)  # type: ignore[arg-type]
+    return clearance_m(voxel_map)
 
 
 def spread(points: npt.NDArray[np.float64], n: int, first: int) -> npt.NDArray[np.int64]:
@@ -48,18 +50,16 @@ def spread(points: npt.NDArray[np.float64], n: int, first: int) -> npt.NDArray[n
     return np.asarray(chosen, dtype=np.int64)
 
 
-def _world(voxel_map: object, idx: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
-    origin = np.asarray(voxel_map.origin_m, dtype=float)  # type: ignore[attr-defined]
-    return origin + idx * float(voxel_map.resolution_m)  # type: ignore[attr-defined]
+def _world(voxel_map: Any, idx: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
+    origin = np.asarray(voxel_map.origin_m, dtype=float)
+    return origin + idx * float(voxel_map.resolution_m)
 
 
 def _vecs(points: npt.NDArray[np.float64]) -> list[Vec3]:
     return [(round(float(p[0]), 2), round(float(p[1]), 2), round(float(p[2]), 2)) for p in points]
 
 
-def pick_task_points(
-    voxel_map: object, n: int, *, seed: int, clearance_m: float = 1.5
-) -> list[Vec3]:
+def pick_task_points(voxel_map: Any, n: int, *, seed: int, clearance_m: float = 1.5) -> list[Vec3]:
     """``n`` inspection points spread over the largest free region, each ``clearance_m`` from rock.
 
     Raises
@@ -67,7 +67,7 @@ def pick_task_points(
     MapError
         If fewer than ``n`` voxels qualify.
     """
-    state = np.asarray(voxel_map.state)  # type: ignore[attr-defined]
+    state = np.asarray(voxel_map.state)
     ok = largest_free_component(state) & (_clearance(voxel_map) >= clearance_m)
     idx = np.argwhere(ok)
     if len(idx) < n:
@@ -78,7 +78,7 @@ def pick_task_points(
 
 
 def pick_starts(
-    voxel_map: object,
+    voxel_map: Any,
     n: int,
     *,
     near_m: Vec3,
@@ -91,8 +91,8 @@ def pick_starts(
     A take-off point is a free voxel just above rock, with ``clearance_m`` from the walls and
     ``headroom_m`` of free space above it (room for the take-off climb).
     """
-    state = np.asarray(voxel_map.state)  # type: ignore[attr-defined]
-    res = float(voxel_map.resolution_m)  # type: ignore[attr-defined]
+    state = np.asarray(voxel_map.state)
+    res = float(voxel_map.resolution_m)
     free = largest_free_component(state)
     floor = free.copy()
     floor[:, :, 1:] &= state[:, :, :-1] == _OCCUPIED

@@ -38,6 +38,9 @@ def _vec(p: np.ndarray) -> Vec3:
 class SimVehicle(VehicleBackend):
     """A point-mass quadrotor that flies straight lines at constant speed.
 
+    It arrives exactly on its targets, so its ``arrival_tolerance_m`` is tiny: an agent's "at
+    goal point" then turns true only when a command completes, never mid-step.
+
     Parameters
     ----------
     name:
@@ -51,6 +54,9 @@ class SimVehicle(VehicleBackend):
     vertical_speed_mps:
         Climb and descent speed of ``takeoff`` and ``land`` [m/s].
     """
+
+    #: How close to a target counts as arrived [m] (the agent's "at" conditions use it).
+    arrival_tolerance_m = 1e-3
 
     def __init__(
         self,
