@@ -43,8 +43,9 @@ Ned = tuple[float, float, float]
 class Px4Tuning:
     """Tolerances and timeouts of the dispatcher (clock seconds, metres, m/s)."""
 
-    arrival_tolerance_m: float = 0.3
-    arrival_speed_mps: float = 0.25
+    arrival_tolerance_m: float = 0.15
+    """Tighter than the agent's "at a point" tolerance (0.25 m), so that arrived means at."""
+    arrival_speed_mps: float = 0.2
     arrival_samples: int = 10
     """Consecutive LOCAL_POSITION_NED samples (30 Hz) close and slow enough to count as arrived."""
     stream_before_offboard_s: float = 1.0
@@ -55,6 +56,10 @@ class Px4Tuning:
     retries: int = 5
     setpoint_rate_hz: float = 20.0
     land_timeout_s: float = 120.0
+    stale_op_s: float = 2.0
+    """A command not polled for this long is abandoned: the next call starts it afresh."""
+    odometry_step_m: float = 0.05
+    """Distance flown counts moves of at least this much, so sensor noise adds nothing."""
 
 
 @dataclass
@@ -63,6 +68,7 @@ class _Op:
 
     key: object
     started_s: float
+    polled_s: float = 0.0
     cmd: PendingCommand | None = None
     outcome: Outcome = Outcome.RUNNING
     note: str = ""
@@ -105,6 +111,9 @@ class Px4Vehicle(VehicleBackend):
         self._home_enu: Vec3 | None = None
         self._arrival_ned: Ned | None = None
         self._settled = 0
+        self._odometry_last: Ned | None = None
+        self.distance_m = 0.0
+        """Distance flown [m] (the mission report reads it)."""
         self.link.add_listener(self._on_message)
         self.link.add_service(self._monitor)
 
@@ -172,6 +181,9 @@ class Px4Vehicle(VehicleBackend):
             return self.link.state.landed_state == _ON_GROUND
 
     def fault(self) -> str | None:
+        # Check now, not only on the monitor thread's next turn, so a caller that just saw the
+        # mode change also sees the reason.
+        self._monitor(self.clock.now_s())
         with self._lock:
             return self._fault
 
@@ -323,13 +335,22 @@ class Px4Vehicle(VehicleBackend):
     # -- helpers --------------------------------------------------------------------------------
     def _op(self, kind: str, key: object) -> _Op:
         """The op of this kind for ``key``, started now if absent, finished or for another key."""
+        now = self.clock.now_s()
         with self._lock:
             op = self._ops.get(kind)
-            restart = op is None or op.key != key or op.outcome is Outcome.FAILURE
+            restart = (
+                op is None
+                or op.key != key
+                or op.outcome is Outcome.FAILURE
+                # The tree stopped asking (its condition came true, or it was pre-empted):
+                # what this op waited for is history now.
+                or (op.outcome is Outcome.RUNNING and now - op.polled_s > self.tuning.stale_op_s)
+            )
             if restart:
-                op = _Op(key=key, started_s=self.clock.now_s())
+                op = _Op(key=key, started_s=now)
                 self._ops[kind] = op
             assert op is not None
+            op.polled_s = now
             return op
 
     def _finish(self, op: _Op, outcome: Outcome, *, note: str = "", keep: bool = True) -> Outcome:
@@ -395,6 +416,7 @@ class Px4Vehicle(VehicleBackend):
                 # Stream from the first position on, holding where it is: by the time OFFBOARD
                 # is wanted the proof of life is long established.
                 self.streamer.hold((msg.x, msg.y, msg.z))  # type: ignore[attr-defined]
+            self._odometry((msg.x, msg.y, msg.z))  # type: ignore[attr-defined]
             with self._lock:
                 goal = self._arrival_ned
                 if goal is None:
@@ -408,6 +430,16 @@ class Px4Vehicle(VehicleBackend):
             text = str(getattr(msg, "text", ""))
             if "collision" in text.lower():
                 self._set_fault(f"PX4 reports a collision: {text!r}")
+
+    def _odometry(self, p: Ned) -> None:
+        last = self._odometry_last
+        if last is None:
+            self._odometry_last = p
+            return
+        step = math.dist(p, last)
+        if step >= self.tuning.odometry_step_m:
+            self.distance_m += step
+            self._odometry_last = p
 
     def _set_fault(self, reason: str) -> None:
         with self._lock:

@@ -1,0 +1,66 @@
+"""End to end: the field demo (3 vehicles, 7 tasks, T7 added at 116 s) flown by the real mission
+loop through Px4Vehicle, against 3 emulated PX4s over MAVLink on loopback, time compressed."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+from missionctl.emulator import free_udp_ports, start_for_mission
+from missionctl.maps import load_map
+from missionctl.mission import run_mission
+from missionctl.report import report_json
+from missionctl.spec import load_mission
+from missionctl.vehicles.px4 import ScaledClock, connect_fleet
+from tests.conftest import FIELD_DEMO
+from tests.vehicles.px4.rig import TIME_SCALE
+
+
+def test_field_demo_over_mavlink() -> None:
+    mission = load_mission(FIELD_DEMO)
+    # The example's links are PX4 SITL's fixed ports; tests running in parallel need free ones.
+    ports = free_udp_ports(len(mission.agents))
+    mission = dataclasses.replace(
+        mission,
+        agents=tuple(
+            dataclasses.replace(a, link=f"udpin:127.0.0.1:{p}")
+            for a, p in zip(mission.agents, ports, strict=True)
+        ),
+    )
+    grid = load_map(mission.map, FIELD_DEMO.parent)
+    clock = ScaledClock(TIME_SCALE)
+    with (
+        start_for_mission(mission, map=grid, clock=clock) as emulators,
+        connect_fleet(mission, clock=clock, ready_timeout_s=20.0) as vehicles,
+    ):
+        report = run_mission(
+            mission,
+            vehicles=vehicles,
+            clock=clock,
+            voxel_map=grid,
+            # The loop sleeps dt_s of wall time on a clock it does not own: 0.2 s of PX4 time.
+            dt_s=0.2 / TIME_SCALE,
+            max_duration_s=900.0,
+        )
+        # The mission ends once every vehicle is on the ground; PX4 disarms 2 s later.
+        deadline = clock.now_s() + 5.0
+        while any(v.is_armed() for v in vehicles.values()) and clock.now_s() < deadline:
+            clock.sleep(0.1)
+        faults = {name: v.fault() for name, v in vehicles.items()}
+        final = {name: (v.position_m(), v.home_m(), v.is_armed()) for name, v in vehicles.items()}
+        collided = [s.system_id for s in emulators.servers if s.call(lambda m: m.collided)]
+    assert faults == {"uav1": None, "uav2": None, "uav3": None}
+    assert collided == []
+    assert sorted(t.id for t in report.tasks) == [f"T{i}" for i in range(1, 8)]
+    assert all(t.status == "finished" and t.finished_s is not None for t in report.tasks)
+    t7 = next(t for t in report.tasks if t.id == "T7")
+    assert t7.added_s >= 116.0 and t7.finished_s is not None and t7.finished_s > 116.0
+    for name, (position, home, armed) in final.items():
+        assert home is not None and not armed, name
+        assert math.dist(position[:2], home[:2]) < 0.4, name  # landed at home
+    doc = json.loads(report_json(report))
+    assert doc["duration_s"] > 116.0
+    assert doc["total_distance_m"] > doc["distance_to_tasks_m"] > 100.0
+    assert sum(len(a["tasks"]) for a in doc["agents"]) == 7
+    assert not any(a["failed"] for a in doc["agents"])
