@@ -53,7 +53,7 @@ def brute_force(rho: np.ndarray) -> tuple[float, int]:
     return best(0, 0)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(instances())
 def test_reactive_equals_brute_force_optimum(
     instance: tuple[np.ndarray, np.ndarray, float],

@@ -214,3 +214,33 @@ def test_tour_gives_everything_to_one_agent_in_order() -> None:
     result = run_round(agents, tasks, policy("tour"), EUCLID)
     assert result.awards == {"a0": ("t1", "t2", "t0"), "a1": ()}
     assert result.value == 30.0
+
+
+def test_bundle_objective_distance_chains_makespan_spreads() -> None:
+    # Two agents at the origin, four tasks in a cluster 10-13 m away, 5 s dwell each.
+    agents = line_agents(0.0, 0.0)
+    tasks = line_tasks(10.0, 11.0, 12.0, 13.0, dwell_s=5.0)
+    by_distance = run_round(agents, tasks, policy("bundle", objective="distance"), EUCLID)
+    assert sorted(len(q) for q in by_distance.awards.values()) == [0, 4]
+    assert by_distance.objective == "distance" and by_distance.value == 13.0
+    by_makespan = run_round(agents, tasks, policy("bundle", objective="makespan"), EUCLID)
+    assert sorted(len(q) for q in by_makespan.awards.values()) == [2, 2]
+    assert by_makespan.objective == "makespan" and by_makespan.value < 13.0 + 4 * 5.0
+
+
+def test_bundle_keeps_the_task_in_execution_at_the_head() -> None:
+    agents = [AgentState("a", (0.0, 0.0, 0.0), executing="t2", queue=("t2",))]
+    tasks = line_tasks(1.0, 2.0, 50.0)
+    result = run_round(agents, tasks, policy("bundle"), EUCLID)
+    assert result.awards["a"][0] == "t2" and sorted(result.awards["a"]) == ["t0", "t1", "t2"]
+    assert result.announced == ("t0", "t1")
+
+
+def test_matrix_oracle_checks_its_labels() -> None:
+    agents, tasks, oracle = matrix_oracle(np.array([[1.0, np.nan]]))
+    assert oracle.agent_to_task(agents[0], tasks[0]) == 1.0
+    assert math.isinf(oracle.agent_to_task(agents[0], tasks[1]))
+    with pytest.raises(AllocationError, match="agent 'ghost' is not in the cost matrix"):
+        oracle.agent_to_task(AgentState("ghost", (0.0, 0.0, 0.0)), tasks[0])
+    with pytest.raises(AllocationError, match=r"agent_task matrix has shape \(1, 1\), expected"):
+        type(oracle)(["a0"], ["t0", "t1"], np.zeros((1, 1)))
