@@ -532,8 +532,17 @@ def run(
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the report JSON on stdout (tables to stderr).")
     ] = False,
+    px4: Annotated[
+        bool, typer.Option("--px4", help="Fly PX4 vehicles over MAVLink (each agent's link:).")
+    ] = False,
+    emulate: Annotated[
+        bool, typer.Option("--emulate", help="With --px4: start emulated PX4s on loopback first.")
+    ] = False,
+    time_scale: Annotated[
+        float, typer.Option(min=0.1, help="With --emulate: run the emulated PX4s this much faster.")
+    ] = 1.0,
 ) -> None:
-    """Run a mission in the dry-run simulator: auction rounds, behaviour trees, faults, report."""
+    """Run a mission: auction rounds, behaviour trees, faults, report (dry run unless --px4)."""
     from rich.console import Console
     from rich.live import Live
 
@@ -563,11 +572,12 @@ def run(
             last[:] = [snapshot]
             live.update(progress_table(snapshot))
 
+    if emulate and not px4:
+        raise typer.BadParameter("--emulate needs --px4", param_hint="--emulate")
     if live is not None:
         live.start()
     try:
-        result = run_mission(
-            mission,
+        kwargs = dict(
             policy=policy,
             seed=seed,
             faults=faults,
@@ -575,6 +585,26 @@ def run(
             realtime=realtime,
             progress=on_progress,
         )
+        if px4:
+            from missionctl.maps import load_map
+            from missionctl.mission.backends import px4_backends
+
+            grid = load_map(mission.map)
+            with px4_backends(mission, grid=grid, emulate=emulate, time_scale=time_scale) as (
+                vehicles,
+                clock,
+            ):
+                # The loop sleeps dt_s of wall time per step: 0.2 s of (scaled) PX4 time.
+                result = run_mission(
+                    mission,
+                    vehicles=vehicles,
+                    clock=clock,
+                    voxel_map=grid,
+                    dt_s=0.2 / (time_scale if emulate else 1.0),
+                    **kwargs,  # type: ignore[arg-type]
+                )
+        else:
+            result = run_mission(mission, **kwargs)  # type: ignore[arg-type]
     finally:
         if live is not None:
             live.stop()
