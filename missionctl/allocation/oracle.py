@@ -164,6 +164,10 @@ class PlannerCostOracle:
         self._fields: OrderedDict[tuple[float, ...], Any] = OrderedDict()
         self._limit: int | None = getattr(planner, "max_cached_fields", None)
 
+    def clear_cache(self) -> None:
+        """Forget the goal-to-field map (call it with the planner's ``clear_cache``)."""
+        self._fields.clear()
+
     def _field(self, goal_m: Any) -> Any:
         key = tuple(float(v) for v in goal_m)
         if key in self._fields:

@@ -94,3 +94,16 @@ def test_playout_of_reactive_on_a_line() -> None:
     assert result.distance_m == 10.0
     assert result.makespan_s == 10.0 / 2.0 + 1.0
     assert result.rounds == 2  # at t = 0 and when "near" is done
+
+
+def test_planner_oracle_follows_the_planner_cache_bound() -> None:
+    vm = generate_tunnels(seed=7)
+    planner = Planner(vm, RiskParams(), max_cached_fields=2)
+    oracle = PlannerCostOracle(planner)
+    agent = AgentState("a", (4.0, 30.0, 1.0))
+    goals = [TaskState(f"g{x}", (x, 30.0, 2.0)) for x in (10.0, 20.0, 30.0)]
+    first = [oracle.agent_to_task(agent, g) for g in goals]
+    assert len(oracle._fields) == 2
+    assert [oracle.agent_to_task(agent, g) for g in goals] == first
+    oracle.clear_cache()
+    assert len(oracle._fields) == 0
