@@ -7,7 +7,8 @@ time: every agent bids the marginal cost of inserting a task at the best place i
 the lowest bid over all (agent, task) pairs wins. Then the queues are improved: for the
 ``distance`` objective, a task moves to another place or agent while that lowers the total cost
 (up to :data:`RELOCATE_MAX_TASKS` tasks); each queue is then reordered exactly by Held-Karp (up to
-12 movable tasks) or by 2-opt and or-opt.
+12 movable tasks) or by 2-opt and or-opt; and one agent's whole queue is handed to another while
+that lowers the total (up to :data:`MERGE_MAX_TASKS` tasks), followed by the first two again.
 
 Bids, by ``auction.objective``:
 
@@ -29,11 +30,20 @@ import numpy as np
 from missionctl.allocation.policy import Allocation, AllocationPolicy, RoundProblem, register_policy
 from missionctl.allocation.routes import improve_route, insertion_deltas, route_length
 
-__all__ = ["RELOCATE_MAX_TASKS", "BundlePolicy", "Insertion", "best_insertion", "build_queues"]
+__all__ = [
+    "MERGE_MAX_TASKS",
+    "RELOCATE_MAX_TASKS",
+    "BundlePolicy",
+    "Insertion",
+    "best_insertion",
+    "build_queues",
+]
 
 #: Above this many tasks in a round, the relocation pass is skipped (it is O(tasks * agents)
 #: insertions per pass); sequential insertion and per-queue reordering still run.
 RELOCATE_MAX_TASKS = 200
+#: Above this many tasks in a round, the queue-merging pass is skipped (agents^2 reorders).
+MERGE_MAX_TASKS = 60
 
 
 @dataclass(frozen=True)
@@ -172,7 +182,58 @@ def build_queues(
         if objective == "distance" and cand.size <= RELOCATE_MAX_TASKS:
             _relocate(starts, D, queues, fixed, allowed, scale)
         queues = [_reorder(starts[a], D, q, int(fixed[a])) for a, q in enumerate(queues)]
+        merge = objective == "distance" and cand.size <= MERGE_MAX_TASKS
+        if merge and _merge(starts, D, queues, fixed, allowed, scale):
+            _relocate(starts, D, queues, fixed, allowed, scale)
+            queues = [_reorder(starts[a], D, q, int(fixed[a])) for a, q in enumerate(queues)]
     return queues
+
+
+def _cost(starts: np.ndarray, D: np.ndarray, queue: list[int], scale: float) -> float:
+    return route_length(starts, D, queue) * scale
+
+
+def _merge(
+    starts: np.ndarray,
+    D: np.ndarray,
+    queues: list[list[int]],
+    fixed: np.ndarray,
+    allowed: np.ndarray,
+    scale: np.ndarray,
+) -> bool:
+    """Hand one agent's whole movable queue to another while that lowers the total (in place).
+
+    Single-task moves cannot empty a queue whose tasks only pay off together (one agent
+    chaining a cluster another agent also reaches); this move can. Returns whether any merge
+    was made.
+    """
+    merged = False
+    while True:
+        best: tuple[float, int, int, list[int]] | None = None
+        for b, qb in enumerate(queues):
+            tail = qb[int(fixed[b]) :]
+            if not tail:
+                continue
+            before_b = _cost(starts[b], D, qb, scale[b])
+            after_b = _cost(starts[b], D, qb[: int(fixed[b])], scale[b])
+            for a, qa in enumerate(queues):
+                if a == b or not allowed[a, tail].all():
+                    continue
+                joined = _reorder(starts[a], D, qa + tail, int(fixed[a]))
+                gain = (
+                    before_b
+                    - after_b
+                    + _cost(starts[a], D, qa, scale[a])
+                    - _cost(starts[a], D, joined, scale[a])
+                )
+                if gain > 1e-9 and (best is None or gain > best[0]):
+                    best = (gain, a, b, joined)
+        if best is None:
+            return merged
+        _, a, b, joined = best
+        queues[a] = joined
+        queues[b] = queues[b][: int(fixed[b])]
+        merged = True
 
 
 def _relocate(
