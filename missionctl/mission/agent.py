@@ -48,6 +48,9 @@ class MissionAgent:
         Whether a point is in free space (for the return-home hover point).
     log:
         Event sink, ``log(t_s, type, agent=..., task=..., **data)``.
+    tolerance_m:
+        How close counts as "at" a point [m]; default the vehicle's ``arrival_tolerance_m``
+        (0.25 m when it has none).
     """
 
     def __init__(
