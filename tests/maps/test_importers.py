@@ -1,0 +1,255 @@
+"""Importers on the shared real maps, and on small synthetic meshes and clouds with known answers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from missionctl.errors import MapError
+from missionctl.maps import FREE, OCCUPIED, VoxelMap
+from missionctl.maps.freespace import label_free_space
+from missionctl.maps.importers import import_map
+from missionctl.maps.octomap import octomap_to_map, read_octomap
+from missionctl.maps.sdf import read_world
+
+
+def free_iou(a: VoxelMap, b: VoxelMap) -> float:
+    """Overlap of two maps' free space in world coordinates (same resolution)."""
+    offset = np.round((b.origin_m - a.origin_m) / a.resolution_m).astype(int)
+    cells = np.argwhere(b.state == FREE) + offset
+    inside = a.index_in_bounds(cells)
+    both = int(np.sum(a.state[tuple(cells[inside].T)] == FREE))
+    return both / (a.counts()["free"] + len(cells) - both)
+
+
+def test_stl_mine_matches_the_shared_voxelization(shared_data: Path) -> None:
+    vm = import_map(shared_data / "mine_gm_kum" / "GM-KUM.stl", resolution_m=0.5)
+    ref = VoxelMap.load(shared_data / "mine_gm_kum" / "GM-KUM_0p5m.npz")
+    c = vm.counts()
+    assert abs(c["free"] - 8_251) < 0.1 * 8_251
+    assert abs(c["occupied"] - 11_120) < 0.1 * 11_120
+    assert free_iou(vm, ref) > 0.8
+    # 110 x 36 x 8 m mine.
+    extent = vm.bounds_max_m - vm.bounds_min_m
+    assert np.all(np.abs(extent - [113.5, 39.5, 12.0]) < 1.0)
+
+
+def test_sdf_cave_matches_the_shared_voxelization(shared_data: Path) -> None:
+    world = shared_data / "cave_ltu" / "cave_world1.sdf"
+    placements = read_world(world)
+    tiles = [p for p in placements if p.model != "tunnel_entrance"]
+    assert len(tiles) == 33  # 33 tiles and the entrance
+    ref = VoxelMap.load(shared_data / "cave_ltu" / "cave_world1_0p5m.npz")
+    seed = (-30.0, 20.0, 2.0)  # a junction of the cave
+    assert ref.is_free(seed)
+    vm = import_map(world, resolution_m=0.5, free_seeds_m=[seed])
+    c = vm.counts()
+    assert abs(c["free"] - 75_666) < 0.1 * 75_666
+    assert free_iou(vm, ref) > 0.85
+    # Surfaces agree: nearly every occupied voxel of the reference is occupied here too.
+    offset = np.round((ref.origin_m - vm.origin_m) / 0.5).astype(int)
+    cells = np.argwhere(ref.state == OCCUPIED) + offset
+    assert np.mean(vm.state[tuple(cells.T)] == OCCUPIED) > 0.95
+
+
+@pytest.mark.parametrize("name", ["geb079.bt", "geb079_converted.ot"])
+def test_octomap_reader_counts(shared_data: Path, name: str) -> None:
+    leaves = read_octomap(shared_data / "octomap" / name)
+    assert leaves.n_nodes == 532_566
+    assert len(leaves.size) == 428_144
+    assert int(leaves.occupied.sum()) == 143_729
+    assert leaves.resolution_m == 0.08
+    # At the tree's resolution every leaf becomes size^3 voxels, and leaves do not overlap.
+    vm = octomap_to_map(leaves)
+    c = vm.counts()
+    assert c["occupied"] == int((leaves.size[leaves.occupied] ** 3).sum())
+    assert c["free"] == int((leaves.size[~leaves.occupied] ** 3).sum())
+
+
+def test_bt_and_ot_give_the_same_map(shared_data: Path) -> None:
+    a = import_map(shared_data / "octomap" / "geb079.bt", resolution_m=0.4)
+    b = import_map(shared_data / "octomap" / "geb079_converted.ot", resolution_m=0.4)
+    assert np.array_equal(a.state, b.state)
+    # An indoor corridor of about 39 x 15 x 3 m.
+    extent = a.bounds_max_m - a.bounds_min_m
+    assert np.all(np.abs(extent - [39.0, 15.0, 3.1]) < 0.5)
+
+
+def test_octomap_errors(tmp_path: Path, shared_data: Path) -> None:
+    bad = tmp_path / "bad.bt"
+    bad.write_bytes(b"hello")
+    with pytest.raises(MapError) as err:
+        read_octomap(bad)
+    assert str(err.value) == (
+        f"{bad}: not an OctoMap file (first line must start '# Octomap OcTree')"
+    )
+    cut = tmp_path / "cut.bt"
+    cut.write_bytes((shared_data / "octomap" / "geb079.bt").read_bytes()[:5000])
+    with pytest.raises(
+        MapError, match=r"cut\.bt: OctoMap tree data is corrupt: tree data ends early$"
+    ):
+        read_octomap(cut)
+
+
+# -- synthetic surfaces --------------------------------------------------------------------
+
+
+def box_obj(
+    path: Path,
+    lo: tuple[float, ...],
+    hi: tuple[float, ...],
+    *,
+    open_face: str = "",
+    hole: bool = False,
+) -> Path:
+    """An axis-aligned box as OBJ quads; ``open_face`` ('+x') is left out, ``hole`` cuts one."""
+    x0, y0, z0 = lo
+    x1, y1, z1 = hi
+    v = [(x, y, z) for x in (x0, x1) for y in (y0, y1) for z in (z0, z1)]
+    faces = {
+        "-x": (1, 2, 4, 3),
+        "+x": (5, 7, 8, 6),
+        "-y": (1, 5, 6, 2),
+        "+y": (3, 4, 8, 7),
+        "-z": (1, 3, 7, 5),
+        "+z": (2, 6, 8, 4),
+    }
+    lines = [f"v {x} {y} {z}" for x, y, z in v]
+    lines += ["f " + " ".join(map(str, f)) for k, f in faces.items() if k != open_face]
+    if hole:  # a +z roof split in two with a 0.6 m slot between them
+        lines = [ln for ln in lines if ln != "f " + " ".join(map(str, faces["+z"]))]
+        xm = (x0 + x1) / 2
+        n = len(v)
+        lines += [f"v {x} {y} {z1}" for x in (xm - 0.3, xm + 0.3) for y in (y0, y1)]
+        lines += [f"f 2 {n + 1} {n + 2} 4", f"f {n + 3} 6 8 {n + 4}"]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_closed_box_fills_its_inside(tmp_path: Path) -> None:
+    vm = import_map(
+        box_obj(tmp_path / "box.obj", (0, 0, 0), (6, 4, 3)),
+        resolution_m=0.5,
+        free_seeds_m=[(3.0, 2.0, 1.5)],
+    )
+    # Interior voxel centres strictly inside the walls' voxels: 11 x 7 x 5.
+    assert vm.counts()["free"] == 11 * 7 * 5
+    assert vm.is_free((3.0, 2.0, 1.5)) and not vm.is_free((-0.5, 2.0, 1.5))
+
+
+def test_a_small_hole_does_not_leak(tmp_path: Path) -> None:
+    vm = import_map(
+        box_obj(tmp_path / "holed.obj", (0, 0, 0), (6, 4, 3), hole=True),
+        resolution_m=0.5,
+        free_seeds_m=[(3.0, 2.0, 1.5)],
+    )
+    free = vm.counts()["free"]
+    # At most the 0.6 m slot's plug (one row of voxels) joins the inside.
+    assert 0.8 * 11 * 7 * 5 <= free <= 11 * 7 * 5 + 2 * 7
+
+
+def test_an_open_entrance_does_not_leak(tmp_path: Path) -> None:
+    # A drift 20 m long, open at its +x end (the portal).
+    path = box_obj(tmp_path / "drift.obj", (0, 0, 0), (20, 4, 3), open_face="+x")
+    occupied = import_map(path, resolution_m=0.5, free_seeds_m=()).state == OCCUPIED
+    vm = import_map(path, resolution_m=0.5)
+    # Six-direction enclosure: the straight drift sees out of its portal, nothing is filled.
+    assert vm.counts()["free"] == 0
+    origin = vm.origin_m
+    five = label_free_space(
+        occupied,
+        origin_m=origin,
+        resolution_m=0.5,
+        seeds_m=[(5.0, 2.0, 1.5)],
+        enclosed_directions=5,
+    )
+    world = five.index_to_world(np.argwhere(five.state == FREE))
+    assert world[:, 0].max() <= 20.0 and world[:, 1].min() > 0 and world[:, 2].max() < 3.0
+    assert len(world) >= 0.8 * 39 * 7 * 5
+
+
+def test_y_up_mesh_is_rotated(tmp_path: Path) -> None:
+    path = box_obj(tmp_path / "yup.obj", (0, 0, 0), (6, 3, 4))  # 3 m tall along y
+    vm = import_map(path, resolution_m=0.5, up="y")
+    extent = vm.bounds_max_m - vm.bounds_min_m
+    # x stays, y = -z (4 m deep), z = y (3 m tall), plus the grid's padding of 3 voxels a side.
+    assert np.allclose(extent, np.array([6.0, 4.0, 3.0]) + 0.5 + 3.0)
+
+
+def test_point_clouds(tmp_path: Path) -> None:
+    rng = np.random.default_rng(0)
+    # Points on the walls of a 6 x 4 x 3 m room, dense enough to close it.
+    pts = []
+    for axis in range(3):
+        for side in (0.0, (6.0, 4.0, 3.0)[axis]):
+            p = rng.uniform(0, 1, (20_000, 3)) * [6.0, 4.0, 3.0]
+            p[:, axis] = side
+            pts.append(p)
+    cloud = np.concatenate(pts)
+    xyz = tmp_path / "room.xyz"
+    np.savetxt(xyz, cloud)
+    vm = import_map(xyz, resolution_m=0.5, free_seeds_m=[(3.0, 2.0, 1.5)])
+    assert vm.counts()["free"] == 11 * 7 * 5
+    import open3d as o3d
+
+    ply = tmp_path / "room.ply"
+    pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cloud))
+    o3d.io.write_point_cloud(str(ply), pcd)
+    assert import_map(ply, resolution_m=0.5).counts()["free"] == 11 * 7 * 5
+
+
+def test_stl_and_ply_meshes_through_open3d(tmp_path: Path) -> None:
+    import open3d as o3d
+
+    mesh = o3d.geometry.TriangleMesh.create_box(6.0, 4.0, 3.0)
+    for name in ("box.stl", "box.ply", "box.off"):
+        path = tmp_path / name
+        mesh.compute_triangle_normals()
+        o3d.io.write_triangle_mesh(str(path), mesh)
+        assert import_map(path, resolution_m=0.5).counts()["free"] == 11 * 7 * 5, name
+
+
+# -- errors --------------------------------------------------------------------------------
+
+
+def test_seed_errors_name_the_point(tmp_path: Path) -> None:
+    path = box_obj(tmp_path / "box.obj", (0, 0, 0), (6, 4, 3))
+    with pytest.raises(MapError) as err:
+        import_map(path, resolution_m=0.5, free_seeds_m=[(0.0, 2.0, 1.5)])
+    assert (
+        str(err.value)
+        == "free-space seed (0.00, 2.00, 1.50) is inside rock (occupied voxel [3, 7, 6])"
+    )
+    with pytest.raises(MapError) as err:
+        import_map(path, resolution_m=0.5, free_seeds_m=[(30.0, 2.0, 1.5)])
+    assert str(err.value) == (
+        "free-space seed (30.00, 2.00, 1.50) is outside the map (bounds "
+        "(-1.75, -1.75, -1.75) to (7.75, 5.75, 4.75))"
+    )
+    with pytest.raises(MapError) as err:
+        import_map(path, resolution_m=0.5, free_seeds_m=[(-1.5, 2.0, 1.5)])
+    assert str(err.value) == (
+        "free-space seed (-1.50, 2.00, 1.50) is not enclosed by the map's surfaces "
+        "(it is outside the mine, or in a gap narrower than the gap closing)"
+    )
+
+
+def test_format_errors(tmp_path: Path) -> None:
+    with pytest.raises(MapError, match=r"nothing\.stl: map file not found$"):
+        import_map(tmp_path / "nothing.stl", resolution_m=0.5)
+    doc = tmp_path / "map.docx"
+    doc.write_text("x")
+    with pytest.raises(MapError, match=r"map\.docx: unsupported map format '\.docx'; supported: "):
+        import_map(doc)
+    obj = box_obj(tmp_path / "box.obj", (0, 0, 0), (1, 1, 1))
+    with pytest.raises(MapError) as err:
+        import_map(obj)
+    assert str(err.value) == f"{obj}: a resolution is needed to voxelize '.obj' files"
+    empty = tmp_path / "empty.obj"
+    empty.write_text("# nothing\n")
+    with pytest.raises(MapError, match=r"empty\.obj: no triangles or points found in the file$"):
+        import_map(empty, resolution_m=0.5)
+    with pytest.raises(MapError, match=r"grid would have .* voxels"):
+        import_map(obj, resolution_m=0.001)
