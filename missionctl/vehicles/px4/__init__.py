@@ -14,14 +14,17 @@ from missionctl.vehicles.px4.fleet import (
     signing_key_from_env,
 )
 from missionctl.vehicles.px4.frames import LocalFrame
+from missionctl.vehicles.px4.session import Px4Session, px4_session
 
 __all__ = [
     "SIGNING_KEY_ENV",
     "LocalFrame",
     "Px4Fleet",
+    "Px4Session",
     "Px4Tuning",
     "Px4Vehicle",
     "ScaledClock",
     "connect_fleet",
+    "px4_session",
     "signing_key_from_env",
 ]

@@ -3,44 +3,34 @@ loop through Px4Vehicle, against 3 emulated PX4s over MAVLink on loopback, time 
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 
-from missionctl.emulator import free_udp_ports, start_for_mission
 from missionctl.maps import load_map
 from missionctl.mission import run_mission
 from missionctl.report import report_json
 from missionctl.spec import load_mission
-from missionctl.vehicles.px4 import ScaledClock, connect_fleet
+from missionctl.vehicles.px4 import px4_session
 from tests.conftest import FIELD_DEMO
 from tests.vehicles.px4.rig import TIME_SCALE
 
 
 def test_field_demo_over_mavlink() -> None:
     mission = load_mission(FIELD_DEMO)
-    # The example's links are PX4 SITL's fixed ports; tests running in parallel need free ones.
-    ports = free_udp_ports(len(mission.agents))
-    mission = dataclasses.replace(
-        mission,
-        agents=tuple(
-            dataclasses.replace(a, link=f"udpin:127.0.0.1:{p}")
-            for a, p in zip(mission.agents, ports, strict=True)
-        ),
-    )
     grid = load_map(mission.map, FIELD_DEMO.parent)
-    clock = ScaledClock(TIME_SCALE)
-    with (
-        start_for_mission(mission, map=grid, clock=clock) as emulators,
-        connect_fleet(mission, clock=clock, ready_timeout_s=20.0) as vehicles,
-    ):
+    # The example's links are PX4 SITL's fixed ports; tests running in parallel need free ones.
+    with px4_session(
+        mission, emulate=True, voxel_map=grid, time_scale=TIME_SCALE, free_ports=True
+    ) as session:
+        vehicles, clock, emulators = session.vehicles, session.clock, session.emulators
+        assert [v.link.url for v in vehicles.values()] == emulators.urls
         report = run_mission(
-            mission,
+            session.mission,
             vehicles=vehicles,
             clock=clock,
             voxel_map=grid,
             # The loop sleeps dt_s of wall time on a clock it does not own: 0.2 s of PX4 time.
-            dt_s=0.2 / TIME_SCALE,
+            dt_s=session.dt_s,
             max_duration_s=900.0,
         )
         # The mission ends once every vehicle is on the ground; PX4 disarms 2 s later.

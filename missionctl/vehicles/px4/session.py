@@ -1,0 +1,118 @@
+"""``px4_session``: everything ``missionctl run --px4 [--emulate]`` needs, in one context manager.
+
+It yields the vehicles (agent name -> :class:`Px4Vehicle`), the clock the mission loop must use,
+and the loop step; with ``emulate=True`` it first starts one emulated PX4 per agent in-process on
+loopback. On exit every link and emulator is closed::
+
+    with px4_session(mission, emulate=args.emulate, voxel_map=grid) as s:
+        report = run_mission(s.mission, vehicles=s.vehicles, clock=s.clock, dt_s=s.dt_s)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterator
+from contextlib import ExitStack, contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+from missionctl.spec.model import Mission
+from missionctl.vehicles.px4.backend import Px4Tuning
+from missionctl.vehicles.px4.clock import ScaledClock
+from missionctl.vehicles.px4.fleet import Px4Fleet, connect_fleet, signing_key_from_env
+
+__all__ = ["Px4Session", "px4_session"]
+
+
+@dataclass(frozen=True)
+class Px4Session:
+    """What a mission run on PX4 needs: the vehicles, the shared clock and the loop's step."""
+
+    vehicles: Px4Fleet
+    clock: ScaledClock
+    dt_s: float
+    """Wall seconds the mission loop sleeps per step (0.2 s of mission time)."""
+    mission: Mission
+    """The mission as flown (its links rewritten when ``free_ports`` was asked for)."""
+    emulators: Any = None
+    """The :class:`missionctl.emulator.EmulatorFleet`, when emulating."""
+
+
+@contextmanager
+def px4_session(
+    mission: Mission,
+    *,
+    emulate: bool = False,
+    voxel_map: Any = None,
+    faults: Any = None,
+    time_scale: float = 1.0,
+    free_ports: bool = False,
+    signing_key: bytes | None = None,
+    tuning: Px4Tuning | None = None,
+    ready_timeout_s: float = 30.0,
+    step_s: float = 0.2,
+) -> Iterator[Px4Session]:
+    """Connect to the mission's PX4s (starting emulated ones first if ``emulate``).
+
+    Parameters
+    ----------
+    mission:
+        The loaded mission; agent i is PX4 system id i + 1 on its ``link:``.
+    emulate:
+        Start one emulated PX4 per agent on loopback (a rehearsal), colliding with ``voxel_map``
+        and with the faults of ``faults`` (a :class:`missionctl.emulator.FaultPlan`).
+    time_scale:
+        Run PX4 time faster than the wall clock (emulation only; a real PX4 runs at 1).
+    free_ports:
+        When emulating, use free loopback ports instead of the links' (parallel rehearsals).
+    signing_key:
+        MAVLink 2 signing key; default ``$MISSIONCTL_MAVLINK_KEY``, none if unset.
+    step_s:
+        Mission-time step of the loop.
+
+    Raises
+    ------
+    DispatchError
+        A vehicle is not ready within ``ready_timeout_s`` (the message says which and why).
+    MissionError
+        An agent has no usable ``link:``.
+    """
+    if not emulate and time_scale != 1.0:
+        raise ValueError("a real PX4 runs on the wall clock: time_scale must be 1")
+    clock = ScaledClock(time_scale)
+    key = signing_key if signing_key is not None else signing_key_from_env()
+    with ExitStack() as stack:
+        emulators = None
+        if emulate:
+            from missionctl.emulator import free_udp_ports, start_for_mission
+
+            if free_ports:
+                ports = free_udp_ports(len(mission.agents))
+                mission = dataclasses.replace(
+                    mission,
+                    agents=tuple(
+                        dataclasses.replace(a, link=f"udpin:127.0.0.1:{p}")
+                        for a, p in zip(mission.agents, ports, strict=True)
+                    ),
+                )
+            emulators = stack.enter_context(
+                start_for_mission(
+                    mission, map=voxel_map, faults=faults, clock=clock, signing_key=key
+                )
+            )
+        vehicles = stack.enter_context(
+            connect_fleet(
+                mission,
+                clock=clock,
+                signing_key=key,
+                tuning=tuning,
+                ready_timeout_s=ready_timeout_s,
+            )
+        )
+        yield Px4Session(
+            vehicles=vehicles,
+            clock=clock,
+            dt_s=step_s / time_scale,
+            mission=mission,
+            emulators=emulators,
+        )
