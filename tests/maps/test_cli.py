@@ -1,0 +1,136 @@
+"""``missionctl map import | info | render``: output contracts, exit codes, help texts."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.main import get_command
+from typer.testing import CliRunner
+
+from missionctl.cli import app
+from missionctl.maps import generate_tunnels
+
+runner = CliRunner()
+INFO_KEYS = [
+    "shape",
+    "resolution_m",
+    "origin_m",
+    "bounds_min_m",
+    "bounds_max_m",
+    "free",
+    "occupied",
+    "unknown",
+]
+
+
+@pytest.fixture
+def tunnels_npz(tmp_path: Path) -> Path:
+    path = tmp_path / "tunnels.npz"
+    generate_tunnels(seed=7).save(path)
+    return path
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
+    """Through ``main()``, which maps library errors to exit code 1."""
+    return subprocess.run(
+        [sys.executable, "-m", "missionctl", *args], capture_output=True, text=True, check=False
+    )
+
+
+def test_info_json_has_exactly_the_documented_keys(tunnels_npz: Path) -> None:
+    result = runner.invoke(app, ["map", "info", str(tunnels_npz), "--json"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert list(doc) == INFO_KEYS
+    assert doc["shape"] == [240, 120, 16]
+    assert doc["resolution_m"] == 0.5
+    assert doc["origin_m"] == [0.0, 0.0, 0.0]
+    assert doc["bounds_min_m"] == [-0.25, -0.25, -0.25]
+    assert doc["bounds_max_m"] == [119.75, 59.75, 7.75]
+    assert doc["free"] + doc["occupied"] + doc["unknown"] == 240 * 120 * 16
+
+
+def test_info_text(tunnels_npz: Path) -> None:
+    result = runner.invoke(app, ["map", "info", str(tunnels_npz)])
+    assert result.exit_code == 0
+    lines = result.stdout.splitlines()
+    assert [ln.split(":")[0] for ln in lines] == INFO_KEYS
+    assert lines[0] == "shape: 240 x 120 x 16"
+
+
+@pytest.mark.parametrize("extra", [[], ["--z", "2.0"]])
+def test_render_writes_a_png(tunnels_npz: Path, tmp_path: Path, extra: list[str]) -> None:
+    out = tmp_path / "top.png"
+    result = runner.invoke(app, ["map", "render", str(tunnels_npz), "-o", str(out), *extra])
+    assert result.exit_code == 0, result.output
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_import_writes_a_map_and_prints_its_info(tmp_path: Path) -> None:
+    src = tmp_path / "box.obj"
+    verts = [(x, y, z) for x in (0, 6) for y in (0, 4) for z in (0, 3)]
+    faces = [(1, 2, 4, 3), (5, 7, 8, 6), (1, 5, 6, 2), (3, 4, 8, 7), (1, 3, 7, 5), (2, 6, 8, 4)]
+    src.write_text(
+        "\n".join(
+            [f"v {x} {y} {z}" for x, y, z in verts] + [f"f {a} {b} {c} {d}" for a, b, c, d in faces]
+        )
+    )
+    out = tmp_path / "box.npz"
+    result = runner.invoke(
+        app,
+        [
+            "map",
+            "import",
+            str(src),
+            "-o",
+            str(out),
+            "--resolution",
+            "0.5",
+            "--free-seed",
+            "3,2,1.5",
+            "--json",
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["output"] == str(out) and doc["free"] == 11 * 7 * 5
+    again = runner.invoke(app, ["map", "info", str(out), "--json"])
+    assert json.loads(again.stdout)["free"] == 11 * 7 * 5
+
+
+def test_errors_exit_1_with_the_message(tmp_path: Path) -> None:
+    missing = tmp_path / "missing.npz"
+    result = run_cli("map", "info", str(missing))
+    assert result.returncode == 1
+    assert result.stderr == f"error: {missing}: map file not found\n"
+    assert result.stdout == ""
+    src = tmp_path / "box.stl"
+    src.write_text("solid x\nendsolid x\n")
+    result = run_cli("map", "import", str(src), "-o", str(tmp_path / "o.npz"))
+    assert result.returncode == 1
+    assert result.stderr == f"error: {src}: a resolution is needed to voxelize '.stl' files\n"
+
+
+def test_usage_errors_exit_2(tunnels_npz: Path, tmp_path: Path) -> None:
+    result = runner.invoke(
+        app,
+        ["map", "import", str(tunnels_npz), "-o", str(tmp_path / "x.npz"), "--free-seed", "1,2"],
+    )
+    assert result.exit_code == 2
+    assert "Invalid value for --free-seed: '1,2' is not a point x,y,z" in result.output
+    assert runner.invoke(app, ["map", "render", str(tunnels_npz)]).exit_code == 2
+
+
+def test_every_map_command_and_option_has_help() -> None:
+    group = get_command(app)
+    map_group = group.commands["map"]  # type: ignore[attr-defined]
+    assert map_group.help
+    for name in ("import", "info", "render"):
+        command = map_group.commands[name]
+        assert command.help, name
+        for param in command.params:
+            assert getattr(param, "help", None), f"{name} {param.name}"
