@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
@@ -51,6 +51,9 @@ class VoxelGraph:
     coords: npt.NDArray[np.int32]
     rate: npt.NDArray[np.float32]
     matrix: object
+    _dense: dict[str, tuple[npt.NDArray[np.float32], npt.NDArray[np.int64]]] = field(
+        default_factory=dict, repr=False
+    )
 
     @property
     def n_nodes(self) -> int:
@@ -68,6 +71,28 @@ class VoxelGraph:
         if len(self.voxels):
             hit &= self.voxels[pos] == flat
         return np.where(hit, pos, -1).astype(np.int64)
+
+    def rate_grid(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.int64]]:
+        """``k`` on a dense box around the nodes (``inf`` off the nodes), and the box's corner.
+
+        The box reaches one voxel past the outermost nodes. Built on first use (paths need it:
+        a line-of-sight test is then one gather, not a search per voxel) and kept; 4 bytes per
+        voxel of the box.
+        """
+        cached = self._dense.get("rate")
+        if cached is None:
+            lo = (
+                self.coords.min(axis=0).astype(np.int64) - 1
+                if self.n_nodes
+                else np.zeros(3, np.int64)
+            )
+            hi = self.coords.max(axis=0).astype(np.int64) + 2 if self.n_nodes else lo
+            grid = np.full(tuple(int(v) for v in hi - lo), np.inf, dtype=np.float32)
+            c = self.coords - lo
+            grid[c[:, 0], c[:, 1], c[:, 2]] = self.rate
+            cached = (grid, lo)
+            self._dense["rate"] = cached
+        return cached
 
     @property
     def nbytes(self) -> int:

@@ -9,6 +9,7 @@ never passes closer to rock, or deeper into unknown space, than the least-cost p
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,6 +49,10 @@ def polyline_length_m(points: npt.ArrayLike) -> float:
     return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
 
 
+_ENDS = np.array([0.0, 1.0])
+_CORNERS = np.array(list(itertools.product((0, 1), repeat=3)), dtype=np.float64)
+
+
 def segment_voxels(
     a_idx: npt.NDArray[np.float64], b_idx: npt.NDArray[np.float64]
 ) -> npt.NDArray[np.int64]:
@@ -57,27 +62,33 @@ def segment_voxels(
     The segment is cut where it crosses a boundary on any axis: the midpoint of each piece names
     the voxel it runs through, and each crossing point adds every voxel meeting there, so a
     segment that grazes a voxel's edge or corner counts that voxel too (unlike fixed-step
-    sampling, nothing is missed).
+    sampling, nothing is missed). Cells may repeat.
     """
     d = b_idx - a_idx
-    ts = [np.array([0.0, 1.0])]
+    parts = [_ENDS]
+    # Per-axis bounds as Python floats: this runs for every shortcut tested, and small numpy
+    # calls cost more than the arithmetic.
     for axis in range(3):
-        if d[axis] != 0.0:
-            lo, hi = sorted((a_idx[axis], b_idx[axis]))
-            bounds = np.arange(np.ceil(lo - 0.5), np.floor(hi - 0.5) + 1) + 0.5
-            ts.append((bounds - a_idx[axis]) / d[axis])
-    t = np.unique(np.clip(np.concatenate(ts), 0.0, 1.0))
-    mid = 0.5 * (t[:-1] + t[1:])
-    inner = np.floor(a_idx + mid[:, None] * d + 0.5)
+        a, b = float(a_idx[axis]), float(b_idx[axis])
+        if a != b:
+            lo, hi = (a, b) if a < b else (b, a)
+            first, last = math.ceil(lo - 0.5), math.floor(hi - 0.5)
+            if last >= first:
+                parts.append((np.arange(first, last + 1) + (0.5 - a)) / (b - a))
+    t = np.sort(np.concatenate(parts)) if len(parts) > 1 else _ENDS
+    inner = np.floor(a_idx + (0.5 * (t[:-1] + t[1:]))[:, None] * d + 0.5)
     ends = a_idx + t[:, None] * d + 0.5
     eps = 1e-9
-    lo_i, hi_i = np.floor(ends - eps), np.floor(ends + eps)
-    corners = [
-        np.where(np.array(pick, dtype=bool), hi_i, lo_i)
-        for pick in itertools.product((0, 1), repeat=3)
-    ]
-    cells = np.concatenate([inner, *corners]).astype(np.int64)
-    return np.unique(cells, axis=0)
+    low = np.floor(ends - eps)
+    span = np.floor(ends + eps) - low  # 1 on axes where the point sits on a boundary, else 0
+    # A crossing of one face only adds the cells on either side, which the pieces already
+    # name; only points on an edge or corner (two or three axes at once) can add more.
+    multi = span.sum(axis=1) >= 2
+    if not multi.any():
+        return inner.astype(np.int64)
+    low, span = low[multi], span[multi]
+    corners = (low[:, None, :] + _CORNERS[None, :, :] * span[:, None, :]).reshape(-1, 3)
+    return np.concatenate([inner, corners]).astype(np.int64)
 
 
 def _turn_points(coords: npt.NDArray[np.int32]) -> npt.NDArray[np.int64]:
@@ -109,31 +120,38 @@ def simplify(
     rate = graph.rate[nodes]
     n = len(pts)
 
+    grid, lo = graph.rate_grid()
+
     def visible(i: int, j: int) -> bool:
-        cells = segment_voxels(pts[i], pts[j])
-        found = graph.node_of_index(cells)
-        if np.any(found < 0):
-            return False
+        # Both ends lie in node voxels, so the segment stays in the node box grown by one voxel
+        # (grazing its faces at most), which is how far the rate grid reaches.
+        cells = segment_voxels(pts[i], pts[j]) - lo
         limit = rate[keep[i] : keep[j] + 1].max()
-        return bool(np.all(graph.rate[found] <= limit * (1 + 1e-6) + 1e-9))
+        # Off-node voxels hold inf, so this also rejects rock and untraversable unknown.
+        worst = grid[cells[:, 0], cells[:, 1], cells[:, 2]].max()
+        return bool(worst <= limit * (1 + 1e-6) + 1e-9)
 
     out = [0]
     i = 0
     while i < n - 1:
-        if visible(i, n - 1):
-            j = n - 1
-        else:
-            # A visible j by bisection; i + 1 is always visible (a straight voxel-path stretch).
-            lo, hi = i + 1, n - 1
-            while hi - lo > 1:
-                mid = (lo + hi) // 2
-                if visible(i, mid):
-                    lo = mid
-                else:
-                    hi = mid
-            j = lo
-        out.append(j)
-        i = j
+        if i == 0 and visible(0, n - 1):  # a straight shot: one test
+            out.append(n - 1)
+            break
+        # Gallop out from i (i + 1 is always visible: a straight voxel-path stretch), then
+        # bisect between the last visible and the first hidden waypoint.
+        good, step = i + 1, 1
+        while good + step < n - 1 and visible(i, good + step):
+            good += step
+            step *= 2
+        bad = min(good + step, n - 1)
+        while bad - good > 1:
+            mid = (good + bad) // 2
+            if visible(i, mid):
+                good = mid
+            else:
+                bad = mid
+        out.append(good)
+        i = good
     res = pts[out]
     # Drop repeated points (an end that sits exactly on its voxel centre).
     same = np.r_[False, np.all(res[1:] == res[:-1], axis=1)]

@@ -160,9 +160,17 @@ class Planner:
         """
         starts = self.nodes_at(starts_m)
         goals = np.asarray(goals_m, dtype=float).reshape(-1, 3)
+        goal_nodes = self.nodes_at(goals)
         out = np.empty((len(starts), len(goals)))
-        for j, goal in enumerate(goals):
-            out[:, j] = self._lookup(self.field(goal).length_m, starts)
+        hit = np.maximum(starts, 0)
+        fields = self._fields
+        # One vectorized locate for all points, then one dict lookup and gather per goal.
+        for j, node in enumerate(goal_nodes.tolist()):
+            field = fields.get(node) if node >= 0 else None
+            if field is None:
+                field = self.field(goals[j])  # computes it, or raises NoPath naming the goal
+            out[:, j] = field.length_m[hit]
+        out[starts < 0, :] = np.inf
         return out
 
     @staticmethod

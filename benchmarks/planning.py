@@ -1,0 +1,224 @@
+"""Planning benchmark: the risk field, cost-to-go fields, bids and paths against the goals of issue 4.
+
+Run as ``python benchmarks/planning.py`` from the repository root. Maps:
+
+- the LTU cave (``../shared/data/cave_ltu/cave_world1_0p5m.npz``, 2.3 M voxels, 75,666 free);
+- a generated mine, ``generate_tunnels(seed=1, size_m=(210, 100, 6))``: 1.008 M voxels, 95,357 free.
+
+The reference is a networkx Dijkstra over the same graph (same nodes, same edge costs), in the
+same run. networkx needs about a kilobyte per edge, so it runs on the graph of a cropped map
+(the first 60 m of the generated mine) and the ratio is taken there; the full-size figure for
+networkx is that ratio applied, and is marked as an extrapolation.
+
+Memory is measured in a child process (``--memory-child``), so the figure is the peak of a
+process that does nothing else: generate the 1 M-voxel map, build the planner, cache 25 fields.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import statistics
+import subprocess
+import sys
+import time
+import tracemalloc
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from missionctl.maps import VoxelMap, generate_tunnels, risk_field  # noqa: E402
+from missionctl.planning import Planner  # noqa: E402
+from missionctl.planning.field import compute_field  # noqa: E402
+from missionctl.spec.model import RiskParams  # noqa: E402
+
+LTU = ROOT.parent / "shared" / "data" / "cave_ltu" / "cave_world1_0p5m.npz"
+RISK = RiskParams(radius_m=2.0, unknown_cost=10.0, distance_cost=1.0)
+GEN_SIZE_M = (210.0, 100.0, 6.0)
+
+
+def timed(fn: Callable[[], object], repeats: int) -> list[float]:
+    """Wall-clock seconds of each of ``repeats`` calls."""
+    out = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t0)
+    return out
+
+
+def free_points(vm: VoxelMap, n: int, rng: np.random.Generator) -> np.ndarray:
+    cells = np.argwhere(vm.state == 0)
+    return vm.index_to_world(cells[rng.choice(len(cells), n, replace=False)])
+
+
+def networkx_ratio(rng: np.random.Generator) -> tuple[int, float, float]:
+    """Nodes, our field time and networkx time [s] for one single-source search on a crop."""
+    import networkx as nx
+
+    crop = generate_tunnels(seed=1, size_m=(60.0, 100.0, 6.0))
+    planner = Planner(crop, RISK)
+    graph = nx.from_scipy_sparse_array(planner.graph.matrix)
+    goals = rng.choice(planner.graph.n_nodes, 3, replace=False)
+    ours = statistics.median(timed(lambda: compute_field(planner.graph, int(goals[0])), 5))
+    theirs = []
+    for g in goals:
+        t0 = time.perf_counter()
+        ref = nx.single_source_dijkstra_path_length(graph, int(g))
+        theirs.append(time.perf_counter() - t0)
+        field = compute_field(planner.graph, int(g))
+        reached = np.array(list(ref.keys()))
+        values = np.array(list(ref.values()))
+        assert np.allclose(field.cost[reached], values, rtol=1e-5), "networkx disagrees"
+    return planner.graph.n_nodes, ours, statistics.median(theirs)
+
+
+def memory_child() -> None:
+    """Peak memory of: 1 M-voxel map, planner, 25 cached fields (prints two numbers)."""
+    tracemalloc.start()
+    vm = generate_tunnels(seed=1, size_m=GEN_SIZE_M)
+    planner = Planner(vm, RISK)
+    rng = np.random.default_rng(5)
+    for goal in free_points(vm, 25, rng):
+        planner.field(goal)
+    assert planner.cached_fields == 25
+    _, peak = tracemalloc.get_traced_memory()
+    rss_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    print(f"{peak} {rss_kib * 1024}")
+
+
+def main() -> None:
+    rng = np.random.default_rng(1)
+    rows: list[tuple[str, str, str, str, str]] = []
+
+    def row(measure: str, where: str, goal: str, value: str, ok: bool | None) -> None:
+        rows.append((measure, where, goal, value, "" if ok is None else ("yes" if ok else "NO")))
+
+    gen = generate_tunnels(seed=1, size_m=GEN_SIZE_M)
+    ltu = VoxelMap.load(LTU)
+    maps = {
+        f"generated {gen.state.size / 1e6:.2f} M voxels": gen,
+        f"LTU cave {ltu.state.size / 1e6:.2f} M voxels": ltu,
+    }
+    for name, vm in maps.items():
+        t = statistics.median(timed(lambda vm=vm: risk_field(vm, RISK), 5))
+        goal_ok = t <= 0.2 if vm is gen else None
+        row("risk field", name, "<= 0.2 s at 1 M voxels", f"{t * 1e3:.0f} ms", goal_ok)
+
+    fields: dict[str, float] = {}
+    planners: dict[str, Planner] = {}
+    for name, vm in maps.items():
+        t0 = time.perf_counter()
+        planner = Planner(vm, RISK)
+        build = time.perf_counter() - t0
+        planners[name] = planner
+        n = planner.graph.n_nodes
+        row("planner build (risk + graph)", name, "-", f"{build * 1e3:.0f} ms, {n:,} nodes", None)
+        goals = rng.choice(n, 7, replace=False)
+        compute_field(planner.graph, int(goals[0]))  # warm-up
+        times = [timed(lambda g=g: compute_field(planner.graph, int(g)), 1)[0] for g in goals[1:]]
+        t = statistics.median(times)
+        fields[name] = t
+        row(
+            "one cost-to-go field",
+            f"{name}, {n:,} nodes",
+            "<= 0.1 s at 100 k",
+            f"{t * 1e3:.0f} ms",
+            t <= 0.1,
+        )
+
+    # Bids: 50 agents x 500 tasks from cached fields, on the field-demo-sized mine (500 fields of
+    # the big maps would need 0.5 GB of cache; a lookup costs the same on any map size).
+    demo = generate_tunnels(seed=7)
+    demo_planner = Planner(demo, RISK)
+    agents = free_points(demo, 50, rng)
+    tasks = free_points(demo, 500, rng)
+    for goal in tasks:
+        demo_planner.field(goal)
+    bid_times = timed(lambda: demo_planner.length_matrix_m(agents, tasks), 7)
+    t_bids = statistics.median(bid_times)
+    bids = demo_planner.length_matrix_m(agents, tasks)
+    assert bids.shape == (50, 500) and np.isfinite(bids).all()
+    row(
+        "bids 50 agents x 500 tasks, cached fields",
+        "field demo mine, 27,629 nodes",
+        "<= 10 ms",
+        f"{t_bids * 1e3:.2f} ms",
+        t_bids <= 0.01,
+    )
+
+    # One path, extracted from a cached field and simplified.
+    for name, planner in planners.items():
+        vm = planner.voxel_map
+        goal = free_points(vm, 1, rng)[0]
+        planner.field(goal)
+        starts = free_points(vm, 40, rng)
+        reachable = [s for s in starts if np.isfinite(planner.lengths_m(s[None, :], goal)[0])]
+        times = [timed(lambda s=s: planner.path(s, goal), 1)[0] for s in reachable]
+        t = statistics.median(times)
+        lengths = [planner.path(s, goal).length_m for s in reachable]
+        row(
+            "one path, extracted + simplified",
+            f"{name}, median {statistics.median(lengths):.0f} m",
+            "<= 5 ms",
+            f"{t * 1e3:.2f} ms (max {max(times) * 1e3:.2f})",
+            t <= 0.005,
+        )
+
+    child = subprocess.run(
+        [sys.executable, __file__, "--memory-child"], capture_output=True, text=True, check=True
+    )
+    traced, rss = (int(v) for v in child.stdout.split())
+    row(
+        "peak memory, 1 M voxels + 25 cached fields",
+        "generated, child process",
+        "<= 0.5 GB",
+        f"{rss / 2**20:.0f} MiB max RSS ({traced / 2**20:.0f} MiB traced by tracemalloc)",
+        rss <= 0.5 * 2**30,
+    )
+
+    n_crop, ours, theirs = networkx_ratio(rng)
+    row(
+        "reference: networkx Dijkstra, one field",
+        f"60 m crop, {n_crop:,} nodes",
+        "-",
+        f"{theirs * 1e3:.0f} ms vs ours {ours * 1e3:.1f} ms: {theirs / ours:.0f}x",
+        None,
+    )
+    big = next(iter(fields))
+    row(
+        "reference: networkx, one field (extrapolated)",
+        big,
+        "-",
+        f"~{fields[big] * theirs / ours:.1f} s vs ours {fields[big] * 1e3:.0f} ms",
+        None,
+    )
+    per_bid = theirs * planners[big].graph.n_nodes / n_crop
+    row(
+        "reference: one search per bid (D+* style), 50 x 500",
+        big,
+        "-",
+        f"~{per_bid * 25000 / 3600:.1f} h with networkx (extrapolated) vs {t_bids * 1e3:.2f} ms",
+        None,
+    )
+
+    widths = [max(len(r[i]) for r in rows) for i in range(5)]
+    header = ("measure", "map", "goal", "measured", "met")
+    widths = [max(w, len(h)) for w, h in zip(widths, header, strict=True)]
+    print("| " + " | ".join(h.ljust(w) for h, w in zip(header, widths, strict=True)) + " |")
+    print("|" + "|".join("-" * (w + 2) for w in widths) + "|")
+    for r in rows:
+        print("| " + " | ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) + " |")
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--memory-child", action="store_true", help=argparse.SUPPRESS)
+    if parser.parse_args().memory_child:
+        memory_child()
+    else:
+        main()
