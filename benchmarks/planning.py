@@ -1,4 +1,4 @@
-"""Planning benchmark: the risk field, cost-to-go fields, bids and paths against the goals of issue 4.
+"""Planning benchmark: risk field, cost-to-go fields, bids and paths against the goals of issue 4.
 
 Run as ``python benchmarks/planning.py`` from the repository root. Maps:
 
@@ -120,7 +120,8 @@ def main() -> None:
         row("planner build (risk + graph)", name, "-", f"{build * 1e3:.0f} ms, {n:,} nodes", None)
         goals = rng.choice(n, 7, replace=False)
         compute_field(planner.graph, int(goals[0]))  # warm-up
-        times = [timed(lambda g=g: compute_field(planner.graph, int(g)), 1)[0] for g in goals[1:]]
+        graph = planner.graph
+        times = [timed(lambda g=g, gr=graph: compute_field(gr, int(g)), 1)[0] for g in goals[1:]]
         t = statistics.median(times)
         fields[name] = t
         row(
@@ -158,7 +159,7 @@ def main() -> None:
         planner.field(goal)
         starts = free_points(vm, 40, rng)
         reachable = [s for s in starts if np.isfinite(planner.lengths_m(s[None, :], goal)[0])]
-        times = [timed(lambda s=s: planner.path(s, goal), 1)[0] for s in reachable]
+        times = [timed(lambda s=s, p=planner, g=goal: p.path(s, g), 1)[0] for s in reachable]
         t = statistics.median(times)
         lengths = [planner.path(s, goal).length_m for s in reachable]
         row(
