@@ -12,7 +12,7 @@ from missionctl.planning import Planner
 from missionctl.spec import load_mission
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
-MISSIONS = sorted(EXAMPLES.glob("*/mission*.yaml"))
+MISSIONS = sorted(p for p in EXAMPLES.glob("**/*.yaml") if "kind: Mission" in p.read_text())
 
 
 @pytest.mark.parametrize("path", MISSIONS, ids=[p.parent.name + "/" + p.name for p in MISSIONS])
