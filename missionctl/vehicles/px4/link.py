@@ -8,6 +8,8 @@ vehicle (or a GCS). All times are in the given clock's seconds.
 from __future__ import annotations
 
 import contextlib
+import errno
+import socket
 import threading
 from collections import deque
 from collections.abc import Callable
@@ -54,6 +56,30 @@ class LinkState:
     other_systems: frozenset[int] = frozenset()
 
 
+def _check_port_free(url: str) -> None:
+    """Refuse a ``udpin`` port another process holds.
+
+    pymavlink binds with SO_REUSEADDR, so a second bind "succeeds" and the two processes then
+    steal each other's datagrams: two missions (or a mission and a GCS) on one port fly
+    neither. A trial bind without the option tells.
+    """
+    scheme, _, rest = url.partition(":")
+    host, _, port = rest.rpartition(":")
+    if scheme != "udpin" or not port.isdigit():
+        return
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        probe.bind((host or "0.0.0.0", int(port)))
+    except OSError as exc:
+        if exc.errno == errno.EADDRINUSE:
+            raise DispatchError(
+                f"cannot listen on {url!r}: UDP port {port} is already in use by another "
+                "process (another missionctl run, MAVSDK or a GCS?)"
+            ) from None
+    finally:
+        probe.close()
+
+
 class Px4Link:
     """A pymavlink connection to the PX4 with ``system_id``, with its own reader and GCS heartbeat.
 
@@ -81,6 +107,7 @@ class Px4Link:
         self._stop = threading.Event()
         self._listeners: list[Callable[[Any, float], None]] = []
         self._services: list[Callable[[float], None]] = []
+        _check_port_free(url)
         try:
             self._conn = mavutil().mavlink_connection(
                 url,

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import pytest
+
 from missionctl.bt.primitives import Outcome
 from missionctl.emulator import Mode
 from missionctl.errors import DispatchError
@@ -58,3 +60,29 @@ def test_wait_ready_names_the_missing_system_id(make_rig: Callable[..., Rig]) ->
         assert str(exc).startswith("uav1 (system 3 on udpin:127.0.0.1:")
     else:
         raise AssertionError("a vehicle with another system id must not count as ready")
+
+
+def test_a_port_in_use_is_refused_with_its_name() -> None:
+    import socket
+
+    from missionctl.vehicles.px4 import Px4Vehicle, ScaledClock
+
+    holder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as pymavlink binds
+    holder.bind(("127.0.0.1", 0))
+    port = holder.getsockname()[1]
+    try:
+        with pytest.raises(DispatchError) as err:
+            Px4Vehicle(
+                "uav1",
+                url=f"udpin:127.0.0.1:{port}",
+                system_id=1,
+                origin_enu_m=(0.0, 0.0, 0.0),
+                clock=ScaledClock(),
+            )
+    finally:
+        holder.close()
+    assert str(err.value) == (
+        f"cannot listen on 'udpin:127.0.0.1:{port}': UDP port {port} is already in use by "
+        "another process (another missionctl run, MAVSDK or a GCS?)"
+    )
