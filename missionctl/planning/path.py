@@ -81,11 +81,11 @@ def segment_voxels(
     eps = 1e-9
     low = np.floor(ends - eps)
     span = np.floor(ends + eps) - low  # 1 on axes where the point sits on a boundary, else 0
-    # A crossing of one face only adds the cells on either side, which the pieces already
-    # name; only points on an edge or corner (two or three axes at once) can add more.
+    # A crossing of one face inside the segment only adds the cells on either side, which the
+    # pieces already name; only points on an edge or corner (two or three axes at once) add more.
+    # The segment's two ends have a piece on one side only, so they are always expanded.
     multi = span.sum(axis=1) >= 2
-    if not multi.any():
-        return inner.astype(np.int64)
+    multi[[0, -1]] = True
     low, span = low[multi], span[multi]
     corners = (low[:, None, :] + _CORNERS[None, :, :] * span[:, None, :]).reshape(-1, 3)
     return np.concatenate([inner, corners]).astype(np.int64)
