@@ -587,20 +587,18 @@ def run(
         )
         if px4:
             from missionctl.maps import load_map
-            from missionctl.mission.backends import px4_backends
+            from missionctl.vehicles.px4 import px4_session
 
             grid = load_map(mission.map)
-            with px4_backends(mission, grid=grid, emulate=emulate, time_scale=time_scale) as (
-                vehicles,
-                clock,
-            ):
-                # The loop sleeps dt_s of wall time per step: 0.2 s of (scaled) PX4 time.
+            with px4_session(
+                mission, emulate=emulate, voxel_map=grid, time_scale=time_scale if emulate else 1.0
+            ) as session:
                 result = run_mission(
-                    mission,
-                    vehicles=vehicles,
-                    clock=clock,
+                    session.mission,
+                    vehicles=session.vehicles,
+                    clock=session.clock,
                     voxel_map=grid,
-                    dt_s=0.2 / (time_scale if emulate else 1.0),
+                    dt_s=session.dt_s,
                     **kwargs,  # type: ignore[arg-type]
                 )
         else:
