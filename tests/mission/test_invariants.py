@@ -187,3 +187,22 @@ def test_unreachable_task_hits_the_duration_guard(field_mission: Mission, run_fi
 def test_unknown_fault_agent_is_named(field_mission: Mission, run_field: RunFn) -> None:
     with pytest.raises(MissionError, match="unknown agent 'uav9'"):
         run_field(field_mission, faults=[Fault(agent="uav9", fail_at_s=3)])
+
+
+@pytest.mark.parametrize("window", [(5.0, 80.0), (30.0, 200.0)])
+def test_reassigned_task_of_a_returning_agent_is_finished_once(
+    field_mission: Mission, run_field: RunFn, window: tuple[float, float]
+) -> None:
+    # uav1 loses its link on its way to T1 for longer than heartbeat + reallocation timeouts:
+    # T1 is reassigned, and uav1 still finishes it out of contact. Exactly one finish counts.
+    mission = dataclasses.replace(
+        field_mission,
+        auction=dataclasses.replace(field_mission.auction, reallocation="reassign"),
+    )
+    report = run_field(mission, faults=[Fault(agent="uav1", comm_loss_s=window)])
+    assert any(e.type == "reassigned" and e.task == "T1" for e in report.events)
+    counts = _finished_counts(report)
+    assert sorted(counts) == [f"T{i}" for i in range(1, 8)]
+    assert set(counts.values()) == {1}
+    late = [e for e in report.events if e.type in ("cancelled", "finish_ignored")]
+    assert late and all(e.task == "T1" for e in late)
