@@ -104,33 +104,35 @@ def import_map(
     if not resolution_m > 0:
         raise MapError(f"{path}: resolution must be > 0, got {resolution_m:g}")
     note(f"reading {path.name}", 0.0)
+    vertices = np.zeros((0, 3))
+    triangles = np.zeros((0, 3), dtype=np.int64)
     if suffix in WORLD_SUFFIXES:
         from missionctl.maps.sdf import world_triangles
 
         vertices, triangles = world_triangles(path, note)
-        points = sample_triangles(vertices, triangles, resolution_m / 4)
-    else:
-        points = np.zeros((0, 3))
-        if suffix in MESH_SUFFIXES:
-            vertices, triangles = read_mesh(path)
-            if up == "y":
-                vertices = y_up_to_z_up(vertices)
-            points = sample_triangles(vertices, triangles, resolution_m / 4)
-        if len(points) == 0 and suffix in POINT_SUFFIXES:
-            points = read_points(path)
-            if up == "y":
-                points = y_up_to_z_up(points)
-    if len(points) == 0:
+    elif suffix in MESH_SUFFIXES:
+        vertices, triangles = read_mesh(path)
+        if up == "y":
+            vertices = y_up_to_z_up(vertices)
+    if len(triangles) == 0 and suffix in POINT_SUFFIXES:
+        vertices = read_points(path)
+        if up == "y":
+            vertices = y_up_to_z_up(vertices)
+    if len(vertices) == 0:
         raise MapError(f"{path}: no triangles or points found in the file")
     note(f"reading {path.name}", 1.0)
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    origin, shape = grid_for_bounds(lo, hi, resolution_m, gap_voxels + 2)
+    used = vertices[np.unique(triangles)] if len(triangles) else vertices
+    origin, shape = grid_for_bounds(
+        used.min(axis=0), used.max(axis=0), resolution_m, gap_voxels + 2
+    )
     n_voxels = int(np.prod(shape))
+    # Checked before sampling: a tiny resolution would otherwise spend minutes on samples.
     if n_voxels > MAX_VOXELS:
         raise MapError(
             f"{path}: at {resolution_m:g} m the grid would have {n_voxels:,} voxels "
             f"(limit {MAX_VOXELS:,}); use a coarser resolution"
         )
+    points = sample_triangles(vertices, triangles, resolution_m / 4) if len(triangles) else vertices
     note("voxelizing surfaces", 0.0)
     occupied = occupied_from_points(points, origin, shape, resolution_m)
     note("labelling free space", 0.5)

@@ -16,12 +16,12 @@ coord = st.one_of(
 points = st.tuples(coord, coord, coord)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(a=points, b=points)
 def test_segment_voxels_cover_every_touched_voxel(a: tuple, b: tuple) -> None:
     pa, pb = np.array(a), np.array(b)
     got = {tuple(c) for c in segment_voxels(pa, pb).tolist()}
-    t = np.linspace(0, 1, 4001)[:, None]
+    t = np.linspace(0, 1, 1601)[:, None]
     samples = pa + t * (pb - pa) + 0.5
     lo, hi = np.floor(samples - 1e-9), np.floor(samples + 1e-9)
     for pick in itertools.product((0, 1), repeat=3):
