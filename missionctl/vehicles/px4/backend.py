@@ -56,6 +56,8 @@ class Px4Tuning:
     retries: int = 5
     setpoint_rate_hz: float = 20.0
     land_timeout_s: float = 120.0
+    settle_before_land_s: float = 5.0
+    """At most this long to come to rest over the landing point before NAV_LAND."""
     stale_op_s: float = 2.0
     """A command not polled for this long is abandoned: the next call starts it afresh."""
     odometry_step_m: float = 0.05
@@ -307,6 +309,17 @@ class Px4Vehicle(VehicleBackend):
         if op.cmd is None:
             if self.is_landed() and not self.is_armed():
                 return self._finish(op, Outcome.SUCCESS, keep=False)
+            if self.in_offboard() and self.is_flying():
+                # Stop first: PX4 lands where NAV_LAND finds it, and a vehicle still closing on
+                # its hover point would touch down short of it (at home means at home).
+                if "settle_s" not in op.extra:
+                    op.extra["settle_s"] = self.clock.now_s()
+                    point = self.streamer.freeze()
+                    if point is not None:
+                        self._set_arrival(point)
+                waited = self.clock.now_s() - op.extra["settle_s"]
+                if not self._arrived() and waited < self.tuning.settle_before_land_s:
+                    return Outcome.RUNNING
             with self._lock:
                 # Leaving OFFBOARD is asked for now, so it is not a fault.
                 self._want_offboard = False

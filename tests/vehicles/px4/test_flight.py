@@ -86,3 +86,15 @@ def test_a_port_in_use_is_refused_with_its_name() -> None:
         f"cannot listen on 'udpin:127.0.0.1:{port}': UDP port {port} is already in use by "
         "another process (another missionctl run, MAVSDK or a GCS?)"
     )
+
+
+def test_land_while_closing_on_a_point_stops_there_first(make_rig: Callable[..., Rig]) -> None:
+    rig = make_rig()
+    v = rig.vehicle
+    rig.fly_up(1.0)
+    goal = (ORIGIN[0] + 3.0, ORIGIN[1], ORIGIN[2] + 1.0)
+    assert v.goto(goal) is Outcome.RUNNING
+    rig.clock.sleep(1.7)  # the setpoint is at the goal (2 m/s); the vehicle still lags behind
+    assert math.dist(v.position_m(), goal) > 0.3
+    assert rig.drive(v.land) is Outcome.SUCCESS
+    assert math.dist(v.position_m()[:2], goal[:2]) < 0.15
