@@ -194,3 +194,12 @@ def test_unreachable_goal_is_no_path_not_an_infinite_bid() -> None:
 def test_non_finite_point_is_an_error() -> None:
     with pytest.raises(NoPath, match=r"^start \(nan, 2.00, 1.00\) is not a finite point$"):
         Planner(small_map()).length_m((math.nan, 2.0, 1.0), (2.0, 2.0, 1.0))
+
+
+def test_start_and_goal_in_one_voxel() -> None:
+    path = PLANNER.path(START, (4.1, 30.1, 1.1))
+    assert path.waypoints_m == (START, (4.1, 30.1, 1.1))
+    assert path.length_m == 0.0 and path.cost == 0.0
+    assert path.flown_length_m == pytest.approx(math.sqrt(3) * 0.1)
+    one_step = PLANNER.path(START, (4.5, 30.0, 1.0))
+    assert one_step.length_m == pytest.approx(0.5)
