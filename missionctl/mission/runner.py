@@ -86,6 +86,22 @@ def _operator_events(mission: Mission, extra: Iterable[OperatorEvent]) -> list[O
     return sorted(events, key=lambda e: (e.at_s, isinstance(e, CancelTask)))
 
 
+def _check_task_points(mission: Mission, pending: Sequence[OperatorEvent], grid: Any) -> None:
+    """A task in rock or outside the map can never be done: say so now, not at the guard."""
+    from missionctl.vehicles.sim.occupancy import points_blocked
+
+    tasks = [*mission.tasks, *(e.task for e in pending if isinstance(e, AddTask))]
+    if not tasks:
+        return
+    blocked = points_blocked(grid, [t.location_m for t in tasks])
+    for task, bad in zip(tasks, blocked, strict=True):
+        if bad:
+            where = ", ".join(f"{c:.2f}" for c in task.location_m)
+            raise MissionError(
+                f"task '{task.id}': location ({where}) is in rock or outside the map"
+            )
+
+
 def _make_planner(mission: Mission, voxel_map: Any) -> Any:
     from missionctl.planning import Planner
 
@@ -159,6 +175,7 @@ def run_mission(
     planner = planner if planner is not None else _make_planner(mission, grid)
     if clock is None:
         clock = VirtualClock() if vehicles is None else WallClock()
+    _check_task_points(mission, pending, grid)
     fleet = _fleet(mission, grid, vehicles)
     log = EventLog()
     windows: dict[str, list[tuple[float, float]]] = {}
@@ -353,6 +370,16 @@ def _timeout_message(
         ]
         if unreachable:
             parts.append("no agent can reach: " + ", ".join(unreachable))
+        alive = [a for a in agents.values() if not a.failed]
+        incapable = [
+            f"{r.task.id} needs '{r.task.requires}'"
+            for r in coordinator.tasks.values()
+            if not r.closed
+            and r.task.requires is not None
+            and not any(r.task.requires in a.spec.capabilities for a in alive)
+        ]
+        if incapable:
+            parts.append("no agent left that can do: " + ", ".join(incapable))
     if away:
         parts.append("agents not landed at home: " + ", ".join(away))
     return "; ".join(parts)

@@ -175,13 +175,31 @@ def test_report_is_deterministic(
     assert report_json(again) == report_json(nominal)
 
 
-def test_unreachable_task_hits_the_duration_guard(field_mission: Mission, run_field: RunFn) -> None:
+def test_task_in_rock_is_refused_before_the_mission(
+    field_mission: Mission, run_field: RunFn
+) -> None:
     rock = Task(id="TX", location_m=(100.0, 5.0, 2.0))  # inside rock in the generated mine
     mission = dataclasses.replace(field_mission, tasks=(*field_mission.tasks, rock))
     with pytest.raises(
-        MissionError, match=r"did not end within 400 s.*TX \(open\).*no agent can reach: TX"
+        MissionError, match=r"task 'TX': location \(100\.00, 5\.00, 2\.00\) is in rock"
     ):
-        run_field(mission, max_duration_s=400)
+        run_field(mission)
+
+
+def test_task_nobody_can_do_hits_the_duration_guard(
+    field_mission: Mission, run_field: RunFn
+) -> None:
+    # T4 needs the gas sensor, and its only carrier fails before reaching it.
+    mission = dataclasses.replace(
+        field_mission,
+        auction=dataclasses.replace(field_mission.auction, reallocation="reassign"),
+    )
+    with pytest.raises(
+        MissionError,
+        match=r"did not end within 400 s of mission time; tasks not done: T4 \(open\); "
+        r"no agent left that can do: T4 needs 'gas_sensor'",
+    ):
+        run_field(mission, faults=[Fault(agent="uav2", fail_at_s=5.0)], max_duration_s=400)
 
 
 def test_unknown_fault_agent_is_named(field_mission: Mission, run_field: RunFn) -> None:
