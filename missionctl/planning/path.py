@@ -83,9 +83,12 @@ def segment_voxels(
     span = np.floor(ends + eps) - low  # 1 on axes where the point sits on a boundary, else 0
     # A crossing of one face inside the segment only adds the cells on either side, which the
     # pieces already name; only points on an edge or corner (two or three axes at once) add more.
-    # The segment's two ends have a piece on one side only, so they are always expanded.
-    multi = span.sum(axis=1) >= 2
-    multi[[0, -1]] = True
+    # The segment's two ends have a piece on one side only: on a face they count both sides.
+    on = span.sum(axis=1)
+    multi = on >= 2
+    multi[[0, -1]] = on[[0, -1]] >= 1
+    if not multi.any():
+        return inner.astype(np.int64)
     low, span = low[multi], span[multi]
     corners = (low[:, None, :] + _CORNERS[None, :, :] * span[:, None, :]).reshape(-1, 3)
     return np.concatenate([inner, corners]).astype(np.int64)
