@@ -136,3 +136,23 @@ def test_a_wrong_signing_key_hears_nothing(make_rig: Callable[..., Rig]) -> None
     rig.vehicle.commands.send(MAV_CMD.DO_SET_HOME, 1.0)
     rig.clock.sleep(1.0)
     assert rig.server.commands_seen == []  # our badly signed command was dropped too
+
+
+def test_a_flight_with_delay_both_ways(make_rig: Callable[..., Rig]) -> None:
+    rig = make_rig(FaultPlan(all=VehicleFaults(delay_in_s=0.15, delay_out_s=0.15)))
+    v = rig.vehicle
+    rig.fly_up(1.0)
+    assert rig.drive(lambda: v.goto((12.0, 21.0, 2.0))) is Outcome.SUCCESS
+    assert rig.drive(v.land) is Outcome.SUCCESS
+    assert v.fault() is None
+
+
+def test_a_heartbeat_that_stops_is_link_loss(make_rig: Callable[..., Rig]) -> None:
+    rig = make_rig()
+    v = rig.vehicle
+    now = rig.server.call(lambda m: m.now_s) - rig.server._started_s
+    rig.server.set_faults(VehicleFaults(heartbeat_stop_at_s=now))
+    rig.clock.sleep(4.5)
+    assert str(v.fault()).startswith("uav1 (system 1): link lost: no HEARTBEAT for ")
+    with rig.vehicle.link.lock:
+        assert v.link.state.position is not None  # positions still flow; the heartbeat decides

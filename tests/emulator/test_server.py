@@ -1,0 +1,80 @@
+"""The emulator on the wire: PX4's messages, fields and rates, ACK addressing, STATUSTEXT."""
+
+from __future__ import annotations
+
+import collections
+from collections.abc import Iterator
+from typing import Any
+
+import pytest
+
+from missionctl.emulator import Mode, free_udp_ports, start_fleet
+from missionctl.emulator.modes import MAV_CMD, MAV_RESULT, custom_mode_word
+from missionctl.vehicles.px4 import ScaledClock
+from missionctl.vehicles.px4.mavlink import mavutil
+
+SCALE = 5.0
+
+
+@pytest.fixture
+def wire() -> Iterator[tuple[Any, ScaledClock]]:
+    """A raw pymavlink GCS socket with one emulated vehicle (system id 1) sending to it."""
+    clock = ScaledClock(SCALE)
+    (port,) = free_udp_ports(1)
+    conn = mavutil().mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255)
+    fleet = start_fleet(1, clock=clock, gcs_ports=[port])
+    try:
+        yield conn, clock
+    finally:
+        conn.close()
+        fleet.stop()
+
+
+def collect(conn: Any, clock: ScaledClock, seconds: float) -> list[Any]:
+    out = []
+    t0 = clock.now_s()
+    while clock.now_s() - t0 < seconds:
+        msg = conn.recv_match(blocking=True, timeout=0.05)
+        if msg is not None:
+            out.append(msg)
+    return out
+
+
+def test_messages_and_rates(wire: tuple[Any, ScaledClock]) -> None:
+    conn, clock = wire
+    collect(conn, clock, 2.5)  # the estimator needs 2 s before LOCAL_POSITION_NED flows
+    msgs = collect(conn, clock, 4.0)
+    count = collections.Counter(m.get_type() for m in msgs)
+    assert 3 <= count["HEARTBEAT"] <= 5  # 1 Hz
+    assert 90 <= count["LOCAL_POSITION_NED"] <= 150  # 30 Hz
+    assert count["EXTENDED_SYS_STATE"] >= 10 and count["HOME_POSITION"] >= 1
+    hb = next(m for m in msgs if m.get_type() == "HEARTBEAT")
+    assert (hb.get_srcSystem(), hb.get_srcComponent()) == (1, 1)
+    assert (hb.type, hb.autopilot) == (2, 12)  # quadrotor, PX4
+    assert hb.base_mode & 1 and not hb.base_mode & 128  # custom mode, disarmed
+    assert hb.custom_mode == custom_mode_word(Mode.AUTO_LOITER)
+    ess = next(m for m in msgs if m.get_type() == "EXTENDED_SYS_STATE")
+    assert ess.landed_state == 1  # on ground
+
+
+def test_ack_is_addressed_to_the_sender_and_rejections_explain(
+    wire: tuple[Any, ScaledClock],
+) -> None:
+    conn, clock = wire
+    collect(conn, clock, 2.5)
+    conn.mav.command_long_send(1, 1, MAV_CMD.DO_SET_MODE, 0, 1, 6, 0, 0, 0, 0, 0)
+    msgs = collect(conn, clock, 1.0)
+    ack = next(m for m in msgs if m.get_type() == "COMMAND_ACK")
+    assert (ack.command, ack.result) == (MAV_CMD.DO_SET_MODE, MAV_RESULT.TEMPORARILY_REJECTED)
+    assert (ack.target_system, ack.target_component) == (255, 0)
+    texts = [m.text for m in msgs if m.get_type() == "STATUSTEXT"]
+    assert "Switching to Offboard is currently not available" in texts
+
+
+def test_set_message_interval_changes_a_rate(wire: tuple[Any, ScaledClock]) -> None:
+    conn, clock = wire
+    collect(conn, clock, 2.5)
+    conn.mav.command_long_send(1, 1, MAV_CMD.SET_MESSAGE_INTERVAL, 0, 32, 1e5, 0, 0, 0, 0, 0)
+    collect(conn, clock, 0.5)
+    count = collections.Counter(m.get_type() for m in collect(conn, clock, 4.0))
+    assert 30 <= count["LOCAL_POSITION_NED"] <= 50  # 10 Hz now
