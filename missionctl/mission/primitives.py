@@ -152,6 +152,15 @@ class AgentPrimitives:
                 return Outcome.FAILURE
         return self._home_path.step(self.vehicle)
 
+    def halt_preempted(self) -> None:
+        """Halt of a motion pre-empted by another branch of the tree: forget the path home.
+
+        No hover command here: py_trees halts the old branch *after* the new one has ticked, so
+        a hover would cancel the command the new branch just gave. When no branch takes over,
+        the agent itself commands the hover.
+        """
+        self._home_path = None
+
     def halt_motion(self) -> None:
         """A pre-empted motion: hover, and forget the path home so that it is replanned."""
         self._home_path = None
@@ -182,8 +191,8 @@ class AgentPrimitives:
         registry.register_action("set_flight_mode_offboard", v.set_offboard)
         registry.register_action("takeoff", self.takeoff)
         registry.register_action("update_path", self.update_path)
-        registry.register_action("follow_path", self.follow_path, self.halt_motion)
-        registry.register_action("return_home", self.return_home, self.halt_motion)
+        registry.register_action("follow_path", self.follow_path, self.halt_preempted)
+        registry.register_action("return_home", self.return_home, self.halt_preempted)
         registry.register_action("land", v.land)
         registry.register_condition("has_home_location", lambda: v.home_m() is not None)
         registry.register_condition("is_armed", v.is_armed)
