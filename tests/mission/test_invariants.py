@@ -224,3 +224,18 @@ def test_reassigned_task_of_a_returning_agent_is_finished_once(
     assert set(counts.values()) == {1}
     late = [e for e in report.events if e.type in ("cancelled", "finish_ignored")]
     assert late and all(e.task == "T1" for e in late)
+
+
+def test_skipping_repeated_ticks_changes_nothing(
+    field_mission: Mission, nominal: MissionReport, field_map: VoxelMap, run_field: RunFn
+) -> None:
+    from missionctl.mission import VirtualClock
+    from missionctl.vehicles.sim import SimVehicle
+
+    vehicles = {}
+    for a in field_mission.agents:
+        v = SimVehicle(a.name, start_m=a.start_m, grid=field_map, speed_mps=a.speed_mps)
+        v.busy = None  # type: ignore[assignment,method-assign]  # no busy(): tick every step
+        vehicles[a.name] = v
+    every_tick = run_field(field_mission, vehicles=vehicles, clock=VirtualClock())
+    assert report_json(every_tick) == report_json(nominal)
