@@ -2,16 +2,43 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
-from typing import Any
 
 from missionctl.mission.agent import MissionAgent
 from missionctl.mission.coordinator import Coordinator
 from missionctl.mission.events import EventLog
 from missionctl.report.model import AgentReport, MissionReport, TaskReport
-from missionctl.spec.model import Mission
+from missionctl.spec.model import Mission, Vec3
 
-__all__ = ["build_report"]
+__all__ = ["Tracker", "build_report"]
+
+
+class Tracker:
+    """Paths flown and the distance at each agent's last finished task (distance to tasks)."""
+
+    def __init__(self, agents: Mapping[str, MissionAgent]) -> None:
+        self.agents = agents
+        self.paths: dict[str, list[Vec3]] = {n: [a.position_m()] for n, a in agents.items()}
+        self.track_m: dict[str, float] = dict.fromkeys(agents, 0.0)
+        self.to_tasks_m: dict[str, float] = dict.fromkeys(agents, 0.0)
+        self._finished: dict[str, int] = dict.fromkeys(agents, 0)
+
+    def distance_m(self, name: str) -> float:
+        value = getattr(self.agents[name].vehicle, "distance_m", None)
+        return float(value) if value is not None else self.track_m[name]
+
+    def record(self, now_s: float) -> None:
+        for name, agent in self.agents.items():
+            p = agent.position_m()
+            last = self.paths[name][-1]
+            step = math.dist(p, last)
+            if step > 1e-9:
+                self.track_m[name] += step
+                self.paths[name].append(p)
+            if len(agent.finished) != self._finished[name]:
+                self._finished[name] = len(agent.finished)
+                self.to_tasks_m[name] = self.distance_m(name)
 
 
 def build_report(
@@ -20,7 +47,7 @@ def build_report(
     mission: Mission,
     coordinator: Coordinator,
     agents: Mapping[str, MissionAgent],
-    tracker: Any,
+    tracker: Tracker,
     log: EventLog,
 ) -> MissionReport:
     """The report: per-agent distance and finished tasks, per-task timeline, the event log.

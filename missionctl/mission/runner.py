@@ -31,7 +31,7 @@ from missionctl.mission.clock import Clock, VirtualClock, WallClock
 from missionctl.mission.comms import Comms
 from missionctl.mission.coordinator import Coordinator
 from missionctl.mission.events import AddTask, CancelTask, EventLog, OperatorEvent
-from missionctl.mission.reporting import build_report
+from missionctl.mission.reporting import Tracker, build_report
 from missionctl.report.model import MissionReport
 from missionctl.spec.model import Fault, Mission, Vec3
 from missionctl.vehicles.base import VehicleBackend
@@ -214,7 +214,7 @@ def run_mission(
     for t in mission.tasks:
         if t.added_at_s <= 0:
             coordinator.add_task(t, 0.0)
-    tracker = _Tracker(agents)
+    tracker = Tracker(agents)
     wall0 = time.monotonic()
     while True:
         now = clock.now_s()
@@ -301,33 +301,6 @@ def _advance(
         clock.sleep_until(clock.now_s() + dt_s)
     else:
         time.sleep(dt_s)
-
-
-class _Tracker:
-    """Paths flown and the distance at each agent's last finished task (distance to tasks)."""
-
-    def __init__(self, agents: Mapping[str, MissionAgent]) -> None:
-        self.agents = agents
-        self.paths: dict[str, list[Vec3]] = {n: [a.position_m()] for n, a in agents.items()}
-        self.track_m: dict[str, float] = dict.fromkeys(agents, 0.0)
-        self.to_tasks_m: dict[str, float] = dict.fromkeys(agents, 0.0)
-        self._finished: dict[str, int] = dict.fromkeys(agents, 0)
-
-    def distance_m(self, name: str) -> float:
-        value = getattr(self.agents[name].vehicle, "distance_m", None)
-        return float(value) if value is not None else self.track_m[name]
-
-    def record(self, now_s: float) -> None:
-        for name, agent in self.agents.items():
-            p = agent.position_m()
-            last = self.paths[name][-1]
-            step = math.dist(p, last)
-            if step > 1e-9:
-                self.track_m[name] += step
-                self.paths[name].append(p)
-            if len(agent.finished) != self._finished[name]:
-                self._finished[name] = len(agent.finished)
-                self.to_tasks_m[name] = self.distance_m(name)
 
 
 def _snapshot(
