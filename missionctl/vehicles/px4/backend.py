@@ -108,7 +108,10 @@ class Px4Vehicle(VehicleBackend):
         self._lock = threading.RLock()
         self._ops: dict[str, _Op] = {}
         self._fault: str | None = None
-        self._want_offboard = False
+        # "off": not ours; "requested": DO_SET_MODE OFFBOARD sent; "held": the heartbeat said
+        # OFFBOARD since. A behaviour tree stops calling set_offboard as soon as "In OFFBOARD
+        # mode" holds, so the monitor, not the command, must notice that it was reached.
+        self._offboard = "off"
         self._flying_on_purpose = False
         self._home_enu: Vec3 | None = None
         self._arrival_ned: Ned | None = None
@@ -232,7 +235,7 @@ class Px4Vehicle(VehicleBackend):
         op = self._op("set_offboard", None)
         if self.in_offboard():
             with self._lock:
-                self._want_offboard = True
+                self._offboard = "held"
             self.commands.forget(_CMD_DO_SET_MODE)
             return self._finish(op, Outcome.SUCCESS, keep=False)
         if op.cmd is None:
@@ -245,10 +248,16 @@ class Px4Vehicle(VehicleBackend):
                 return self._time_out(op, "a setpoint stream to start", 10.0)
             # param1: custom mode enabled; param2: PX4 main mode; param3: sub mode. Never the
             # packed heartbeat word: PX4 ACKs that as ACCEPTED and does nothing.
+            with self._lock:
+                if self._offboard == "off":
+                    self._offboard = "requested"
             op.cmd = self.commands.send(
                 _CMD_DO_SET_MODE, _CUSTOM_MODE_ENABLED, Mode.OFFBOARD.main, Mode.OFFBOARD.sub
             )
         if (failed := self._settle(op, "DO_SET_MODE OFFBOARD")) is not None:
+            with self._lock:
+                if self._offboard == "requested":
+                    self._offboard = "off"
             return failed
         if op.cmd.state is CommandState.ACCEPTED:
             # ACCEPTED is not the mode: only the heartbeat's custom_mode is.
@@ -322,13 +331,13 @@ class Px4Vehicle(VehicleBackend):
                     return Outcome.RUNNING
             with self._lock:
                 # Leaving OFFBOARD is asked for now, so it is not a fault.
-                self._want_offboard = False
+                self._offboard = "off"
             self.streamer.freeze()
             nan = math.nan  # NaN: land here, keep the heading
             op.cmd = self.commands.send(_CMD_NAV_LAND, 0.0, 0.0, 0.0, nan, nan, nan, nan)
         if op.cmd.state in (CommandState.REFUSED, CommandState.NO_ACK):
             with self._lock:
-                self._want_offboard = self.in_offboard()
+                self._offboard = "held" if self.in_offboard() else "off"
         if (failed := self._settle(op, "NAV_LAND")) is not None:
             return failed
         if op.cmd.state is CommandState.ACCEPTED:
@@ -458,7 +467,7 @@ class Px4Vehicle(VehicleBackend):
         with self._lock:
             if self._fault is None:
                 self._fault = f"{self.name} (system {self.system_id}): {reason}"
-                self._want_offboard = False
+                self._offboard = "off"
         # Keep streaming, but stand still: if PX4 hands control back, the vehicle holds.
         self.streamer.freeze()
 
@@ -468,12 +477,14 @@ class Px4Vehicle(VehicleBackend):
             hb, word, base = st.heartbeat_s, st.custom_mode, st.base_mode
             rebooted, landed = st.rebooted, st.landed_state
         with self._lock:
-            want_offboard, flying = self._want_offboard, self._flying_on_purpose
+            if self._offboard == "requested" and hb is not None and word == _OFFBOARD_WORD:
+                self._offboard = "held"
+            held, flying = self._offboard == "held", self._flying_on_purpose
         if hb is not None and now_s - hb > self.tuning.link_timeout_s:
             self._set_fault(f"link lost: no HEARTBEAT for {now_s - hb:.1f} s")
         elif rebooted:
             self._set_fault("the autopilot rebooted")
-        elif want_offboard and hb is not None and word != _OFFBOARD_WORD:
+        elif held and hb is not None and word != _OFFBOARD_WORD:
             self._set_fault(
                 f"PX4 left OFFBOARD unasked (now {mode_name(word)}: failsafe or RC override); "
                 "not switching back"

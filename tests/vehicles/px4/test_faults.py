@@ -156,3 +156,17 @@ def test_a_heartbeat_that_stops_is_link_loss(make_rig: Callable[..., Rig]) -> No
     assert str(v.fault()).startswith("uav1 (system 1): link lost: no HEARTBEAT for ")
     with rig.vehicle.link.lock:
         assert v.link.state.position is not None  # positions still flow; the heartbeat decides
+
+
+def test_leaving_offboard_is_noticed_when_set_offboard_is_not_polled(
+    make_rig: Callable[..., Rig],
+) -> None:
+    # A behaviour tree calls set_offboard until "In OFFBOARD mode" holds, then never again.
+    rig = make_rig()
+    v = rig.vehicle
+    assert rig.drive(v.arm) is Outcome.SUCCESS
+    rig.drive(lambda: Outcome.SUCCESS if v.in_offboard() else v.set_offboard())
+    assert rig.drive(lambda: v.takeoff(1.0)) is Outcome.SUCCESS
+    rig.server.call(lambda m: m.inject_mode(Mode.AUTO_RTL))
+    rig.clock.sleep(1.5)
+    assert "PX4 left OFFBOARD unasked (now AUTO_RTL" in str(v.fault())
