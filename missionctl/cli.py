@@ -574,22 +574,24 @@ def run(
 
     if emulate and not px4:
         raise typer.BadParameter("--emulate needs --px4", param_hint="--emulate")
+    from missionctl.maps import load_map
+
+    grid = load_map(mission.map)  # once: the run and the plot share it
+    kwargs = dict(
+        policy=policy,
+        seed=seed,
+        faults=faults,
+        operator_events=[*adds, *cancels],
+        realtime=realtime,
+        progress=on_progress,
+        voxel_map=grid,
+    )
     if live is not None:
         live.start()
     try:
-        kwargs = dict(
-            policy=policy,
-            seed=seed,
-            faults=faults,
-            operator_events=[*adds, *cancels],
-            realtime=realtime,
-            progress=on_progress,
-        )
         if px4:
-            from missionctl.maps import load_map
             from missionctl.vehicles.px4 import px4_session
 
-            grid = load_map(mission.map)
             with px4_session(
                 mission, emulate=emulate, voxel_map=grid, time_scale=time_scale if emulate else 1.0
             ) as session:
@@ -597,7 +599,6 @@ def run(
                     session.mission,
                     vehicles=session.vehicles,
                     clock=session.clock,
-                    voxel_map=grid,
                     dt_s=session.dt_s,
                     **kwargs,  # type: ignore[arg-type]
                 )
@@ -610,10 +611,9 @@ def run(
         report.write_text(report_json(result), encoding="utf-8")
         _stderr(f"wrote {report}")
     if plot is not None:
-        from missionctl.maps import load_map
         from missionctl.report.plot import plot_paths
 
-        plot_paths(result, load_map(mission.map), plot, title=mission.name)
+        plot_paths(result, grid, plot, title=mission.name)
         _stderr(f"wrote {plot}")
     out = err if as_json else Console()
     for table in (mission_table(result), task_table(result), agent_table(result)):
