@@ -16,7 +16,7 @@ the 5 x 25 cave mission (goal: at most 5 s of wall time) against a reference loo
 agent's tree on every step. Points are placed deterministically by
 :mod:`missionctl.mission.scenarios` in the largest free component of each map.
 
-Run: ``python benchmarks/reference_experiments.py`` from the repository root.
+Run: ``python benchmarks/reference_experiments.py [--plots DIR]`` from the repository root.
 """
 
 from __future__ import annotations
@@ -249,7 +249,9 @@ def wall_time(mission: Mission, vm: Any) -> list[list[str]]:
     return rows
 
 
-def main() -> int:
+def main(argv: list[str]) -> int:
+    # ``--plots DIR`` also writes the top-down figure of every run there (like the paper's).
+    plots = Path(argv[argv.index("--plots") + 1]) if "--plots" in argv else None
     if not CAVE.is_file() or not MINE.is_file():
         print(f"real maps not found under {DATA}", file=sys.stderr)
         return 1
@@ -271,6 +273,14 @@ def main() -> int:
             r = run_mission(m, voxel_map=vm, planner=planner)
             results[label, policy] = r
             rows.append(_row(label, policy, r))
+            if plots is not None:
+                from missionctl.report.plot import plot_paths
+
+                plots.mkdir(parents=True, exist_ok=True)
+                stem = f"{label}_{policy}".replace(" ", "_").replace("(", "").replace(")", "")
+                plot_paths(
+                    r, vm, plots / f"{stem.replace('/', '_')}.png", title=f"{label} {policy}"
+                )
     print("## Reference experiments (dry run on the real maps)\n")
     _print_table(
         [
@@ -316,4 +326,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(sys.argv[1:]))
