@@ -175,12 +175,26 @@ class MissionAgent:
         self.primitives.halt_motion()
 
     # -- local autonomy -----------------------------------------------------------------------
-    def fail(self) -> None:
-        """A scripted failure: the agent stops dead and never speaks again."""
+    def fail(self, now_s: float, reason: str) -> None:
+        """The agent stops dead and never speaks again (logged as ``agent_failed``).
+
+        A scripted failure stops a simulated vehicle too (its ``fail()``); a real vehicle that
+        reported a fault is left to its autopilot and pilot.
+        """
+        if self.failed:
+            return
         self.failed = True
         stop = getattr(self.vehicle, "fail", None)
-        if stop is not None:
+        if stop is not None and reason == "scripted":
             stop()
+        self._log(
+            now_s,
+            "agent_failed",
+            agent=self.name,
+            task=None if self.task is None else self.task.id,
+            reason=reason,
+            position_m=list(self.position_m()),
+        )
 
     def _runner(self) -> TreeRunnerLike:
         task_type = self.task.type if self.task is not None else self._task_type
@@ -223,6 +237,12 @@ class MissionAgent:
         if self.failed:
             return
         self._now_s = now_s
+        # A vehicle that left our control unasked (failsafe, mode change, RC override) ends the
+        # agent: it stops speaking, so the coordinator's lost-agent policy takes over its task.
+        fault = self.vehicle.fault()
+        if fault is not None:
+            self.fail(now_s, fault)
+            return
         if self.task is None and self.queue:
             self.task = self.queue.pop(0)
             self._dwell_start_s = None

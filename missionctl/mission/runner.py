@@ -226,11 +226,7 @@ def run_mission(
                 coordinator.cancel_task(event.task_id, now)
         while fail_at and fail_at[0][0] <= now + 1e-9:
             _, who = fail_at.pop(0)
-            if not agents[who].failed:
-                agents[who].fail()
-                log.append(
-                    now, "agent_failed", agent=who, position_m=list(agents[who].position_m())
-                )
+            agents[who].fail(now, "scripted")
         for name, agent in agents.items():
             up = not agent.failed and comms.in_contact(name, agent.position_m(), now)
             if up != link[name] and not agent.failed:
