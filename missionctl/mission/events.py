@@ -12,14 +12,20 @@ Event types (``Event.type``):
     A task went to an agent; ``data["position"]`` is its place in the agent's queue.
 ``unassigned``
     A queued (not started) task was taken back because the agent was lost.
-``started``, ``finished``
-    The agent began flying to the task, and finished its dwell there.
+``started``, ``arrived``, ``finished``
+    The agent began flying to the task, reached it, and (as the coordinator heard it) finished
+    its dwell there; a late report carries ``finished_at_s``.
+``preempted``, ``cancelled``, ``finish_ignored``
+    The agent dropped a task it was executing on an award; another agent was told to drop a task
+    just finished elsewhere; a finish report for a task already closed.
 ``assumed_done``
     Under ``assume_done``: the coordinator closes the task of a lost agent without reassigning it.
 ``reassigned``
     Under ``reassign``: the task of a lost agent is announced again after the timeout.
-``agent_failed``, ``comm_lost``, ``comm_restored``
-    Ground truth of the simulation: a scripted failure, and radio contact going down or up.
+``agent_failed``
+    The agent stopped: a scripted failure (``reason: scripted``) or its vehicle's ``fault()``.
+``comm_lost``, ``comm_restored``
+    Ground truth of the comms model: radio contact going down or up.
 ``agent_lost``, ``agent_recovered``
     What the coordinator concluded from heartbeats (no heartbeat for ``heartbeat_timeout_s``).
 ``returned_home``, ``landed``
