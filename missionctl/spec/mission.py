@@ -79,6 +79,7 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
     agents = data.get("agents", [])
     names: dict[str, int] = {}
     capabilities: set[str] = set()
+    system_ids: dict[int, str] = {}
     for i, agent in enumerate(agents):
         name = agent["name"]
         if name in names:
@@ -90,6 +91,15 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
         else:
             names[name] = i
         capabilities.update(agent.get("capabilities", []))
+        sysid = agent.get("system_id")
+        if sysid is not None:
+            if sysid in system_ids:
+                add(
+                    ("agents", i, "system_id"),
+                    f"agents[{i}].system_id: duplicate system id {sysid} "
+                    f"(also agent '{system_ids[sysid]}')",
+                )
+            system_ids[sysid] = name
         target = resolve(doc, agent["library"])
         if not _is_file(target):
             add(
@@ -213,6 +223,7 @@ def build_mission(doc: Document, libraries: dict[int, CapabilityLibrary]) -> Mis
             capabilities=frozenset(a.get("capabilities", [])),
             cost_scale=float(a.get("cost_scale", 1.0)),
             link=a.get("link"),
+            system_id=int(a["system_id"]) if "system_id" in a else None,
         )
         for i, a in enumerate(data["agents"])
     )
@@ -270,5 +281,6 @@ def build_mission(doc: Document, libraries: dict[int, CapabilityLibrary]) -> Mis
         default_behaviour=DefaultBehaviour(idle_timeout_s=float(db.get("idle_timeout_s", 30))),
         comms_nodes=comms,
         faults=faults,
+        signing_key_env=data.get("mavlink", {}).get("signing_key_env", "MISSIONCTL_MAVLINK_KEY"),
         source=doc.path,
     )

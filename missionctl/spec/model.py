@@ -139,6 +139,7 @@ class Agent:
     capabilities: frozenset[str] = frozenset()
     cost_scale: float = 1.0
     link: str | None = None
+    system_id: int | None = None
 
 
 @dataclass(frozen=True)
@@ -209,6 +210,8 @@ class Mission:
     default_behaviour: DefaultBehaviour = field(default_factory=DefaultBehaviour)
     comms_nodes: tuple[CommsNode, ...] = ()
     faults: tuple[Fault, ...] = ()
+    #: Environment variable that holds the MAVLink 2 signing key of PX4 missions.
+    signing_key_env: str = "MISSIONCTL_MAVLINK_KEY"
     source: Path | None = None
 
     def agent(self, name: str) -> Agent:

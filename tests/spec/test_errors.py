@@ -103,6 +103,13 @@ CASES: dict[str, tuple[str | bytes, list[str]]] = {
         ),
         ["11:12: agents[1].name: duplicate agent name 'a' (first defined at line 6)"],
     ),
+    "duplicate_system_id": (
+        MISSION.replace("    speed_mps: 1\n", "    speed_mps: 1\n    system_id: 1\n").replace(
+            "tasks:",
+            f"  - {{name: b, system_id: 1, library: {LIB}, start_m: [0, 0, 1], speed_mps: 1}}\ntasks:",
+        ),
+        ["12:26: agents[1].system_id: duplicate system id 1 (also agent 'a')"],
+    ),
     "duplicate_task": (
         MISSION + "  - {id: T1, location_m: [3, 2, 1]}\n",
         ["13:10: tasks[1].id: duplicate task id 'T1' (first defined at line 12)"],
