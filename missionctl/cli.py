@@ -228,40 +228,6 @@ def _parse_point(text: str, option: str) -> tuple[float, float, float]:
     return (x, y, z)
 
 
-class _MapProgress:
-    """A progress callback that shows a rich bar on stderr once an import has run for 1 s."""
-
-    def __init__(self) -> None:
-        import time
-
-        self._clock = time.monotonic
-        self._t0 = time.monotonic()
-        self._progress: Any = None
-        self._task: Any = None
-
-    def __call__(self, stage: str, fraction: float) -> None:
-        if self._progress is None:
-            if self._clock() - self._t0 < 1.0:
-                return
-            from rich.console import Console
-            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-            self._progress = Progress(
-                TextColumn("{task.description}"),
-                BarColumn(),
-                TimeElapsedColumn(),
-                console=Console(stderr=True),
-                transient=True,
-            )
-            self._progress.start()
-            self._task = self._progress.add_task(stage, total=1.0)
-        self._progress.update(self._task, description=stage, completed=fraction)
-
-    def stop(self) -> None:
-        if self._progress is not None:
-            self._progress.stop()
-
-
 def _print_map_info(info: dict[str, Any]) -> None:
     def vec(v: list[float]) -> str:
         return "(" + ", ".join(f"{float(c):.2f}" for c in v) + ")"
@@ -279,8 +245,9 @@ def _print_map_info(info: dict[str, Any]) -> None:
 
 def _read_map(path: Path) -> VoxelMap:
     from missionctl.maps.importers import import_map
+    from missionctl.report.progress import DelayedProgress
 
-    progress = _MapProgress()
+    progress = DelayedProgress()
     try:
         return import_map(path, report=progress)
     finally:
@@ -332,9 +299,10 @@ def map_import(
 ) -> None:
     """Voxelize a mesh, point cloud, OctoMap or Gazebo world into a .npz voxel map."""
     from missionctl.maps.importers import import_map
+    from missionctl.report.progress import DelayedProgress
 
     seeds = [_parse_point(p, "--free-seed") for p in free_seed or []]
-    progress = _MapProgress()
+    progress = DelayedProgress()
     try:
         vm = import_map(
             src,
@@ -406,10 +374,6 @@ class PlanPolicy(StrEnum):
     greedy = "greedy"
 
 
-def _plan_cell(value: float | None) -> str:
-    return "-" if value is None else f"{value:.1f}"
-
-
 @app.command()
 def plan(
     mission_path: Annotated[Path, typer.Argument(metavar="MISSION", help="A Mission file.")],
@@ -458,36 +422,13 @@ def plan(
         _emit_json(doc)
         return
     from rich.console import Console
-    from rich.table import Table
 
-    unit = "s" if result.bid == "time" else "m"
-    costs = Table(title=f"{result.mission}: bids ({result.bid}, {unit} x cost_scale)")
-    costs.add_column("agent")
-    for task in doc["tasks"]:
-        costs.add_column(task, justify="right")
-    for agent, row in zip(doc["agents"], doc["costs"], strict=True):
-        costs.add_row(agent, *(_plan_cell(c) for c in row))
-    awards = Table(title=f"policy {result.policy}: " + ("queues" if result.queues else "awards"))
-    awards.add_column("agent")
-    awards.add_column("task")
-    awards.add_column("cost", justify="right")
-    awards.add_column("leg (m)", justify="right")
-    for award in doc["awards"]:
-        awards.add_row(
-            award["agent"], award["task"], _plan_cell(award["cost"]), _plan_cell(award["length_m"])
-        )
+    from missionctl.report.plan_tables import plan_summary, plan_tables
+
     console = Console(file=sys.stdout)
-    console.print(costs)
-    console.print(awards)
-    summary = f"objective {doc['objective']['name']} = {_plan_cell(doc['objective']['value'])}"
-    if result.queues is not None:
-        summary += (
-            f"; planned distance {_plan_cell(doc['planned_distance_m'])} m"
-            f", makespan {_plan_cell(doc['planned_makespan_s'])} s"
-        )
-    if result.unassigned:
-        summary += f"; unassigned: {', '.join(result.unassigned)}"
-    console.print(summary)
+    for table in plan_tables(doc, queues=result.queues is not None):
+        console.print(table)
+    console.print(plan_summary(doc))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -12,10 +12,13 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from missionctl.mission.events import Event
 from missionctl.spec.model import Vec3
+
+if TYPE_CHECKING:
+    # Only a type: importing the mission package here would be circular (it builds reports).
+    from missionctl.mission.events import Event
 
 __all__ = ["AgentReport", "MissionReport", "TaskReport", "report_json"]
 
