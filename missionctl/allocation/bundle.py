@@ -22,15 +22,24 @@ The agent executes the head of its queue.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from missionctl.allocation.moves import (
+    balance_makespan,
+    finish_s,
+    merge_queues,
+    relocate_tasks,
+    reorder_queue,
+)
 from missionctl.allocation.policy import Allocation, AllocationPolicy, RoundProblem, register_policy
-from missionctl.allocation.routes import improve_route, insertion_deltas, route_length
+from missionctl.allocation.routes import insertion_deltas, route_length
 
 __all__ = [
+    "MAKESPAN_SLACK",
     "MERGE_MAX_TASKS",
     "RELOCATE_MAX_TASKS",
     "BundlePolicy",
@@ -44,6 +53,9 @@ __all__ = [
 RELOCATE_MAX_TASKS = 200
 #: Above this many tasks in a round, the queue-merging pass is skipped (agents^2 reorders).
 MERGE_MAX_TASKS = 60
+#: ``objective: distance`` minimizes total distance among plans whose makespan is at most this
+#: fraction above the MiniMax (``makespan``) plan's, built in the same round.
+MAKESPAN_SLACK = 0.05
 
 
 @dataclass(frozen=True)
@@ -113,8 +125,9 @@ def build_queues(
     cost_scale: np.ndarray | None = None,
     dwell_s: np.ndarray | None = None,
     improve: bool = True,
+    makespan_slack: float | None = MAKESPAN_SLACK,
 ) -> list[list[int]]:
-    """Sequential insertion of ``candidates`` into per-agent queues.
+    """Per-agent queues for ``candidates``: sequential insertion, then local search.
 
     Parameters
     ----------
@@ -132,168 +145,127 @@ def build_queues(
         Bid units per metre, for ``objective="distance"``.
     objective : {"distance", "makespan"}
     speed_mps, cost_scale, dwell_s : arrays
-        Needed for ``makespan``: agent speeds, cost scales and task dwell times.
+        Agent speeds, cost scales and task dwell times (finish times; default 1, 1 and 0).
     improve : bool
-        Run 2-opt on each queue afterwards.
+        Run the local-search moves afterwards.
+    makespan_slack : float or None
+        ``distance`` only: the plan's makespan may exceed the MiniMax plan's by at most this
+        fraction (:data:`MAKESPAN_SLACK`). None minimizes distance alone.
 
     Returns
     -------
     list of list of int
         Each agent's queue (head first). Candidates no agent may take are left out.
     """
-    n_agents = starts.shape[0]
-    queues: list[list[int]] = [[] if h is None else [h] for h in heads]
-    fixed = np.array([0 if h is None else 1 for h in heads])
-    length = np.array([route_length(starts[a], D, q) for a, q in enumerate(queues)])
-    n_all = starts.shape[1]
-    speed = np.ones(n_agents) if speed_mps is None else np.asarray(speed_mps, dtype=float)
-    per_cost = np.ones(n_agents) if cost_scale is None else np.asarray(cost_scale, dtype=float)
-    dwell = np.zeros(n_all) if dwell_s is None else np.asarray(dwell_s, dtype=float)
-    busy = np.array([sum(dwell[t] for t in q) for q in queues], dtype=float)
-    cand = np.asarray(candidates, dtype=int)
-    left = np.ones(cand.size, dtype=bool)
-    delta = np.full((n_agents, cand.size), np.inf)
-    where = np.zeros((n_agents, cand.size), dtype=int)
+    n_agents, n_all = starts.shape
+    fleet = _Fleet(
+        starts=starts,
+        D=D,
+        heads=list(heads),
+        cand=np.asarray(candidates, dtype=int),
+        allowed=allowed,
+        scale=np.asarray(scale, dtype=float),
+        speed=np.ones(n_agents) if speed_mps is None else np.asarray(speed_mps, dtype=float),
+        per_cost=np.ones(n_agents) if cost_scale is None else np.asarray(cost_scale, dtype=float),
+        dwell=np.zeros(n_all) if dwell_s is None else np.asarray(dwell_s, dtype=float),
+    )
+    if objective == "makespan" or makespan_slack is None:
+        return fleet.plan(objective, math.inf, improve)
+    bound = fleet.plan("makespan", math.inf, improve)
+    cap = (1.0 + makespan_slack) * fleet.makespan(bound)
+    plan = fleet.plan("distance", cap, improve)
+    # The bound plan is feasible by construction; keep it when the capped search did worse.
+    covered = sum(map(len, plan)) >= sum(map(len, bound))
+    if covered and fleet.makespan(plan) <= cap + 1e-9 and fleet.total(plan) <= fleet.total(bound):
+        return plan
+    return bound
 
-    def reprice(a: int) -> None:
-        d, p = insertion_deltas(starts[a], D, queues[a], cand, first=int(fixed[a]))
-        delta[a] = np.where(allowed[a, cand] & left, d, np.inf)
-        where[a] = p
 
-    for a in range(n_agents):
-        reprice(a)
-    for _ in range(cand.size):
+@dataclass(frozen=True)
+class _Fleet:
+    """One build's inputs; :meth:`plan` runs insertion and the moves for one objective."""
+
+    starts: np.ndarray
+    D: np.ndarray
+    heads: list[int | None]
+    cand: np.ndarray
+    allowed: np.ndarray
+    scale: np.ndarray
+    speed: np.ndarray
+    per_cost: np.ndarray
+    dwell: np.ndarray
+
+    def finish(self, queues: list[list[int]]) -> np.ndarray:
+        return np.array(
+            [
+                finish_s(self.starts[a], self.D, q, self.speed[a], self.dwell)
+                for a, q in enumerate(queues)
+            ]
+        )
+
+    def makespan(self, queues: list[list[int]]) -> float:
+        return float(self.finish(queues).max(initial=0.0))
+
+    def total(self, queues: list[list[int]]) -> float:
+        return sum(
+            route_length(self.starts[a], self.D, q) * self.scale[a] for a, q in enumerate(queues)
+        )
+
+    def plan(self, objective: str, cap_s: float, improve: bool) -> list[list[int]]:
+        starts, D, cand, dwell = self.starts, self.D, self.cand, self.dwell
+        n_agents = starts.shape[0]
+        queues: list[list[int]] = [[] if h is None else [h] for h in self.heads]
+        fixed = np.array([0 if h is None else 1 for h in self.heads])
+        length = np.array([route_length(starts[a], D, q) for a, q in enumerate(queues)])
+        busy = np.array([sum(dwell[t] for t in q) for q in queues], dtype=float)
+        left = np.ones(cand.size, dtype=bool)
+        delta = np.full((n_agents, cand.size), np.inf)
+        where = np.zeros((n_agents, cand.size), dtype=int)
+
+        def reprice(a: int) -> None:
+            d, p = insertion_deltas(starts[a], D, queues[a], cand, first=int(fixed[a]))
+            delta[a] = np.where(self.allowed[a, cand] & left, d, np.inf)
+            where[a] = p
+
+        for a in range(n_agents):
+            reprice(a)
+        for _ in range(cand.size):
+            finish = (length[:, None] + delta) / self.speed[:, None] + busy[:, None] + dwell[cand]
+            if objective == "makespan":
+                bids = finish * self.per_cost[:, None]
+            else:
+                bids = np.where(finish <= cap_s + 1e-9, delta * self.scale[:, None], np.inf)
+                if not np.isfinite(bids).any():
+                    # Nothing fits under the bound: place the task where it finishes earliest.
+                    bids = finish * self.per_cost[:, None]
+            flat = int(np.argmin(bids))
+            a, c = divmod(flat, cand.size)
+            if not np.isfinite(bids[a, c]):
+                break
+            queues[a].insert(int(where[a, c]), int(cand[c]))
+            length[a] += delta[a, c]
+            busy[a] += dwell[cand[c]]
+            left[c] = False
+            delta[:, c] = np.inf
+            reprice(a)
+        if not improve:
+            return queues
+        sp = self.speed
         if objective == "makespan":
-            finish = (length[:, None] + delta) / speed[:, None] + busy[:, None] + dwell[cand]
-            bids = finish * per_cost[:, None]
-        else:
-            bids = delta * scale[:, None]
-        flat = int(np.argmin(bids))
-        a, c = divmod(flat, cand.size)
-        if not np.isfinite(bids[a, c]):
-            break
-        queues[a].insert(int(where[a, c]), int(cand[c]))
-        length[a] += delta[a, c]
-        busy[a] += dwell[cand[c]]
-        left[c] = False
-        delta[:, c] = np.inf
-        reprice(a)
-    if improve:
-        if objective == "distance" and cand.size <= RELOCATE_MAX_TASKS:
-            _relocate(starts, D, queues, fixed, allowed, scale)
-        queues = [_reorder(starts[a], D, q, int(fixed[a])) for a, q in enumerate(queues)]
-        merge = objective == "distance" and cand.size <= MERGE_MAX_TASKS
-        if merge and _merge(starts, D, queues, fixed, allowed, scale):
-            _relocate(starts, D, queues, fixed, allowed, scale)
-            queues = [_reorder(starts[a], D, q, int(fixed[a])) for a, q in enumerate(queues)]
-    return queues
-
-
-def _cost(starts: np.ndarray, D: np.ndarray, queue: list[int], scale: float) -> float:
-    return route_length(starts, D, queue) * scale
-
-
-def _merge(
-    starts: np.ndarray,
-    D: np.ndarray,
-    queues: list[list[int]],
-    fixed: np.ndarray,
-    allowed: np.ndarray,
-    scale: np.ndarray,
-) -> bool:
-    """Hand one agent's whole movable queue to another while that lowers the total (in place).
-
-    Single-task moves cannot empty a queue whose tasks only pay off together (one agent
-    chaining a cluster another agent also reaches); this move can. Returns whether any merge
-    was made.
-    """
-    merged = False
-    while True:
-        best: tuple[float, int, int, list[int]] | None = None
-        for b, qb in enumerate(queues):
-            tail = qb[int(fixed[b]) :]
-            if not tail:
-                continue
-            before_b = _cost(starts[b], D, qb, scale[b])
-            after_b = _cost(starts[b], D, qb[: int(fixed[b])], scale[b])
-            for a, qa in enumerate(queues):
-                if a == b or not allowed[a, tail].all():
-                    continue
-                joined = _reorder(starts[a], D, qa + tail, int(fixed[a]))
-                gain = (
-                    before_b
-                    - after_b
-                    + _cost(starts[a], D, qa, scale[a])
-                    - _cost(starts[a], D, joined, scale[a])
-                )
-                if gain > 1e-9 and (best is None or gain > best[0]):
-                    best = (gain, a, b, joined)
-        if best is None:
-            return merged
-        _, a, b, joined = best
-        queues[a] = joined
-        queues[b] = queues[b][: int(fixed[b])]
-        merged = True
-
-
-def _relocate(
-    starts: np.ndarray,
-    D: np.ndarray,
-    queues: list[list[int]],
-    fixed: np.ndarray,
-    allowed: np.ndarray,
-    scale: np.ndarray,
-    *,
-    max_passes: int = 20,
-) -> None:
-    """Move single tasks between places and agents while the total bid cost drops (in place)."""
-    for _ in range(max_passes):
-        moved = False
-        for a in range(len(queues)):
-            pos = int(fixed[a])
-            while pos < len(queues[a]):
-                task = queues[a][pos]
-                rest = queues[a][:pos] + queues[a][pos + 1 :]
-                saving = (
-                    route_length(starts[a], D, queues[a]) - route_length(starts[a], D, rest)
-                ) * scale[a]
-                best: tuple[float, int, int] | None = None
-                for b in np.flatnonzero(allowed[:, task]):
-                    qb = rest if b == a else queues[b]
-                    d, p = insertion_deltas(starts[b], D, qb, np.array([task]), first=int(fixed[b]))
-                    cost = float(d[0] * scale[b])
-                    if cost < saving - 1e-9 and (best is None or cost < best[0]):
-                        best = (cost, int(b), int(p[0]))
-                if best is None:
-                    pos += 1
-                    continue
-                _, to, at = best
-                queues[a] = rest
-                queues[to].insert(at, task)
-                moved = True
-                if to != a:
-                    continue  # the next task slid into ``pos``
-                pos += 1
-        if not moved:
-            return
-
-
-def _reorder(start: np.ndarray, D: np.ndarray, queue: list[int], fixed: int) -> list[int]:
-    """The queue's movable tail in the best order found (exact up to 12 tasks)."""
-    from missionctl.allocation.baselines import EXACT_TOUR_MAX, held_karp_path
-
-    tail = queue[fixed:]
-    if len(tail) < 2:
-        return queue
-    if len(tail) > EXACT_TOUR_MAX:
-        return improve_route(start, D, queue, first=fixed)
-    head = queue[:fixed]
-    row = D[head[-1]] if head else start
-    order, _ = held_karp_path(row[tail], D[np.ix_(tail, tail)])
-    better = head + [tail[i] for i in order]
-    if route_length(start, D, better) < route_length(start, D, queue) - 1e-9:
-        return better
-    return queue
+            queues = [reorder_queue(starts[a], D, q, int(fixed[a])) for a, q in enumerate(queues)]
+            if cand.size <= RELOCATE_MAX_TASKS:
+                balance_makespan(starts, D, queues, fixed, self.allowed, speed=sp, dwell=dwell)
+            return queues
+        args = (starts, D, queues, fixed, self.allowed, self.scale)
+        if cand.size <= RELOCATE_MAX_TASKS:
+            relocate_tasks(*args, speed=sp, dwell=dwell, cap_s=cap_s)
+        queues[:] = [reorder_queue(starts[a], D, q, int(fixed[a])) for a, q in enumerate(queues)]
+        if cand.size <= MERGE_MAX_TASKS and merge_queues(*args, speed=sp, dwell=dwell, cap_s=cap_s):
+            relocate_tasks(*args, speed=sp, dwell=dwell, cap_s=cap_s)
+            queues[:] = [
+                reorder_queue(starts[a], D, q, int(fixed[a])) for a, q in enumerate(queues)
+            ]
+        return queues
 
 
 @register_policy

@@ -65,13 +65,17 @@ def test_plan_json_on_the_field_demo(cli: Run, policy: str) -> None:
             assert award["cost"] == costs[row][doc["tasks"].index(award["task"])]
 
 
-def test_bundle_plans_no_more_distance_than_the_single_drone_tour(cli: Run) -> None:
+def test_bundle_plans_an_earlier_finish_than_the_single_drone_tour(cli: Run) -> None:
     plans = {}
     for policy in QUEUE_POLICIES:
         code, out, _ = cli("plan", str(FIELD_DEMO), "--policy", policy, "--json")
         assert code == 0
         plans[policy] = json.loads(out)
-    assert plans["bundle"]["planned_distance_m"] <= plans["tour"]["planned_distance_m"] + 1e-6
+    # The three agents start 2 m apart, so the tour is the shortest plan; bundle's distance
+    # objective keeps within 5 % of the MiniMax makespan, so it spreads the tasks instead.
+    bundle, tour = plans["bundle"], plans["tour"]
+    assert bundle["planned_makespan_s"] < tour["planned_makespan_s"]
+    assert bundle["planned_distance_m"] >= tour["planned_distance_m"] - 1e-6
     assert sum(len(q) > 0 for q in plans["tour"]["queues"].values()) == 1
 
 

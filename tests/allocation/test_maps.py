@@ -58,9 +58,11 @@ def test_bundle_plans_less_distance_than_reactive_rounds(
     _, planned_m, _ = planned_routes(bundle, agents, tasks, oracle)
     assert bundle.unassigned == ()
     assert planned_m < reactive.distance_m
-    # The bundle's own plan, played out with re-optimization each round, is no worse than planned.
+    # The bundle's own plan, played out with re-optimization each round, beats reactive on both
+    # distance and makespan (the reference experiments' goal, here on planned values).
     replay = playout(agents, tasks, make_policy(AuctionSettings(policy="bundle")), oracle)
-    assert replay.unfinished == () and replay.distance_m <= planned_m + 1e-6
+    assert replay.unfinished == ()
+    assert replay.distance_m < reactive.distance_m and replay.makespan_s < reactive.makespan_s
 
 
 def test_planner_bids_are_path_lengths_at_least_the_straight_line(

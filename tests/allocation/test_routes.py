@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from missionctl.allocation.baselines import held_karp_path, tour_path
-from missionctl.allocation.bundle import best_insertion, build_queues
+from missionctl.allocation.bundle import MAKESPAN_SLACK, best_insertion, build_queues
 from missionctl.allocation.routes import (
     improve_route,
     insertion_deltas,
@@ -178,3 +178,40 @@ def test_best_insertion_equals_brute_force(seed: int, n_agents: int, n_held: int
     assert (got.agent, got.position) == (a, k) or got.delta_m * scale[got.agent] == pytest.approx(
         tries[[t[1:] for t in tries].index((got.agent, got.position))][0]
     )
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 4), st.integers(1, 9))
+def test_distance_objective_keeps_the_makespan_bound(seed: int, n_agents: int, n: int) -> None:
+    rng = np.random.default_rng(seed)
+    p = rng.uniform(0, 50, (n + n_agents, 2))
+    dist = np.linalg.norm(p[:, None] - p[None], axis=2)
+    starts, D = dist[n:, :n], dist[:n, :n]
+    order = rng.permutation(n)
+    heads = [int(order[a]) if a < n and rng.random() < 0.3 else None for a in range(n_agents)]
+    held = {h for h in heads if h is not None}
+    cand = [t for t in range(n) if t not in held]
+    kw = {
+        "scale": np.ones(n_agents),
+        "speed_mps": rng.uniform(0.5, 2.0, n_agents),
+        "dwell_s": rng.uniform(0.0, 10.0, n),
+    }
+    ok = np.ones_like(starts, dtype=bool)
+    minimax = build_queues(starts, D, heads, cand, ok, objective="makespan", **kw)
+    bounded = build_queues(starts, D, heads, cand, ok, objective="distance", **kw)
+
+    def finish(queues: list[list[int]]) -> float:
+        return max(
+            route_length(starts[a], D, q) / kw["speed_mps"][a] + kw["dwell_s"][q].sum()
+            for a, q in enumerate(queues)
+        )
+
+    def total(queues: list[list[int]]) -> float:
+        return sum(route_length(starts[a], D, q) for a, q in enumerate(queues))
+
+    assert sorted(t for q in bounded for t in q) == list(range(n))
+    assert [q[0] for q, h in zip(bounded, heads, strict=True) if h is not None] == sorted(
+        held, key=heads.index
+    )
+    assert finish(bounded) <= (1 + MAKESPAN_SLACK) * finish(minimax) + 1e-9
+    assert total(bounded) <= total(minimax) + 1e-9
