@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from missionctl.errors import Location
+from missionctl.spec.checks import duplicate_problems
 from missionctl.spec.model import DEFAULT_IDLE_GOAL, Action, CapabilityLibrary, ConditionDecl
 from missionctl.spec.schema import did_you_mean
 from missionctl.spec.yamlio import Document
@@ -22,34 +23,11 @@ def check_library(doc: Document) -> list[tuple[Location, str]]:
     problems: list[tuple[Location, str]] = []
     actions = data.get("actions", [])
     produced = {c for a in actions for c in a.get("post", [])}
-    declared: dict[str, int] = {}
-    for i, decl in enumerate(data.get("conditions", [])):
-        name = decl["name"]
-        if name in declared:
-            first = doc.location(("conditions", declared[name], "name")).line
-            problems.append(
-                (
-                    doc.location(("conditions", i, "name")),
-                    f"conditions[{i}].name: duplicate condition '{name}' "
-                    f"(first declared at line {first})",
-                )
-            )
-        else:
-            declared[name] = i
-    names: dict[str, int] = {}
-    known = produced | set(declared)
+    declared = {decl["name"] for decl in data.get("conditions", [])}
+    problems += duplicate_problems(doc, "conditions", "name", "condition", verb="declared")
+    problems += duplicate_problems(doc, "actions", "name", "action")
+    known = produced | declared
     for i, action in enumerate(actions):
-        name = action["name"]
-        if name in names:
-            first = doc.location(("actions", names[name], "name")).line
-            problems.append(
-                (
-                    doc.location(("actions", i, "name")),
-                    f"actions[{i}].name: duplicate action '{name}' (first defined at line {first})",
-                )
-            )
-        else:
-            names[name] = i
         for j, cond in enumerate(action.get("pre", [])):
             if cond not in known:
                 problems.append(
@@ -60,30 +38,19 @@ def check_library(doc: Document) -> list[tuple[Location, str]]:
                     )
                 )
     goals = data.get("goals", {})
-    for task_type, goal in goals.get("tasks", {}).items():
-        for j, cond in enumerate(_goal(goal)):
-            if cond not in produced:
-                path: tuple[str | int, ...] = ("goals", "tasks", task_type)
-                if not isinstance(goal, str):
-                    path = (*path, j)
-                problems.append(
-                    (
-                        doc.location(path),
-                        f"goals.tasks.{task_type}: goal '{cond}' is not produced by any "
-                        f"action{did_you_mean(cond, produced)}",
-                    )
-                )
+    checked: list[tuple[tuple[str | int, ...], Any]] = [
+        (("goals", "tasks", task_type), goal) for task_type, goal in goals.get("tasks", {}).items()
+    ]
     if "default" in goals:
-        goal = goals["default"]
+        checked.append((("goals", "default"), goals["default"]))
+    for path, goal in checked:
         for j, cond in enumerate(_goal(goal)):
             if cond not in produced:
-                dpath: tuple[str | int, ...] = ("goals", "default")
-                if not isinstance(goal, str):
-                    dpath = (*dpath, j)
+                where = ".".join(str(p) for p in path)
                 problems.append(
                     (
-                        doc.location(dpath),
-                        f"goals.default: goal '{cond}' is not produced by any "
+                        doc.location(path if isinstance(goal, str) else (*path, j)),
+                        f"{where}: goal '{cond}' is not produced by any "
                         f"action{did_you_mean(cond, produced)}",
                     )
                 )

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from missionctl.errors import Location
+from missionctl.spec.checks import duplicate_problems
 from missionctl.spec.model import (
     Agent,
     AuctionSettings,
@@ -49,10 +50,6 @@ def _is_file(path: Path) -> bool:
         return False
 
 
-def _first_line(doc: Document, path: tuple[str | int, ...]) -> int:
-    return doc.location(path).line
-
-
 def check_mission(doc: Document) -> list[tuple[Location, str]]:
     """Problems beyond the schema. Referenced libraries are checked by the caller."""
     data = doc.data
@@ -77,19 +74,12 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
             )
 
     agents = data.get("agents", [])
-    names: dict[str, int] = {}
+    problems += duplicate_problems(doc, "agents", "name", "agent name")
+    problems += duplicate_problems(doc, "tasks", "id", "task id")
+    names = {agent["name"] for agent in agents}
     capabilities: set[str] = set()
     system_ids: dict[int, str] = {}
     for i, agent in enumerate(agents):
-        name = agent["name"]
-        if name in names:
-            first = _first_line(doc, ("agents", names[name], "name"))
-            add(
-                ("agents", i, "name"),
-                f"agents[{i}].name: duplicate agent name '{name}' (first defined at line {first})",
-            )
-        else:
-            names[name] = i
         capabilities.update(agent.get("capabilities", []))
         sysid = agent.get("system_id")
         if sysid is not None:
@@ -99,24 +89,14 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
                     f"agents[{i}].system_id: duplicate system id {sysid} "
                     f"(also agent '{system_ids[sysid]}')",
                 )
-            system_ids[sysid] = name
+            system_ids[sysid] = agent["name"]
         target = resolve(doc, agent["library"])
         if not _is_file(target):
             add(
                 ("agents", i, "library"), f"agents[{i}].library: file not found: {agent['library']}"
             )
 
-    ids: dict[str, int] = {}
     for i, task in enumerate(data.get("tasks", [])):
-        tid = task["id"]
-        if tid in ids:
-            first = _first_line(doc, ("tasks", ids[tid], "id"))
-            add(
-                ("tasks", i, "id"),
-                f"tasks[{i}].id: duplicate task id '{tid}' (first defined at line {first})",
-            )
-        else:
-            ids[tid] = i
         req = task.get("requires")
         if req is not None and req not in capabilities:
             have = ", ".join(sorted(capabilities)) or "none"
@@ -137,7 +117,7 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
         if who not in names:
             add(
                 ("faults", i, "agent"),
-                f"faults[{i}].agent: unknown agent '{who}'{did_you_mean(who, set(names))}",
+                f"faults[{i}].agent: unknown agent '{who}'{did_you_mean(who, names)}",
             )
         if "fail_at_s" not in fault and "comm_loss_s" not in fault:
             add(("faults", i), f"faults[{i}]: give 'fail_at_s' or 'comm_loss_s'")

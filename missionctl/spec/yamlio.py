@@ -113,15 +113,9 @@ def load_document(path: Path) -> Document:
     except UnicodeDecodeError as exc:
         line = raw[: exc.start].count(b"\n") + 1
         raise SpecError.at(Location(shown, line, 1), "not a text file (not valid UTF-8)") from None
+    loader: yaml.SafeLoader | None = None
     try:
         loader = yaml.SafeLoader(text)
-    except yaml.reader.ReaderError as exc:
-        line = text[: exc.position].count("\n") + 1
-        raise SpecError.at(
-            Location(shown, line, 1),
-            f"not a text file (control character #x{exc.character:04x})",
-        ) from None
-    try:
         node = loader.get_single_node()
         data = loader.construct_document(node) if node is not None else None
     except yaml.MarkedYAMLError as exc:
@@ -140,7 +134,8 @@ def load_document(path: Path) -> Document:
     except RecursionError:
         raise SpecError.at(Location(shown, 1, 1), "invalid YAML: nested too deeply") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
     if node is None:
         raise SpecError.at(
             Location(shown, 1, 1), "empty document; expected a mapping with a 'kind' field"

@@ -44,6 +44,14 @@ CASES: dict[str, tuple[str | bytes, list[str]]] = {
     ),
     "binary": (b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", ["1:1: not a text file (binary content)"]),
     "not_utf8": (b"kind: Mission\nname: \xff\xfe\n", ["2:1: not a text file (not valid UTF-8)"]),
+    "control_character": (
+        "kind: Mission\nname: a\x01b\n",
+        ["2:1: not a text file (control character #x0001)"],
+    ),
+    "deeply_nested": (
+        "a: " + "[" * 5000 + "]" * 5000 + "\n",
+        ["1:1: invalid YAML: nested too deeply"],
+    ),
     "duplicate_key": (
         "kind: Mission\nname: a\nname: b\n",
         ["3:1: duplicate key 'name' (first defined at line 2)"],
