@@ -33,7 +33,7 @@ from missionctl.mission.coordinator import Coordinator
 from missionctl.mission.events import AddTask, CancelTask, EventLog, OperatorEvent
 from missionctl.mission.reporting import Tracker, build_report
 from missionctl.report.model import MissionReport
-from missionctl.spec.model import Fault, Mission, Vec3
+from missionctl.spec.model import Fault, Mission, Task, Vec3
 from missionctl.vehicles.base import VehicleBackend
 
 __all__ = ["AgentProgress", "MissionProgress", "run_mission"]
@@ -94,12 +94,25 @@ def _check_task_points(mission: Mission, pending: Sequence[OperatorEvent], grid:
     if not tasks:
         return
     blocked = points_blocked(grid, [t.location_m for t in tasks])
-    for task, bad in zip(tasks, blocked, strict=True):
+    source = f" of {mission.source.name}" if mission.source is not None else ""
+    for index, (task, bad) in enumerate(zip(tasks, blocked, strict=True)):
         if bad:
-            where = ", ".join(f"{c:.2f}" for c in task.location_m)
-            raise MissionError(
-                f"task '{task.id}': location ({where}) is in rock or outside the map"
-            )
+            where = f"tasks[{index}]{source}" if index < len(mission.tasks) else "added task"
+            raise MissionError(f"task '{task.id}' ({where}): location_m {_why_blocked(grid, task)}")
+
+
+def _why_blocked(grid: Any, task: Task) -> str:
+    """Why a point cannot be reached, and where the nearest free space is, for the user to fix."""
+    from missionctl.maps import OCCUPIED
+
+    point = ", ".join(f"{c:.2f}" for c in task.location_m)
+    state = grid.state_at(task.location_m)
+    if state < 0:
+        return f"({point}) is outside the map"
+    what = "inside rock" if state == OCCUPIED else "not in free space"
+    centre, dist = grid.nearest_free(task.location_m)
+    near = ", ".join(f"{c:.2f}" for c in centre)
+    return f"({point}) is {what}; the nearest free voxel is {dist:.2f} m away, at ({near})"
 
 
 def _make_planner(mission: Mission, voxel_map: Any) -> Any:

@@ -180,10 +180,12 @@ def test_task_in_rock_is_refused_before_the_mission(
 ) -> None:
     rock = Task(id="TX", location_m=(100.0, 5.0, 2.0))  # inside rock in the generated mine
     mission = dataclasses.replace(field_mission, tasks=(*field_mission.tasks, rock))
-    with pytest.raises(
-        MissionError, match=r"task 'TX': location \(100\.00, 5\.00, 2\.00\) is in rock"
-    ):
+    with pytest.raises(MissionError) as info:
         run_field(mission)
+    assert str(info.value) == (
+        "task 'TX' (tasks[7] of mission.yaml): location_m (100.00, 5.00, 2.00) is inside rock; "
+        "the nearest free voxel is 18.55 m away, at (82.00, 9.50, 2.00)"
+    )
 
 
 def test_task_nobody_can_do_hits_the_duration_guard(
