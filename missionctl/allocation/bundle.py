@@ -171,7 +171,9 @@ def build_queues(
     )
     if objective == "makespan" or makespan_slack is None:
         return fleet.plan(objective, math.inf, improve)
-    bound = fleet.plan("makespan", math.inf, improve)
+    # Above RELOCATE_MAX_TASKS the bound comes from MiniMax insertion alone: reordering both
+    # plans of a 500-task round would double its cost for a bound that is only looser.
+    bound = fleet.plan("makespan", math.inf, improve and len(fleet.cand) <= RELOCATE_MAX_TASKS)
     cap = (1.0 + makespan_slack) * fleet.makespan(bound)
     plan = fleet.plan("distance", cap, improve)
     # The bound plan is feasible by construction; keep it when the capped search did worse.
