@@ -8,6 +8,8 @@ x, y, z. The ``.npz`` format is the one of the shared real maps: boolean arrays 
 
 from __future__ import annotations
 
+import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -192,14 +194,24 @@ class VoxelMap:
 
     # -- files ------------------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
-        """Write the map as ``.npz`` (keys occupied, free, origin, resolution)."""
-        np.savez_compressed(
-            Path(path),
-            occupied=self._state == OCCUPIED,
-            free=self._state == FREE,
-            origin=self._origin,
-            resolution=np.float64(self._resolution),
-        )
+        """Write the map as ``.npz`` (keys occupied, free, origin, resolution).
+
+        Raises
+        ------
+        MapError
+            If the file cannot be written.
+        """
+        path = Path(path)
+        try:
+            np.savez_compressed(
+                path,
+                occupied=self._state == OCCUPIED,
+                free=self._state == FREE,
+                origin=self._origin,
+                resolution=np.float64(self._resolution),
+            )
+        except OSError as exc:
+            raise MapError(f"{path}: cannot write voxel map: {exc.strerror or exc}") from exc
 
     @classmethod
     def load(cls, path: str | Path) -> VoxelMap:
@@ -213,8 +225,12 @@ class VoxelMap:
         path = Path(path)
         if not path.is_file():
             raise MapError(f"{path}: map file not found")
+        # np.load takes anything that is not a zip for a pickle or a bare .npy, and its errors
+        # then speak of those; an empty or truncated file is no zip archive at all.
+        if not zipfile.is_zipfile(path):
+            raise MapError(f"{path}: cannot read voxel map: not an .npz (zip) archive")
         try:
-            with np.load(path) as data:
+            with np.load(path, allow_pickle=False) as data:
                 missing = [k for k in ("occupied", "free", "origin", "resolution") if k not in data]
                 if missing:
                     raise MapError(f"{path}: not a voxel map; missing key(s) {', '.join(missing)}")
@@ -222,7 +238,8 @@ class VoxelMap:
                 free = np.asarray(data["free"], dtype=bool)
                 origin = np.asarray(data["origin"], dtype=float)
                 resolution = float(data["resolution"])
-        except (OSError, ValueError) as exc:
+        except (OSError, ValueError, TypeError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+            # A member that is cut short or corrupt surfaces only when it is read.
             raise MapError(f"{path}: cannot read voxel map: {exc}") from exc
         if occupied.shape != free.shape:
             raise MapError(
@@ -235,7 +252,10 @@ class VoxelMap:
         state = np.full(occupied.shape, UNKNOWN, dtype=np.uint8)
         state[free] = FREE
         state[occupied] = OCCUPIED
-        return cls(state, origin_m=origin, resolution_m=resolution)
+        try:
+            return cls(state, origin_m=origin, resolution_m=resolution)
+        except MapError as exc:
+            raise MapError(f"{path}: {exc}") from exc
 
     def __repr__(self) -> str:
         c = self.counts()

@@ -89,6 +89,7 @@ def test_reads_the_shared_npz_maps(
 
 
 def test_load_errors(tmp_path: Path) -> None:
+    ones_2d = np.ones((2, 2), bool)
     with pytest.raises(MapError, match=r"^.*nowhere\.npz: map file not found$"):
         VoxelMap.load(tmp_path / "nowhere.npz")
     bad = tmp_path / "bad.npz"
@@ -98,13 +99,34 @@ def test_load_errors(tmp_path: Path) -> None:
     assert str(err.value) == f"{bad}: not a voxel map; missing key(s) free, resolution"
     junk = tmp_path / "junk.npz"
     junk.write_text("not a zip")
-    with pytest.raises(MapError, match=r"junk\.npz: cannot read voxel map"):
-        VoxelMap.load(junk)
+    empty = tmp_path / "empty.npz"
+    empty.write_bytes(b"")
+    cut = tmp_path / "cut.npz"
+    VoxelMap(np.zeros((4, 4, 4)), origin_m=(0, 0, 0), resolution_m=1.0).save(cut)
+    whole = cut.read_bytes()
+    cut.write_bytes(whole[: len(whole) // 2])
+    for path in (junk, empty, cut):
+        with pytest.raises(MapError) as err:
+            VoxelMap.load(path)
+        assert str(err.value) == f"{path}: cannot read voxel map: not an .npz (zip) archive"
+    flat = tmp_path / "flat.npz"
+    np.savez(flat, occupied=ones_2d, free=~ones_2d, origin=np.zeros(3), resolution=0.5)
+    with pytest.raises(MapError) as err:
+        VoxelMap.load(flat)
+    assert str(err.value) == f"{flat}: voxel map state must be 3-D, got shape (2, 2)"
     both = tmp_path / "both.npz"
     ones = np.ones((2, 2, 2), bool)
     np.savez(both, occupied=ones, free=ones, origin=np.zeros(3), resolution=0.5)
     with pytest.raises(MapError, match=r"8 voxels are both free and occupied$"):
         VoxelMap.load(both)
+
+
+def test_save_error_names_the_file(tmp_path: Path) -> None:
+    vm = VoxelMap(np.zeros((1, 1, 1)), origin_m=(0, 0, 0), resolution_m=1.0)
+    out = tmp_path / "no" / "such" / "dir.npz"
+    with pytest.raises(MapError) as err:
+        vm.save(out)
+    assert str(err.value) == f"{out}: cannot write voxel map: No such file or directory"
 
 
 def test_constructor_errors() -> None:
