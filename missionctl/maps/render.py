@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from missionctl.errors import MapError
 from missionctl.maps.voxelmap import FREE, OCCUPIED, UNKNOWN, VoxelMap
 
 __all__ = ["draw_map", "render_map"]
@@ -27,8 +28,14 @@ def _image(voxel_map: VoxelMap, z_m: float | None) -> np.ndarray:
         rock = np.any(state == OCCUPIED, axis=2)
         view = np.where(free, FREE, np.where(rock, OCCUPIED, UNKNOWN))
     else:
+        lo, hi = voxel_map.bounds_min_m[2], voxel_map.bounds_max_m[2]
+        # NaN fails both comparisons, so it is refused here too, not cast to an index.
+        if not lo <= z_m < hi:
+            raise MapError(
+                f"slice height z = {z_m:g} m is outside the map (z from {lo:g} to {hi:g} m)"
+            )
         k = int(np.floor((z_m - voxel_map.origin_m[2]) / voxel_map.resolution_m + 0.5))
-        view = state[:, :, k] if 0 <= k < state.shape[2] else np.full(state.shape[:2], UNKNOWN)
+        view = state[:, :, min(k, state.shape[2] - 1)]
     palette = np.array([COLOURS[FREE], COLOURS[OCCUPIED], COLOURS[UNKNOWN]])
     return palette[view.T]
 
@@ -45,6 +52,11 @@ def draw_map(ax: Any, voxel_map: VoxelMap, z: float | None = None) -> Any:
     z : float, optional
         Height [m] of a horizontal slice; by default a top-down view of every column (free if
         any voxel of it is free).
+
+    Raises
+    ------
+    MapError
+        If ``z`` is not within the map's height.
     """
     lo, hi = voxel_map.bounds_min_m, voxel_map.bounds_max_m
     artist = ax.imshow(
@@ -61,12 +73,21 @@ def draw_map(ax: Any, voxel_map: VoxelMap, z: float | None = None) -> Any:
 
 
 def render_map(voxel_map: VoxelMap, out_png: str | Path, z: float | None = None) -> Path:
-    """Write a PNG of the map (see :func:`draw_map`) and return its path."""
+    """Write a PNG of the map (see :func:`draw_map`) and return its path.
+
+    Raises
+    ------
+    MapError
+        If ``out_png`` is not a ``.png`` or cannot be written, or ``z`` is outside the map.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    out = Path(out_png)
+    if out.suffix.lower() != ".png":
+        raise MapError(f"{out}: the render is a PNG; name the output *.png")
     lo, hi = voxel_map.bounds_min_m, voxel_map.bounds_max_m
     width = float(hi[0] - lo[0])
     height = float(hi[1] - lo[1])
@@ -75,8 +96,9 @@ def render_map(voxel_map: VoxelMap, out_png: str | Path, z: float | None = None)
     try:
         draw_map(ax, voxel_map, z)
         fig.tight_layout()
-        out = Path(out_png)
         fig.savefig(out, dpi=120)
+    except OSError as exc:
+        raise MapError(f"{out}: cannot write the render: {exc.strerror or exc}") from exc
     finally:
         plt.close(fig)
     return out

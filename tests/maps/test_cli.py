@@ -115,6 +115,26 @@ def test_errors_exit_1_with_the_message(tmp_path: Path) -> None:
     assert result.stderr == f"error: {src}: a resolution is needed to voxelize '.stl' files\n"
 
 
+def test_render_errors_name_the_height_or_file(tunnels_npz: Path, tmp_path: Path) -> None:
+    png = tmp_path / "top.png"
+    for z, shown in (("8", "8"), ("-1", "-1"), ("nan", "nan")):
+        result = run_cli("map", "render", str(tunnels_npz), "-o", str(png), "--z", z)
+        assert (result.returncode, result.stderr) == (
+            1,
+            f"error: slice height z = {shown} m is outside the map (z from -0.25 to 7.75 m)\n",
+        )
+    text = tmp_path / "top.txt"
+    result = run_cli("map", "render", str(tunnels_npz), "-o", str(text))
+    assert result.stderr == f"error: {text}: the render is a PNG; name the output *.png\n"
+    nowhere = tmp_path / "no" / "top.png"
+    result = run_cli("map", "render", str(tunnels_npz), "-o", str(nowhere))
+    assert result.returncode == 1
+    assert (
+        result.stderr == f"error: {nowhere}: cannot write the render: No such file or directory\n"
+    )
+    assert not png.exists()
+
+
 def test_usage_errors_exit_2(tunnels_npz: Path, tmp_path: Path) -> None:
     result = runner.invoke(
         app,
