@@ -30,13 +30,14 @@ Lost agents
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from missionctl.allocation.round import run_round
-from missionctl.allocation.state import AgentState, TaskState
+from missionctl.allocation.round import RoundResult, run_round
+from missionctl.allocation.state import AgentState, agent_state, task_state
 from missionctl.mission.agent import MissionAgent
 from missionctl.mission.comms import Comms
 from missionctl.mission.events import EventLog
@@ -244,10 +245,10 @@ class Coordinator:
         if not bidders or not announceable:
             return
         states = [self._agent_state(n) for n in bidders]
-        tstates = [_task_state(r.task) for r in pool]
+        tstates = [task_state(r.task) for r in pool]
         result = run_round(states, tstates, self.policy, self.oracle, preempt=self.settings.preempt)
         self.rounds += 1
-        announced = [str(t) for t in _ids(result.announced)]
+        announced = list(result.announced)
         self.log.append(now_s, "announced", round=self.rounds, tasks=announced)
         self.comms.send(
             {
@@ -256,36 +257,26 @@ class Coordinator:
                 "tasks": [_task_msg(self.tasks[t].task) for t in announced],
             }
         )
-        self._bids(result, bidders, announced, now_s)
+        self._bids(result, now_s)
         awards = {n: tuple(result.awards.get(n, ())) for n in bidders}
         self.comms.send({"type": "award", "round": self.rounds, "awards": awards})
         self._apply(awards, now_s)
 
     def _agent_state(self, name: str) -> AgentState:
-        spec = self.agents[name].spec
-        view = self._views[name]
+        agent, view = self.agents[name], self._views[name]
         queue = view.queue if view.executing is None else (view.executing, *view.queue)
-        return AgentState(
-            name=name,
-            position_m=self.agents[name].position_m(),
-            capabilities=spec.capabilities,
-            speed_mps=spec.speed_mps,
-            cost_scale=spec.cost_scale,
+        return dataclasses.replace(
+            agent_state(agent.spec, position_m=agent.position_m()),
             queue=queue,
             executing=view.executing,
         )
 
-    def _bids(self, result: Any, bidders: list[str], announced: list[str], now_s: float) -> None:
-        lengths = _bid_matrix(result)
-        if lengths is None:
-            return
-        order = list(_ids(getattr(result, "task_ids", None) or result.announced))
-        rows = list(getattr(result, "agent_names", None) or bidders)
-        for i, name in enumerate(rows):
+    def _bids(self, result: RoundResult, now_s: float) -> None:
+        for i, name in enumerate(result.agents):
             bids = {
-                tid: round(float(lengths[i][j]), 2)
-                for j, tid in enumerate(order)
-                if math.isfinite(float(lengths[i][j]))
+                tid: round(float(result.bids[i, j]), 2)
+                for j, tid in enumerate(result.announced)
+                if math.isfinite(float(result.bids[i, j]))
             }
             if not bids:
                 continue  # an agent keeping its task under a one-step policy does not bid
@@ -316,28 +307,6 @@ class Coordinator:
             )
             view = self._views[name]
             view.queue = tuple(t for t in queue if t != view.executing)
-
-
-def _ids(values: Any) -> list[str]:
-    return [v if isinstance(v, str) else v.id for v in values]
-
-
-def _bid_matrix(result: Any) -> Any:
-    for attr in ("bids", "lengths_m"):
-        value = getattr(result, attr, None)
-        if value is not None:
-            return value
-    return None
-
-
-def _task_state(task: Task) -> TaskState:
-    return TaskState(
-        id=task.id,
-        location_m=task.location_m,
-        requires=task.requires,
-        priority=task.priority,
-        dwell_s=task.dwell_s,
-    )
 
 
 def _task_msg(task: Task) -> dict[str, Any]:
