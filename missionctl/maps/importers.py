@@ -7,6 +7,7 @@ and occupied leaves. ``.npz`` files are read as they are.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Literal
@@ -92,17 +93,20 @@ def import_map(
         )
     if suffix == ".npz":
         return VoxelMap.load(path)
+    if resolution_m is not None and not 0 < resolution_m < math.inf:
+        raise MapError(f"{path}: resolution must be > 0 and finite, got {resolution_m:g}")
     if suffix in OCTOMAP_SUFFIXES:
         note(f"reading {path.name}", 0.0)
         leaves = read_octomap(path)
         note(f"voxelizing {len(leaves.size):,} octree leaves", 0.5)
-        vm = octomap_to_map(leaves, resolution_m)
+        try:
+            vm = octomap_to_map(leaves, resolution_m)
+        except MapError as exc:
+            raise MapError(f"{path}: {exc}") from exc
         note(f"voxelizing {len(leaves.size):,} octree leaves", 1.0)
         return vm
     if resolution_m is None:
         raise MapError(f"{path}: a resolution is needed to voxelize '{path.suffix}' files")
-    if not resolution_m > 0:
-        raise MapError(f"{path}: resolution must be > 0, got {resolution_m:g}")
     note(f"reading {path.name}", 0.0)
     vertices = np.zeros((0, 3))
     triangles = np.zeros((0, 3), dtype=np.int64)

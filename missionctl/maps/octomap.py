@@ -221,8 +221,9 @@ def octomap_to_map(leaves: OctoLeaves, resolution_m: float | None = None) -> Vox
     marks the voxel that holds its centre. A voxel touched by an occupied leaf is OCCUPIED, else
     FREE if a free leaf touches it, else UNKNOWN.
     """
-    res = float(resolution_m or leaves.resolution_m)
-    if not res > 0:
+    # Not ``resolution_m or ...``: an explicit 0 must be refused, not read as "the tree's".
+    res = leaves.resolution_m if resolution_m is None else float(resolution_m)
+    if not 0 < res < np.inf:
         raise MapError(f"resolution_m must be > 0, got {resolution_m}")
     if len(leaves.size) == 0:
         raise MapError("the OctoMap has no leaves")

@@ -50,14 +50,20 @@ def read_obj(path: Path) -> tuple[FloatArray, npt.NDArray[np.int64]]:
         text = path.read_text(errors="replace")
     except OSError as exc:
         raise MapError(f"{path}: cannot read mesh: {exc}") from exc
-    for line in text.splitlines():
-        if line.startswith("v "):
-            vertices.append([float(v) for v in line.split()[1:4]])
-        elif line.startswith("f "):
-            idx = [int(tok.split("/")[0]) for tok in line.split()[1:]]
-            # OBJ indices are 1-based; negative ones count back from the latest vertex.
-            idx = [i - 1 if i > 0 else len(vertices) + i for i in idx]
-            faces += [[idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1)]
+    for number, line in enumerate(text.splitlines(), start=1):
+        try:
+            if line.startswith("v "):
+                xyz = [float(v) for v in line.split()[1:4]]
+                if len(xyz) != 3:
+                    raise ValueError("a vertex needs x, y and z")
+                vertices.append(xyz)
+            elif line.startswith("f "):
+                idx = [int(tok.split("/")[0]) for tok in line.split()[1:]]
+                # OBJ indices are 1-based; negative ones count back from the latest vertex.
+                idx = [i - 1 if i > 0 else len(vertices) + i for i in idx]
+                faces += [[idx[0], idx[k], idx[k + 1]] for k in range(1, len(idx) - 1)]
+        except ValueError as exc:
+            raise MapError(f"{path}:{number}: cannot parse {line.strip()!r}: {exc}") from exc
     v = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
     t = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     if len(t) and (t.max() >= len(v) or t.min() < 0):

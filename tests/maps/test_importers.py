@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -78,6 +79,12 @@ def test_bt_and_ot_give_the_same_map(shared_data: Path) -> None:
 
 
 def test_octomap_errors(tmp_path: Path, shared_data: Path) -> None:
+    tree = shared_data / "octomap" / "geb079.bt"
+    with pytest.raises(MapError) as err:
+        import_map(tree, resolution_m=0.0)  # not taken for "the tree's own resolution"
+    assert str(err.value) == f"{tree}: resolution must be > 0 and finite, got 0"
+    with pytest.raises(MapError, match=r"^.*geb079\.bt: at 0\.001 m the OctoMap's grid would"):
+        import_map(tree, resolution_m=0.001)
     bad = tmp_path / "bad.bt"
     bad.write_bytes(b"hello")
     with pytest.raises(MapError) as err:
@@ -253,3 +260,17 @@ def test_format_errors(tmp_path: Path) -> None:
         import_map(empty, resolution_m=0.5)
     with pytest.raises(MapError, match=r"grid would have .* voxels"):
         import_map(obj, resolution_m=0.001)
+    for bad in (0.0, -0.5, math.inf, math.nan):
+        with pytest.raises(MapError) as err:
+            import_map(obj, resolution_m=bad)
+        assert str(err.value) == f"{obj}: resolution must be > 0 and finite, got {bad:g}"
+    broken = tmp_path / "broken.obj"
+    broken.write_text("v 0 0 0\nv 1 0 zero\n")
+    with pytest.raises(MapError) as err:
+        import_map(broken, resolution_m=0.5)
+    assert str(err.value) == (
+        f"{broken}:2: cannot parse 'v 1 0 zero': could not convert string to float: 'zero'"
+    )
+    broken.write_text("v 0 0 0\nv 1 0\n")
+    with pytest.raises(MapError, match=r"broken\.obj:2: cannot parse 'v 1 0': a vertex needs x"):
+        import_map(broken, resolution_m=0.5)
