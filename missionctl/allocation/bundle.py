@@ -4,18 +4,25 @@ Each round every agent's queue of not-yet-started tasks is rebuilt (so queues ar
 whenever tasks arrive, finish or lose their agent, which all start a round). Starting from the
 task each agent keeps in execution (fixed at the head), the announced tasks are auctioned one at a
 time: every agent bids the marginal cost of inserting a task at the best place in its queue, and
-the lowest bid over all (agent, task) pairs wins. Then the queues are improved: for the
-``distance`` objective, a task moves to another place or agent while that lowers the total cost
-(up to :data:`RELOCATE_MAX_TASKS` tasks); each queue is then reordered exactly by Held-Karp (up to
-12 movable tasks) or by 2-opt and or-opt; and one agent's whole queue is handed to another while
-that lowers the total (up to :data:`MERGE_MAX_TASKS` tasks), followed by the first two again.
+the lowest bid over all (agent, task) pairs wins. Then the queues are improved by the moves of
+:mod:`missionctl.allocation.moves`: for the ``distance`` objective, a task moves to another place
+or agent while that lowers the total cost (up to :data:`RELOCATE_MAX_TASKS` tasks); each queue is
+then reordered exactly by Held-Karp (up to 12 movable tasks) or by 2-opt and or-opt; and one
+agent's whole queue is handed to another while that lowers the total (up to
+:data:`MERGE_MAX_TASKS` tasks), followed by the first two again.
 
-Bids, by ``auction.objective``:
+Objectives, by ``auction.objective`` (an agent's finish is its route length / speed plus the
+dwell times of its queue; the makespan is the latest finish):
 
-- ``distance``: the added route length times the agent's bid scale (``cost_scale``, divided by
-  ``speed_mps`` for ``bid: time``), so the sum of route costs is minimized greedily;
-- ``makespan``: the agent's new finish time (route length / speed + dwell times) times
-  ``cost_scale``, so the latest finish is minimized greedily (the MiniMax rule).
+- ``makespan``: the bid is the agent's new finish times ``cost_scale`` (the MiniMax rule); after
+  reordering, tasks move off the latest agent while that ends the mission earlier
+  (:func:`~missionctl.allocation.moves.balance_makespan`);
+- ``distance``: the total route cost (length times ``cost_scale``, divided by ``speed_mps`` for
+  ``bid: time``) is minimized among plans whose makespan stays within :data:`MAKESPAN_SLACK` of
+  the MiniMax plan's, built first in the same round. Bids are the added cost, slots that would
+  finish beyond the bound are not offered, and relocation and merging keep every receiver
+  within it. Distance alone chains tasks onto one agent and makes missions long; see
+  docs/allocation.md.
 
 The agent executes the head of its queue.
 """
@@ -173,14 +180,24 @@ def build_queues(
         return fleet.plan(objective, math.inf, improve)
     # Above RELOCATE_MAX_TASKS the bound comes from MiniMax insertion alone: reordering both
     # plans of a 500-task round would double its cost for a bound that is only looser.
-    bound = fleet.plan("makespan", math.inf, improve and len(fleet.cand) <= RELOCATE_MAX_TASKS)
+    small = len(fleet.cand) <= RELOCATE_MAX_TASKS
+    minimax = fleet.plan("makespan", math.inf, improve and small)
+    bound = [list(q) for q in minimax]
+    if improve and small:
+        # A tighter bound; only its makespan is used, so its re-dealing costs no churn.
+        fixed = np.array([0 if h is None else 1 for h in fleet.heads])
+        balance_makespan(starts, D, bound, fixed, allowed, speed=fleet.speed, dwell=fleet.dwell)
     cap = (1.0 + makespan_slack) * fleet.makespan(bound)
     plan = fleet.plan("distance", cap, improve)
-    # The bound plan is feasible by construction; keep it when the capped search did worse.
-    covered = sum(map(len, plan)) >= sum(map(len, bound))
-    if covered and fleet.makespan(plan) <= cap + 1e-9 and fleet.total(plan) <= fleet.total(bound):
-        return plan
-    return bound
+    # The bound plan is within the bound by construction; the capped search is greedy, so the
+    # shortest of the three that covers every task and keeps the bound wins.
+    n_covered = sum(map(len, bound))
+    fits = [
+        q
+        for q in (plan, minimax, bound)
+        if sum(map(len, q)) >= n_covered and fleet.makespan(q) <= cap + 1e-9
+    ]
+    return min(fits, key=fleet.total)
 
 
 @dataclass(frozen=True)
@@ -214,6 +231,13 @@ class _Fleet:
         )
 
     def plan(self, objective: str, cap_s: float, improve: bool) -> list[list[int]]:
+        """Insertion and local search for one objective, every receiver finishing by ``cap_s``.
+
+        The ``makespan`` objective's queues are not balanced (:func:`balance_makespan`):
+        balancing re-deals tasks between near-equal agents from round to round, and in the
+        reference dry runs that churn made missions longer (cave (i): 150 s without, 210 s
+        with). Only the ``distance`` objective's bound uses it.
+        """
         starts, D, cand, dwell = self.starts, self.D, self.cand, self.dwell
         n_agents = starts.shape[0]
         queues: list[list[int]] = [[] if h is None else [h] for h in self.heads]
@@ -254,10 +278,7 @@ class _Fleet:
             return queues
         sp = self.speed
         if objective == "makespan":
-            queues = [reorder_queue(starts[a], D, q, int(fixed[a])) for a, q in enumerate(queues)]
-            if cand.size <= RELOCATE_MAX_TASKS:
-                balance_makespan(starts, D, queues, fixed, self.allowed, speed=sp, dwell=dwell)
-            return queues
+            return [reorder_queue(starts[a], D, q, int(fixed[a])) for a, q in enumerate(queues)]
         args = (starts, D, queues, fixed, self.allowed, self.scale)
         if cand.size <= RELOCATE_MAX_TASKS:
             relocate_tasks(*args, speed=sp, dwell=dwell, cap_s=cap_s)
