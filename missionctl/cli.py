@@ -484,10 +484,12 @@ def run(
     ] = 1.0,
 ) -> None:
     """Run a mission: auction rounds, behaviour trees, faults, report (dry run unless --px4)."""
+    import functools
+
     from rich.console import Console
     from rich.live import Live
 
-    from missionctl.mission import MissionProgress, run_mission
+    from missionctl.mission import MissionProgress, load_mission_map, run_mission
     from missionctl.mission.scripting import (
         parse_add_task,
         parse_cancel_task,
@@ -515,10 +517,11 @@ def run(
 
     if emulate and not px4:
         raise typer.BadParameter("--emulate needs --px4", param_hint="--emulate")
-    from missionctl.maps import load_map
+    grid = load_mission_map(mission)  # once: the run and the plot share it
 
-    grid = load_map(mission.map)  # once: the run and the plot share it
-    kwargs = dict(
+    # The options every backend shares; the PX4 session adds its vehicles, clock and step.
+    fly = functools.partial(
+        run_mission,
         policy=policy,
         seed=seed,
         faults=faults,
@@ -527,6 +530,7 @@ def run(
         progress=on_progress,
         voxel_map=grid,
     )
+
     if live is not None:
         live.start()
     try:
@@ -536,15 +540,14 @@ def run(
             with px4_session(
                 mission, emulate=emulate, voxel_map=grid, time_scale=time_scale if emulate else 1.0
             ) as session:
-                result = run_mission(
+                result = fly(
                     session.mission,
                     vehicles=session.vehicles,
                     clock=session.clock,
                     dt_s=session.dt_s,
-                    **kwargs,  # type: ignore[arg-type]
                 )
         else:
-            result = run_mission(mission, **kwargs)  # type: ignore[arg-type]
+            result = fly(mission)
     finally:
         if live is not None:
             live.stop()

@@ -7,7 +7,7 @@ backends and a real mission on a :class:`WallClock` with PX4 backends (see ``doc
 from missionctl.mission.clock import Clock, VirtualClock, WallClock
 from missionctl.mission.comms import Comms
 from missionctl.mission.events import AddTask, CancelTask, Event, EventLog, OperatorEvent
-from missionctl.mission.runner import AgentProgress, MissionProgress, run_mission
+from missionctl.mission.runner import AgentProgress, MissionProgress, load_mission_map, run_mission
 
 __all__ = [
     "AddTask",
@@ -21,5 +21,6 @@ __all__ = [
     "OperatorEvent",
     "VirtualClock",
     "WallClock",
+    "load_mission_map",
     "run_mission",
 ]

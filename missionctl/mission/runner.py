@@ -36,7 +36,7 @@ from missionctl.report.model import MissionReport
 from missionctl.spec.model import Fault, Mission, Task, Vec3
 from missionctl.vehicles.base import VehicleBackend
 
-__all__ = ["AgentProgress", "MissionProgress", "run_mission"]
+__all__ = ["AgentProgress", "MissionProgress", "load_mission_map", "run_mission"]
 
 
 @dataclass(frozen=True)
@@ -121,11 +121,16 @@ def _make_planner(mission: Mission, voxel_map: Any) -> Any:
     return Planner(voxel_map, mission.map.risk)
 
 
-def _load_map(mission: Mission) -> Any:
+def load_mission_map(mission: Mission) -> Any:
+    """The mission's voxel map, loaded as ``missionctl plan`` loads it.
+
+    Relative files are read from the mission's folder, and an imported mesh or point cloud is
+    flood-filled from the agents' start positions, so run and plan see the same free space.
+    """
     from missionctl.maps import load_map
 
     base = mission.source.parent if mission.source is not None else None
-    return load_map(mission.map, base)
+    return load_map(mission.map, base, free_seeds_m=[a.start_m for a in mission.agents])
 
 
 def run_mission(
@@ -184,7 +189,7 @@ def run_mission(
     from missionctl.allocation.policy import make_policy
 
     alloc_policy = make_policy(settings)
-    grid = voxel_map if voxel_map is not None else _load_map(mission)
+    grid = voxel_map if voxel_map is not None else load_mission_map(mission)
     planner = planner if planner is not None else _make_planner(mission, grid)
     if clock is None:
         clock = VirtualClock() if vehicles is None else WallClock()
