@@ -442,7 +442,13 @@ def run(
         str | None,
         typer.Option(help="Override auction.policy: reactive, bundle, local, tour or greedy."),
     ] = None,
-    seed: Annotated[int, typer.Option(help="Seed of any randomness (the dry run is exact).")] = 0,
+    seed: Annotated[
+        int,
+        typer.Option(
+            help="Reserved: a run has no randomness (the map's seed is map.generator.seed), "
+            "so the report is the same for every seed."
+        ),
+    ] = 0,
     report: Annotated[
         Path | None, typer.Option(help="Write the report JSON (the documented contract) here.")
     ] = None,

@@ -158,7 +158,10 @@ def run_mission(
     policy:
         Override of ``auction.policy`` (``reactive``, ``bundle``, ...).
     seed:
-        Seed of any randomness (the dry run itself is deterministic; kept for policies).
+        Accepted for the ``--seed`` contract and currently ignored: nothing in a run draws random
+        numbers (simulated motion is exact, every allocation policy is deterministic, and a
+        generated map takes its seed from ``map.generator.seed``), so every seed gives the same
+        report, byte for byte.
     faults:
         Extra scripted faults (``--fail``, ``--comm-loss``), added to ``mission.faults``.
     operator_events:
@@ -179,7 +182,7 @@ def run_mission(
     max_duration_s:
         Guard: raise :class:`MissionError` if the mission has not ended by then.
     """
-    del seed  # the dry run has no randomness of its own
+    del seed  # see the docstring: no randomness to seed
     all_faults = (*mission.faults, *faults)
     _check_faults(mission, all_faults)
     pending = _operator_events(mission, operator_events)

@@ -170,8 +170,8 @@ def test_agent_without_tasks_stays_landed(field_mission: Mission, run_field: Run
 def test_report_is_deterministic(
     field_mission: Mission, nominal: MissionReport, field_map: VoxelMap
 ) -> None:
-    # A fresh planner (no cached fields) must not change a single byte.
-    again = run_mission(field_mission, voxel_map=field_map)
+    # A fresh planner (no cached fields) and another seed must not change a single byte.
+    again = run_mission(field_mission, voxel_map=field_map, seed=12345)
     assert report_json(again) == report_json(nominal)
 
 
