@@ -87,22 +87,23 @@ def _segment_distance(
 
 
 def _smooth_noise(
-    rng: np.random.Generator,
-    points: Sequence[npt.NDArray[np.float64]],
-    waves: int,
-    wavelength_m: tuple[float, float],
-) -> npt.NDArray[np.float64]:
-    """Smooth noise in [-1, 1]: a sum of random plane waves, evaluated only where needed."""
-    dims = len(points)
-    total = np.zeros(np.broadcast_shapes(*(p.shape for p in points)))
+    rng: np.random.Generator, dims: int, waves: int, wavelength_m: tuple[float, float]
+) -> Callable[[npt.NDArray[np.float64]], npt.NDArray[np.float64]]:
+    """Smooth noise in about [-1, 1]: a sum of random plane waves.
+
+    The waves are drawn now; the returned function evaluates them at points of shape
+    (..., dims), so a caller can evaluate only where it needs values (the cave, box by box).
+    """
     direction = rng.normal(size=(waves, dims))
     direction /= np.linalg.norm(direction, axis=1, keepdims=True)
     k = 2 * np.pi / rng.uniform(*wavelength_m, size=waves)
     phase = rng.uniform(0, 2 * np.pi, size=waves)
-    for w in range(waves):
-        arg = phase[w] + sum(k[w] * direction[w, d] * points[d] for d in range(dims))
-        total = total + np.sin(arg)
-    return total / waves * np.sqrt(2.0)
+    wave_vectors = (direction * k[:, None]).T
+
+    def noise(p: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        return np.sin(p @ wave_vectors + phase).sum(axis=-1) / waves * np.sqrt(2.0)
+
+    return noise
 
 
 def generate_tunnels(
@@ -146,9 +147,10 @@ def generate_tunnels(
     xs = np.arange(nx) * resolution_m
     ys = np.arange(ny) * resolution_m
     px, py = np.meshgrid(xs, ys, indexing="ij")
+    pxy = np.stack([px, py], axis=-1)
     # Rough walls: the wall sits within +-0.25 m of its nominal place.
-    wall = 0.25 * _smooth_noise(rng, (px, py), 6, (3.0, 9.0))
-    roof = 0.2 * _smooth_noise(rng, (px, py), 6, (3.0, 9.0))
+    wall = 0.25 * _smooth_noise(rng, 2, 6, (3.0, 9.0))(pxy)
+    roof = 0.2 * _smooth_noise(rng, 2, 6, (3.0, 9.0))(pxy)
     inside = np.zeros((nx, ny), dtype=bool)
     ceiling = np.full((nx, ny), -np.inf)
     for seg, width, height in zip(segments, widths, heights, strict=True):
@@ -160,7 +162,7 @@ def generate_tunnels(
     inside[[0, -1], :] = False
     inside[:, [0, -1]] = False
     zs = np.arange(nz) * resolution_m
-    top = min(size[2] - 1.5 * resolution_m, np.inf)
+    top = size[2] - 1.5 * resolution_m
     free = (
         inside[:, :, None]
         & (zs[None, None, :] > FLOOR_Z_M)
@@ -247,16 +249,7 @@ def generate_cave(
     for i in rng.choice(n_chambers, size=max(1, n_chambers // 4), replace=False):
         j = int(np.argsort(dist[i])[2]) if n_chambers > 2 else int(np.argsort(dist[i])[1])
         edges.append((int(i), j))
-    noise_rng = np.random.default_rng(rng.integers(2**63))
-    directions = noise_rng.normal(size=(6, 3))
-    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    wave_k = 2 * np.pi / noise_rng.uniform(3.0, 8.0, 6)
-    phases = noise_rng.uniform(0, 2 * np.pi, 6)
-
-    def noise(p: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-        arg = (p @ (directions * wave_k[:, None]).T) + phases
-        return np.sin(arg).sum(axis=-1) / 6.0 * np.sqrt(2.0)
-
+    noise = _smooth_noise(np.random.default_rng(rng.integers(2**63)), 3, 6, (3.0, 8.0))
     free = np.zeros(shape, dtype=bool)
     res = resolution_m
 
