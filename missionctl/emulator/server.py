@@ -91,6 +91,8 @@ class VehicleServer:
         self._mode_changed = False
         self._rebooted = False
         self.packets_in = self.packets_out = 0
+        self.error: str | None = None
+        """Why the emulator thread stopped on an exception, if it did."""
         #: (MAV_CMD, confirmation) of every command addressed to this vehicle, in order.
         self.commands_seen: list[tuple[int, int]] = []
         self._thread = threading.Thread(
@@ -153,6 +155,16 @@ class VehicleServer:
         heapq.heappush(self._queue, (now_s + f.delay_out_s, next(self._seq), "out", data))
 
     def _run(self) -> None:
+        # A member of an elastic clock: a starved emulator must not wake to timers run out.
+        with self.clock.member():
+            try:
+                self._loop()
+            except Exception as exc:
+                # Like a crashed autopilot: silent from now on (the dispatcher sees a link
+                # loss), with the reason kept for whoever asks, not a traceback on stderr.
+                self.error = f"{self._thread.name}: {exc!r}"
+
+    def _loop(self) -> None:
         while not self._stop.is_set():
             with self._lock:
                 now = self.clock.now_s()

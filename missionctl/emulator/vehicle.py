@@ -107,6 +107,9 @@ class VehicleModel:
         self.armed = False
         self.armed_at_s = 0.0
         self.took_off = False
+        """Climbed out of the takeoff phase (0.5 m) since arming."""
+        self.airborne = False
+        """PX4's ``_have_taken_off_since_arming``: the land detector left "landed" since arming."""
         self.landed_state = LandedState.ON_GROUND
         self.landed_at_s: float | None = None
         self.mode = Mode.AUTO_LOITER
@@ -243,7 +246,7 @@ class VehicleModel:
             return self._reject("Arming denied: no local position")
         if self.mode is Mode.OFFBOARD and not self.offboard_signal_ok(now_s):
             return self._reject("Arming denied: no offboard signal")
-        self.armed, self.armed_at_s, self.took_off = True, now_s, False
+        self.armed, self.armed_at_s, self.took_off, self.airborne = True, now_s, False, False
         self.landed_at_s = None
         if self.home is None or self.landed_state == LandedState.ON_GROUND:
             # PX4 sets home where it arms.
@@ -407,10 +410,14 @@ class VehicleModel:
         self.landed_state = state
         if not self.armed:
             return
-        if not self.took_off and now_s - self.armed_at_s > p.com_disarm_prflt_s:
+        if state != LandedState.ON_GROUND:
+            # PX4's commander: "Takeoff detected" as soon as the land detector says not landed.
+            # From then on only COM_DISARM_LAND applies: a climbing vehicle is never disarmed.
+            self.airborne = True
+        if not self.airborne and now_s - self.armed_at_s > p.com_disarm_prflt_s:
             self._do_disarm("Disarmed by auto preflight disarming")
         elif (
-            self.took_off
+            self.airborne
             and state == LandedState.ON_GROUND
             and self.landed_at_s is not None
             and now_s - self.landed_at_s > p.com_disarm_land_s

@@ -11,15 +11,25 @@ import pytest
 from missionctl.emulator import Mode, free_udp_ports, start_fleet
 from missionctl.emulator.modes import MAV_CMD, MAV_RESULT, custom_mode_word
 from missionctl.vehicles.px4 import ScaledClock
+from missionctl.vehicles.px4.clock import REHEARSAL_MAX_STEP_S
 from missionctl.vehicles.px4.mavlink import mavutil
 
 SCALE = 5.0
+#: Rates are measured slower: like PX4, the emulator skips a message that is more than a period
+#: late instead of bursting, and at 5x a 30 Hz period is 7 ms of wall time, less than a loaded
+#: 2-core machine's scheduling delay. At 2x it is 17 ms.
+RATE_SCALE = 2.0
 
 
 @pytest.fixture
-def wire() -> Iterator[tuple[Any, ScaledClock]]:
-    """A raw pymavlink GCS socket with one emulated vehicle (system id 1) sending to it."""
-    clock = ScaledClock(SCALE)
+def wire(request: pytest.FixtureRequest) -> Iterator[tuple[Any, ScaledClock]]:
+    """A raw pymavlink GCS socket with one emulated vehicle (system id 1) sending to it.
+
+    Both in this process, on a rehearsal's elastic clock: rates are PX4 time, which a stall of
+    the whole process (a loaded machine) pauses rather than skips.
+    """
+    scale = getattr(request, "param", SCALE)
+    clock = ScaledClock(scale, max_step_s=REHEARSAL_MAX_STEP_S)
     (port,) = free_udp_ports(1)
     conn = mavutil().mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255)
     fleet = start_fleet(1, clock=clock, gcs_ports=[port])
@@ -40,6 +50,7 @@ def collect(conn: Any, clock: ScaledClock, seconds: float) -> list[Any]:
     return out
 
 
+@pytest.mark.parametrize("wire", [RATE_SCALE], indirect=True)
 def test_messages_and_rates(wire: tuple[Any, ScaledClock]) -> None:
     conn, clock = wire
     collect(conn, clock, 2.5)  # the estimator needs 2 s before LOCAL_POSITION_NED flows
@@ -71,6 +82,7 @@ def test_ack_is_addressed_to_the_sender_and_rejections_explain(
     assert "Switching to Offboard is currently not available" in texts
 
 
+@pytest.mark.parametrize("wire", [RATE_SCALE], indirect=True)
 def test_set_message_interval_changes_a_rate(wire: tuple[Any, ScaledClock]) -> None:
     conn, clock = wire
     collect(conn, clock, 2.5)

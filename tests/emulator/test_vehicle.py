@@ -77,6 +77,37 @@ def test_auto_disarm_without_takeoff_after_10_s() -> None:
     assert m.outbox[-1].text == "Disarmed by auto preflight disarming"
 
 
+def test_a_climb_that_starts_before_the_preflight_disarm_is_never_disarmed() -> None:
+    # PX4 counts "taken off" from the land detector's first "not landed", not from a height:
+    # a vehicle still low in its climb when COM_DISARM_PRFLT runs out is flying, not disarmed.
+    m = booted()
+    stream(m, (0.0, 0.0, 0.0), 2.0, 2.5)
+    assert offboard(m, 2.5) == MAV_RESULT.ACCEPTED
+    assert arm(m, 2.5) == MAV_RESULT.ACCEPTED
+    stream(m, (0.0, 0.0, 0.0), 2.5, 12.3)  # on the ground for 9.8 s
+    assert m.armed and m.landed_state == LandedState.ON_GROUND
+    stream(m, (0.0, 0.0, -2.0), 12.3, 12.6)
+    assert m.landed_state == LandedState.TAKEOFF and -m.pos[2] < 0.5  # still low, past 10 s
+    stream(m, (0.0, 0.0, -2.0), 12.6, 17.0)
+    assert m.armed and m.landed_state == LandedState.IN_AIR
+    assert "Disarmed by auto preflight disarming" not in [t.text for t in m.outbox]
+
+
+def test_a_hop_that_lands_again_is_disarmed_as_a_landing() -> None:
+    m = booted()
+    stream(m, (0.0, 0.0, 0.0), 2.0, 2.5)
+    assert offboard(m, 2.5) == MAV_RESULT.ACCEPTED
+    assert arm(m, 2.5) == MAV_RESULT.ACCEPTED
+    stream(m, (0.0, 0.0, -0.3), 2.5, 5.0)  # below the 0.5 m of the takeoff phase
+    assert m.landed_state == LandedState.TAKEOFF
+    stream(m, (0.0, 0.0, 0.0), 5.0, 9.0)
+    assert m.landed_state == LandedState.ON_GROUND
+    landed = m.landed_at_s
+    assert landed is not None and landed < 9.0 - 2.0
+    assert not m.armed
+    assert m.outbox[-1].text == "Disarmed by landing"
+
+
 def fly_up(m: VehicleModel, height_m: float = 2.0) -> float:
     """Stream, switch to OFFBOARD, arm and climb; return the time when steady in the air."""
     stream(m, (0.0, 0.0, 0.0), 2.0, 3.0)

@@ -127,6 +127,8 @@ class Px4Vehicle(VehicleBackend):
         """None when ready to fly, else what is still missing."""
         st, now = self.link.state, self.clock.now_s()
         with self.link.lock:
+            if self.link.failure is not None:
+                return f"dispatcher error: {self.link.failure}"
             if st.heartbeat_s is None:
                 others = sorted(st.other_systems)
                 heard = f" (heard PX4 system ids {others})" if others else ""
@@ -188,7 +190,11 @@ class Px4Vehicle(VehicleBackend):
     def fault(self) -> str | None:
         # Check now, not only on the monitor thread's next turn, so a caller that just saw the
         # mode change also sees the reason.
-        self._monitor(self.clock.now_s())
+        try:
+            self._monitor(self.clock.now_s())
+        except Exception as exc:  # a bug here must fail this vehicle, not the mission loop
+            self.link.record_failure("fault check", exc)
+            self._set_fault(f"dispatcher error: {self.link.failure}")
         with self._lock:
             return self._fault
 
@@ -222,6 +228,11 @@ class Px4Vehicle(VehicleBackend):
             self.commands.forget(_CMD_ARM_DISARM)
             return self._finish(op, Outcome.SUCCESS, keep=False)
         if op.cmd is None:
+            ned = self._ned()
+            if ned is not None and self.is_landed():
+                # After an auto-disarm the stream may still point at an old climb, which an
+                # armed PX4 in OFFBOARD would fly to at once.
+                self.streamer.hold(ned)
             op.cmd = self.commands.send(_CMD_ARM_DISARM, 1.0)
         if (failed := self._settle(op, "ARM")) is not None:
             return failed
@@ -472,6 +483,10 @@ class Px4Vehicle(VehicleBackend):
         self.streamer.freeze()
 
     def _monitor(self, now_s: float) -> None:
+        if self.link.failure is not None:
+            # One of our threads hit a bug: what this vehicle does is no longer known.
+            self._set_fault(f"dispatcher error: {self.link.failure}")
+            return
         st = self.link.state
         with self.link.lock:
             hb, word, base = st.heartbeat_s, st.custom_mode, st.base_mode

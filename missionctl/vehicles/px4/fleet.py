@@ -100,9 +100,13 @@ def _wait_all(vehicles: Sequence[Px4Vehicle], timeout_s: float, clock: ScaledClo
         missing = [(v, m) for v in vehicles if (m := v.ready()) is not None]
         if not missing:
             return
-        if clock.now_s() > deadline:
+        # A dispatcher thread that failed will not recover: say so now, not at the timeout.
+        broken = [(v, m) for v, m in missing if v.link.failure is not None]
+        if broken or clock.now_s() > deadline:
             lines = "; ".join(
-                f"{v.name} (system {v.system_id}, {v.link.url}): {m}" for v, m in missing
+                f"{v.name} (system {v.system_id}, {v.link.url}): {m}"
+                for v, m in (broken or missing)
             )
-            raise DispatchError(f"vehicles not ready after {timeout_s:g} s: {lines}")
+            when = "failed while connecting" if broken else f"not ready after {timeout_s:g} s"
+            raise DispatchError(f"vehicles {when}: {lines}")
         clock.sleep(0.05)

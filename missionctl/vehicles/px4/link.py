@@ -3,6 +3,14 @@
 Only messages from the expected system id and its autopilot component count, and a heartbeat
 counts only if it says MAV_AUTOPILOT_PX4: on a shared network anything else is somebody else's
 vehicle (or a GCS). All times are in the given clock's seconds.
+
+pymavlink connections are not thread-safe: a ``udpin`` connection adds every new sender address
+to a set in ``recv`` while ``write`` iterates that set, and both sides share the codec's sequence,
+parse buffer and signing state. So every call into the connection, reads and writes, goes
+through one lock (:attr:`Px4Link._io`); the reader waits for data *outside* it, so a send never
+waits for a read timeout. An exception on one of the link's threads (or of a listener or
+service running there) does not kill the thread or print a traceback: the first one is kept in
+:attr:`Px4Link.failure`, which the vehicle reports as its fault.
 """
 
 from __future__ import annotations
@@ -27,6 +35,8 @@ _MAV_AUTOPILOT_INVALID = 8
 _MAV_STATE_ACTIVE = 4
 _MAV_COMP_ID_AUTOPILOT1 = 1
 _MAV_COMP_ID_MISSIONPLANNER = 190
+#: Messages taken from the connection per turn of the lock, so a flood cannot starve the senders.
+_READ_BATCH = 32
 
 
 @dataclass(frozen=True)
@@ -103,7 +113,9 @@ class Px4Link:
         self.lock = threading.RLock()
         self.state = LinkState()
         self.statustexts: deque[tuple[float, int, str]] = deque(maxlen=50)
-        self._send_lock = threading.Lock()
+        self.failure: str | None = None
+        """The first exception on one of this link's threads (``name: repr``), or None."""
+        self._io = threading.Lock()
         self._stop = threading.Event()
         self._listeners: list[Callable[[Any, float], None]] = []
         self._services: list[Callable[[float], None]] = []
@@ -121,8 +133,12 @@ class Px4Link:
             # The key itself is never logged or put in a message.
             self._conn.setup_signing(signing_key, sign_outgoing=True)
         self._threads = [
-            threading.Thread(target=self._read, name=f"px4-read-{system_id}", daemon=True),
-            threading.Thread(target=self._housekeep, name=f"px4-gcs-{system_id}", daemon=True),
+            threading.Thread(
+                target=self.guarded(self._read), name=f"px4-read-{system_id}", daemon=True
+            ),
+            threading.Thread(
+                target=self.guarded(self._housekeep), name=f"px4-gcs-{system_id}", daemon=True
+            ),
         ]
         for thread in self._threads:
             thread.start()
@@ -134,10 +150,27 @@ class Px4Link:
         return self._conn.mav
 
     def send(self, name: str, *args: Any) -> None:
-        """Call ``mav.<name>_send(*args)`` under the send lock (threads share one sequence)."""
+        """Call ``mav.<name>_send(*args)`` under the connection's lock (see the module doc)."""
         # A UDP send can fail while the network is down; the retries and monitors cope.
-        with self._send_lock, contextlib.suppress(OSError):
+        with self._io, contextlib.suppress(OSError):
             getattr(self._conn.mav, f"{name}_send")(*args)
+
+    def record_failure(self, where: str, exc: BaseException) -> None:
+        """Keep the first exception of a background thread as :attr:`failure`."""
+        with self.lock:
+            if self.failure is None:
+                self.failure = f"{where}: {exc!r}"
+
+    def guarded(self, body: Callable[[], None]) -> Callable[[], None]:
+        """``body`` as a thread target that records an exception instead of printing it."""
+
+        def run() -> None:
+            try:
+                body()
+            except Exception as exc:  # any bug must reach fault(), not a traceback on stderr
+                self.record_failure(threading.current_thread().name, exc)
+
+        return run
 
     def add_listener(self, fn: Callable[[Any, float], None]) -> None:
         self._listeners.append(fn)
@@ -156,30 +189,58 @@ class Px4Link:
         for thread in self._threads:
             if thread is not threading.current_thread():
                 thread.join(timeout=2.0)
-        self._conn.close()
+        with self._io:
+            self._conn.close()
 
     # -- threads --------------------------------------------------------------------------------
     def _read(self) -> None:
-        while not self._stop.is_set():
+        # A member of an elastic clock: the link-loss timer measures this thread's silence.
+        with self.clock.member():
+            while not self._stop.is_set():
+                self.clock.now_s()  # check in, even while the vehicle is silent
+                try:
+                    # Wait outside the lock, so that the senders are never held up by a read.
+                    self._conn.select(min(0.05, 0.05 / self.clock.time_scale))
+                except (OSError, ValueError):
+                    if self._stop.is_set():
+                        return
+                    self._clock_wait(0.05)  # a socket in trouble must not spin the CPU
+                    continue
+                for msg in self._take():
+                    self._dispatch(msg)
+
+    def _take(self) -> list[Any]:
+        """Up to ``_READ_BATCH`` parsed messages, read under the connection's lock."""
+        msgs: list[Any] = []
+        with self._io:
+            while len(msgs) < _READ_BATCH:
+                try:
+                    msg = self._conn.recv_match(blocking=False)
+                except (OSError, ValueError, TypeError):
+                    break  # a closed socket or a malformed packet: the next turn decides
+                if msg is None:
+                    break
+                msgs.append(msg)
+        return msgs
+
+    def _dispatch(self, msg: Any) -> None:
+        if msg.get_type() == "BAD_DATA":
+            return
+        now = self.clock.now_s()
+        if msg.get_srcSystem() != self.system_id:
+            if msg.get_type() == "HEARTBEAT" and msg.autopilot == PX4_AUTOPILOT:
+                with self.lock:
+                    self.state.other_systems |= {msg.get_srcSystem()}
+            return
+        if msg.get_srcComponent() != _MAV_COMP_ID_AUTOPILOT1:
+            return
+        self._update(msg, now)
+        for fn in list(self._listeners):
+            # One failing listener must not blind the others (or stop the reader).
             try:
-                msg = self._conn.recv_match(blocking=True, timeout=0.05)
-            except (OSError, ValueError, TypeError):
-                if self._stop.is_set():
-                    return
-                continue
-            if msg is None or msg.get_type() == "BAD_DATA":
-                continue
-            now = self.clock.now_s()
-            if msg.get_srcSystem() != self.system_id:
-                if msg.get_type() == "HEARTBEAT" and msg.autopilot == PX4_AUTOPILOT:
-                    with self.lock:
-                        self.state.other_systems |= {msg.get_srcSystem()}
-                continue
-            if msg.get_srcComponent() != _MAV_COMP_ID_AUTOPILOT1:
-                continue
-            self._update(msg, now)
-            for fn in list(self._listeners):
                 fn(msg, now)
+            except Exception as exc:
+                self.record_failure(f"{threading.current_thread().name} ({msg.get_type()})", exc)
 
     def _update(self, msg: Any, now_s: float) -> None:
         kind = msg.get_type()
@@ -218,7 +279,10 @@ class Px4Link:
                     "heartbeat", _MAV_TYPE_GCS, _MAV_AUTOPILOT_INVALID, 0, 0, _MAV_STATE_ACTIVE
                 )
             for fn in list(self._services):
-                fn(now)
+                try:
+                    fn(now)
+                except Exception as exc:  # the GCS heartbeat and the other services go on
+                    self.record_failure(threading.current_thread().name, exc)
 
     def _clock_wait(self, dt_s: float) -> bool:
         return self.clock.wait(self._stop, dt_s)

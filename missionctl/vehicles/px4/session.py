@@ -18,7 +18,7 @@ from typing import Any
 
 from missionctl.spec.model import Mission
 from missionctl.vehicles.px4.backend import Px4Tuning
-from missionctl.vehicles.px4.clock import ScaledClock
+from missionctl.vehicles.px4.clock import REHEARSAL_MAX_STEP_S, ScaledClock
 from missionctl.vehicles.px4.fleet import Px4Fleet, connect_fleet, signing_key_from_env
 
 __all__ = ["Px4Session", "px4_session"]
@@ -62,7 +62,9 @@ def px4_session(
         Start one emulated PX4 per agent on loopback (a rehearsal), colliding with ``voxel_map``
         and with the faults of ``faults`` (a :class:`missionctl.emulator.FaultPlan`).
     time_scale:
-        Run PX4 time faster than the wall clock (emulation only; a real PX4 runs at 1).
+        Run PX4 time faster than the wall clock (emulation only; a real PX4 runs at 1). When
+        emulating, the clock pauses while the process is stalled (see :class:`ScaledClock`),
+        so the figure is the most it runs faster.
     free_ports:
         When emulating, use free loopback ports instead of the links' (parallel rehearsals).
     signing_key:
@@ -79,7 +81,8 @@ def px4_session(
     """
     if not emulate and time_scale != 1.0:
         raise ValueError("a real PX4 runs on the wall clock: time_scale must be 1")
-    clock = ScaledClock(time_scale)
+    # Emulated PX4s share this process and its stalls: an elastic clock pauses for them.
+    clock = ScaledClock(time_scale, max_step_s=REHEARSAL_MAX_STEP_S if emulate else None)
     key = signing_key if signing_key is not None else signing_key_from_env()
     with ExitStack() as stack:
         emulators = None

@@ -55,8 +55,9 @@ class SetpointStreamer:
         self._stop = threading.Event()
         self.started_s: float | None = None
         self.sent = 0
+        # An exception on the stream's thread lands in ``link.failure`` (the vehicle's fault).
         self._thread = threading.Thread(
-            target=self._run, name=f"px4-setpoints-{link.system_id}", daemon=True
+            target=link.guarded(self._run), name=f"px4-setpoints-{link.system_id}", daemon=True
         )
 
     def hold(self, point_ned: Ned, yaw_ned: float | None = None) -> None:
@@ -100,25 +101,36 @@ class SetpointStreamer:
             self._thread.join(timeout=2.0)
 
     def _run(self) -> None:
-        t0 = self.link.clock.now_s()
-        while True:
-            now = self.link.clock.now_s()
-            point = self.target()
-            if point is not None:
-                with self._lock:
-                    yaw = self._yaw_ned
-                self.link.send(
-                    "set_position_target_local_ned",
-                    int((now - t0) * 1000) & 0xFFFFFFFF,
-                    self.link.system_id,
-                    1,
-                    _MAV_FRAME_LOCAL_NED,
-                    TYPE_MASK_POSITION_YAW,
-                    point[0], point[1], point[2],
-                    0.0, 0.0, 0.0,
-                    0.0, 0.0, 0.0,
-                    yaw, 0.0,
-                )  # fmt: skip
-                self.sent += 1
-            if self.link.clock.wait(self._stop, self.period_s):
-                return
+        clock = self.link.clock
+        # A member of an elastic clock: PX4's offboard-loss timer measures this thread's silence.
+        with clock.member():
+            t0 = clock.now_s()
+            while True:
+                try:
+                    self._send_one(t0)
+                except Exception as exc:
+                    # Keep streaming: a stream that stops is an offboard loss, a PX4 failsafe.
+                    self.link.record_failure(self._thread.name, exc)
+                if clock.wait(self._stop, self.period_s):
+                    return
+
+    def _send_one(self, t0_s: float) -> None:
+        now = self.link.clock.now_s()
+        point = self.target()
+        if point is None:
+            return
+        with self._lock:
+            yaw = self._yaw_ned
+        self.link.send(
+            "set_position_target_local_ned",
+            int((now - t0_s) * 1000) & 0xFFFFFFFF,
+            self.link.system_id,
+            1,
+            _MAV_FRAME_LOCAL_NED,
+            TYPE_MASK_POSITION_YAW,
+            point[0], point[1], point[2],
+            0.0, 0.0, 0.0,
+            0.0, 0.0, 0.0,
+            yaw, 0.0,
+        )  # fmt: skip
+        self.sent += 1

@@ -11,10 +11,18 @@ from missionctl.bt.primitives import Outcome
 from missionctl.emulator import EmulatorFleet, FaultPlan, start_fleet
 from missionctl.emulator.fleet import free_udp_ports
 from missionctl.vehicles.px4 import Px4Vehicle, ScaledClock
+from missionctl.vehicles.px4.clock import REHEARSAL_MAX_STEP_S
 
-#: Emulator and dispatcher share this speed-up: 1 s of PX4 time is 0.2 s of wall time, which
-#: leaves a busy 2-core machine a 200 ms margin on PX4's 1 s offboard timeout.
+#: Emulator and dispatcher share this speed-up: 1 s of PX4 time is 0.2 s of wall time. Their
+#: clock is a rehearsal's, elastic: a stall of the whole test process (a busy 2-core machine) is
+#: a pause of PX4 time, not a jump past PX4's timers.
 TIME_SCALE = 5.0
+
+
+def rehearsal_clock() -> ScaledClock:
+    return ScaledClock(TIME_SCALE, max_step_s=REHEARSAL_MAX_STEP_S)
+
+
 ORIGIN = (10.0, 20.0, 1.0)
 
 
@@ -61,7 +69,7 @@ def make_rig() -> Iterator[Callable[..., Rig]]:
         client_key: bytes | None = None,
         **kw: Any,
     ) -> Rig:
-        clock = ScaledClock(TIME_SCALE)
+        clock = rehearsal_clock()
         (port,) = free_udp_ports(1)
         fleet = start_fleet(
             1, clock=clock, gcs_ports=[port], spawns_enu_m=[ORIGIN], faults=faults, **kw
@@ -151,7 +159,7 @@ class NaiveClient:
 @pytest.fixture
 def naive_rig(make_rig: Callable[..., Rig]) -> Iterator[tuple[Rig, NaiveClient]]:
     """An emulated vehicle talked to by :class:`NaiveClient` (no dispatcher on the port)."""
-    clock = ScaledClock(TIME_SCALE)
+    clock = rehearsal_clock()
     (port,) = free_udp_ports(1)
     fleet = start_fleet(1, clock=clock, gcs_ports=[port], spawns_enu_m=[ORIGIN])
     client = NaiveClient(port, clock)
