@@ -6,7 +6,6 @@ binning the samples; points are binned directly. Both are vectorized over triang
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +29,6 @@ MESH_SUFFIXES = {".stl", ".obj", ".ply", ".off", ".gltf", ".glb"}
 POINT_SUFFIXES = {".pcd", ".ply", ".xyz", ".xyzn", ".xyzrgb", ".pts"}
 
 FloatArray = npt.NDArray[np.float64]
-Report = Callable[[str, float], None]
 
 
 def y_up_to_z_up(points: FloatArray) -> FloatArray:
@@ -149,8 +147,3 @@ def occupied_from_points(
     ijk = ijk[inside]
     occupied[ijk[:, 0], ijk[:, 1], ijk[:, 2]] = True
     return occupied
-
-
-def check_nonempty(path: Path, points: FloatArray, what: str) -> None:
-    if len(points) == 0:
-        raise MapError(f"{path}: no {what} found in the file")
