@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from missionctl.bt.tree import Node, NodeType
+from missionctl.bt.tree import Node, NodeType, library_primitive
 from missionctl.errors import SynthesisError
 from missionctl.spec.model import CapabilityLibrary
 
@@ -50,7 +50,8 @@ def from_dict(data: Any, library: CapabilityLibrary | None = None, *, path: str 
     if kind in ("Condition", "Action"):
         if children:
             raise SynthesisError(f"{path}.children: a {kind} has no children")
-        return Node(kind, name, (), _primitive(kind, name, library))
+        primitive = "" if library is None else library_primitive(kind, name, library)
+        return Node(kind, name, (), primitive)
     if not children:
         raise SynthesisError(f"{path}.children: a {kind} needs at least one child")
     return Node(
@@ -61,11 +62,3 @@ def from_dict(data: Any, library: CapabilityLibrary | None = None, *, path: str 
             for i, child in enumerate(children)
         ),
     )
-
-
-def _primitive(kind: str, name: str, library: CapabilityLibrary | None) -> str:
-    if library is None:
-        return ""
-    if kind == "Condition":
-        return library.condition_primitive(name)
-    return next((a.primitive for a in library.actions if a.name == name), "")

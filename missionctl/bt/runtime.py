@@ -17,7 +17,7 @@ import py_trees
 from py_trees.common import Status
 
 from missionctl.bt.primitives import ActionFn, ConditionFn, HaltFn, Outcome, PrimitiveRegistry
-from missionctl.bt.tree import Node
+from missionctl.bt.tree import Node, library_primitive
 from missionctl.spec.model import CapabilityLibrary
 
 __all__ = ["ActionLeaf", "ConditionLeaf", "TreeRunner", "build_behaviour"]
@@ -60,9 +60,7 @@ class ActionLeaf(py_trees.behaviour.Behaviour):
 def _leaf_primitive(node: Node, library: CapabilityLibrary | None) -> str:
     if library is None:
         return node.primitive
-    if node.type == "Condition":
-        return library.condition_primitive(node.name)
-    return next((a.primitive for a in library.actions if a.name == node.name), node.primitive)
+    return library_primitive(node.type, node.name, library, node.primitive)
 
 
 def build_behaviour(

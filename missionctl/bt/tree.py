@@ -10,11 +10,14 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Literal, get_args
+from typing import TYPE_CHECKING, Literal, get_args
 
 from missionctl.spec.model import primitive_name
 
-__all__ = ["COMPOSITES", "LEAVES", "Node", "NodeType", "walk"]
+if TYPE_CHECKING:
+    from missionctl.spec.model import CapabilityLibrary
+
+__all__ = ["COMPOSITES", "LEAVES", "Node", "NodeType", "library_primitive", "walk"]
 
 NodeType = Literal["Fallback", "Sequence", "Condition", "Action"]
 #: Types that have children.
@@ -97,3 +100,14 @@ def walk(node: Node) -> Iterator[tuple[int, Node]]:
         depth, current = stack.pop()
         yield depth, current
         stack.extend((depth + 1, child) for child in reversed(current.children))
+
+
+def library_primitive(kind: str, name: str, library: CapabilityLibrary, default: str = "") -> str:
+    """The primitive ``library`` binds a leaf to (runtime binding and JSON import share it).
+
+    A condition's declared primitive, an action's ``primitive``, or ``default`` for an action
+    the library does not have.
+    """
+    if kind == "Condition":
+        return library.condition_primitive(name)
+    return next((a.primitive for a in library.actions if a.name == name), default)
