@@ -495,7 +495,7 @@ def run(
     from rich.console import Console
     from rich.live import Live
 
-    from missionctl.mission import MissionProgress, load_mission_map, run_mission
+    from missionctl.mission import AddTask, MissionProgress, load_mission_map, run_mission
     from missionctl.mission.scripting import (
         parse_add_task,
         parse_cancel_task,
@@ -504,13 +504,23 @@ def run(
     )
     from missionctl.report import agent_table, mission_table, report_json, task_table
     from missionctl.report.live import progress_table
+    from missionctl.report.output import check_output_path, write_text
     from missionctl.spec import load_mission
 
     mission = load_mission(mission_path)
     faults = [parse_fail(f, mission) for f in fail or []]
     faults += [parse_comm_loss(c, mission) for c in comm_loss or []]
-    adds = tuple(parse_add_task(a, mission) for a in add_task or [])
+    adds: tuple[AddTask, ...] = ()
+    for a in add_task or []:
+        adds += (parse_add_task(a, mission, adds),)
     cancels = [parse_cancel_task(c, mission, adds) for c in cancel_task or []]
+    # Before the mission flies: a result that cannot be written would be lost with it.
+    if report is not None:
+        check_output_path(report, "--report")
+    if plot is not None:
+        from missionctl.report.plot import plot_formats
+
+        check_output_path(plot, "--plot", suffixes=plot_formats())
     err = Console(stderr=True)
     live = Live(console=err, refresh_per_second=8, transient=True) if err.is_terminal else None
     last: list[MissionProgress] = []
@@ -558,7 +568,7 @@ def run(
         if live is not None:
             live.stop()
     if report is not None:
-        report.write_text(report_json(result), encoding="utf-8")
+        write_text(report, report_json(result), "--report")
         _stderr(f"wrote {report}")
     if plot is not None:
         from missionctl.report.plot import plot_paths

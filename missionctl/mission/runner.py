@@ -75,8 +75,13 @@ def _operator_events(mission: Mission, extra: Iterable[OperatorEvent]) -> list[O
             events.append(AddTask(t.added_at_s, t))
         if t.cancel_at_s is not None:
             events.append(CancelTask(t.cancel_at_s, t.id))
-    events.extend(extra)
-    known = {t.id for t in mission.tasks} | {e.task.id for e in events if isinstance(e, AddTask)}
+    known = {t.id for t in mission.tasks}
+    for e in extra:
+        if isinstance(e, AddTask):
+            if e.task.id in known:
+                raise MissionError(f"add task: task id '{e.task.id}' is already taken")
+            known.add(e.task.id)
+        events.append(e)
     for e in events:
         if isinstance(e, CancelTask) and e.task_id not in known:
             raise MissionError(

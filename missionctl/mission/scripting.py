@@ -15,6 +15,8 @@ from missionctl.spec.model import Fault, Mission, Task
 __all__ = ["parse_add_task", "parse_cancel_task", "parse_comm_loss", "parse_fail"]
 
 _NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)"
+#: Mission times are never negative (an unsigned number also keeps ``T0-T1`` unambiguous).
+_TIME = r"(?:\d+\.?\d*|\.\d+)"
 
 
 def _agent(mission: Mission, flag: str, name: str) -> str:
@@ -26,7 +28,7 @@ def _agent(mission: Mission, flag: str, name: str) -> str:
 
 def parse_fail(text: str, mission: Mission) -> Fault:
     """``--fail AGENT@T``: the agent stops dead at mission time T [s]."""
-    m = re.fullmatch(rf"([^@\s]+)@({_NUM})", text.strip())
+    m = re.fullmatch(rf"([^@\s]+)@({_TIME})", text.strip())
     if not m:
         raise MissionError(f"--fail: expected AGENT@T (for example uav2@120), got '{text}'")
     return Fault(agent=_agent(mission, "--fail", m.group(1)), fail_at_s=float(m.group(2)))
@@ -34,7 +36,7 @@ def parse_fail(text: str, mission: Mission) -> Fault:
 
 def parse_comm_loss(text: str, mission: Mission) -> Fault:
     """``--comm-loss AGENT@T0-T1``: the agent's radio is down from T0 to T1 [s]."""
-    m = re.fullmatch(rf"([^@\s]+)@({_NUM})-({_NUM})", text.strip())
+    m = re.fullmatch(rf"([^@\s]+)@({_TIME})-({_TIME})", text.strip())
     if not m:
         raise MissionError(
             f"--comm-loss: expected AGENT@T0-T1 (for example uav1@60-90), got '{text}'"
@@ -45,9 +47,14 @@ def parse_comm_loss(text: str, mission: Mission) -> Fault:
     return Fault(agent=_agent(mission, "--comm-loss", m.group(1)), comm_loss_s=(t0, t1))
 
 
-def parse_add_task(text: str, mission: Mission, *, dwell_s: float = 5.0) -> AddTask:
-    """``--add-task ID:x,y,z@T``: the operator adds an inspection task at mission time T [s]."""
-    m = re.fullmatch(rf"([^:@\s]+):({_NUM}),({_NUM}),({_NUM})@({_NUM})", text.strip())
+def parse_add_task(
+    text: str, mission: Mission, added: tuple[AddTask, ...] = (), *, dwell_s: float = 5.0
+) -> AddTask:
+    """``--add-task ID:x,y,z@T``: the operator adds an inspection task at mission time T [s].
+
+    ``added`` are the tasks of earlier ``--add-task`` flags, whose ids are taken too.
+    """
+    m = re.fullmatch(rf"([^:@\s]+):({_NUM}),({_NUM}),({_NUM})@({_TIME})", text.strip())
     if not m:
         raise MissionError(
             f"--add-task: expected ID:x,y,z@T (for example T8:30,12,2@150), got '{text}'"
@@ -55,6 +62,8 @@ def parse_add_task(text: str, mission: Mission, *, dwell_s: float = 5.0) -> AddT
     tid = m.group(1)
     if any(t.id == tid for t in mission.tasks):
         raise MissionError(f"--add-task: task id '{tid}' already exists in the mission")
+    if any(a.task.id == tid for a in added):
+        raise MissionError(f"--add-task: task id '{tid}' is added twice")
     at_s = float(m.group(5))
     location = (float(m.group(2)), float(m.group(3)), float(m.group(4)))
     return AddTask(at_s, Task(id=tid, location_m=location, dwell_s=dwell_s, added_at_s=at_s))
@@ -62,7 +71,7 @@ def parse_add_task(text: str, mission: Mission, *, dwell_s: float = 5.0) -> AddT
 
 def parse_cancel_task(text: str, mission: Mission, added: tuple[AddTask, ...] = ()) -> CancelTask:
     """``--cancel-task ID@T``: the operator cancels task ID at mission time T [s]."""
-    m = re.fullmatch(rf"([^@\s]+)@({_NUM})", text.strip())
+    m = re.fullmatch(rf"([^@\s]+)@({_TIME})", text.strip())
     if not m:
         raise MissionError(f"--cancel-task: expected ID@T (for example T3@60), got '{text}'")
     ids = [t.id for t in mission.tasks] + [a.task.id for a in added]

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from missionctl.spec.model import Vec3
@@ -112,10 +111,6 @@ class MissionReport:
             ],
             "events": [e.to_json() for e in self.events],
         }
-
-    def write_json(self, path: Path) -> None:
-        """Write :func:`report_json` to ``path``."""
-        path.write_text(report_json(self))
 
 
 def _round_floats(value: Any) -> Any:

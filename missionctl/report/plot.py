@@ -7,10 +7,18 @@ from typing import Any
 
 import numpy as np
 
+from missionctl.errors import MissionError
 from missionctl.report.model import MissionReport
 from missionctl.vehicles.sim.occupancy import OCCUPIED, OccupancyGrid
 
-__all__ = ["draw_base_map", "plot_paths"]
+__all__ = ["draw_base_map", "plot_formats", "plot_paths"]
+
+
+def plot_formats() -> frozenset[str]:
+    """The file suffixes :func:`plot_paths` can write (matplotlib's formats, without the dot)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return frozenset(FigureCanvasBase.get_supported_filetypes())
 
 
 def draw_base_map(ax: Any, grid: OccupancyGrid) -> None:
@@ -42,7 +50,13 @@ def draw_base_map(ax: Any, grid: OccupancyGrid) -> None:
 
 
 def plot_paths(report: MissionReport, grid: OccupancyGrid, path: Path, *, title: str = "") -> None:
-    """Write a PNG (or any matplotlib format by suffix) of the mission seen from above."""
+    """Write a PNG (or any of :func:`plot_formats` by suffix) of the mission seen from above.
+
+    Raises
+    ------
+    MissionError
+        If the file cannot be written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -79,5 +93,7 @@ def plot_paths(report: MissionReport, grid: OccupancyGrid, path: Path, *, title:
         ax.legend(loc="best", fontsize=8)
         fig.tight_layout()
         fig.savefig(path)
+    except OSError as exc:
+        raise MissionError(f"{path}: cannot write the plot: {exc.strerror or exc}") from None
     finally:
         plt.close(fig)

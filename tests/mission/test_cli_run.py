@@ -45,6 +45,10 @@ def _run(*args: str) -> tuple[int, str, str]:
         ("--add-task", "T9:1,2@5", "--add-task: expected ID:x,y,z@T"),
         ("--add-task", "T1:1,2,3@5", "--add-task: task id 'T1' already exists"),
         ("--cancel-task", "T42@5", "--cancel-task: unknown task 'T42' (tasks: T1, T2"),
+        ("--fail", "uav1@-5", "--fail: expected AGENT@T (for example uav2@120), got 'uav1@-5'"),
+        ("--comm-loss", "uav1@-5-10", "--comm-loss: expected AGENT@T0-T1"),
+        ("--cancel-task", "T1@-3", "--cancel-task: expected ID@T (for example T3@60)"),
+        ("--add-task", "T9:30,30,2@-1", "--add-task: expected ID:x,y,z@T"),
     ],
 )
 def test_bad_flags_exit_1_naming_the_value(flag: str, value: str, message: str) -> None:
@@ -81,3 +85,32 @@ def test_json_report_plot(tmp_path: Path) -> None:
         "agent",
     }
     assert "Duration" in err  # tables go to stderr with --json
+
+
+def test_a_task_added_twice_is_refused() -> None:
+    code, out, err = _run("--add-task", "T9:30,30,2@5", "--add-task", "T9:31,30,2@6")
+    assert (code, out) == (1, "")
+    assert err == "error: --add-task: task id 'T9' is added twice"
+
+
+@pytest.mark.parametrize(
+    ("flag", "name", "message"),
+    [
+        ("--report", "nowhere/r.json", "folder '{tmp}/nowhere' does not exist"),
+        ("--plot", "nowhere/p.png", "folder '{tmp}/nowhere' does not exist"),
+        ("--report", ".", "is a folder; name a file"),
+        ("--plot", "p.xyz", "unknown format '.xyz' (use one of: avif, eps, gif"),
+    ],
+)
+def test_unwritable_outputs_are_refused_before_the_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, flag: str, name: str, message: str
+) -> None:
+    def must_not_run(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the mission ran before its output paths were checked")
+
+    monkeypatch.setattr("missionctl.mission.run_mission", must_not_run)
+    target = tmp_path / name
+    code, out, err = _run(flag, str(target))
+    assert (code, out) == (1, "")
+    assert err.startswith(f"error: {flag} {target}: ")
+    assert message.format(tmp=tmp_path) in err

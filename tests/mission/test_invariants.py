@@ -204,6 +204,12 @@ def test_task_nobody_can_do_hits_the_duration_guard(
         run_field(mission, faults=[Fault(agent="uav2", fail_at_s=5.0)], max_duration_s=400)
 
 
+def test_an_added_task_id_already_taken_is_named(field_mission: Mission, run_field: RunFn) -> None:
+    again = AddTask(50.0, Task(id="T3", location_m=(30.0, 30.0, 2.0), added_at_s=50.0))
+    with pytest.raises(MissionError, match=r"^add task: task id 'T3' is already taken$"):
+        run_field(field_mission, operator_events=[again])
+
+
 def test_unknown_fault_agent_is_named(field_mission: Mission, run_field: RunFn) -> None:
     with pytest.raises(MissionError, match="unknown agent 'uav9'"):
         run_field(field_mission, faults=[Fault(agent="uav9", fail_at_s=3)])
