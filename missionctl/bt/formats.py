@@ -76,14 +76,12 @@ def write_tree(
     """
     make_folder(stem.parent)
     written: list[Path] = []
+    texts = {fmt: export(node, fmt, tree_id=tree_id, subtrees=subtrees) for fmt in EXTENSIONS}
     for fmt, ext in EXTENSIONS.items():
-        path = stem.with_name(f"{stem.name}.{ext}")
-        text = export(node, fmt, tree_id=tree_id, subtrees=subtrees)
-        written.append(write_text(path, text))
+        written.append(write_text(stem.with_name(f"{stem.name}.{ext}"), texts[fmt]))
     if renders is None:
         renders = dot_available()
     if renders:
-        dot_text = export(node, "dot", tree_id=tree_id)
         for fmt in ("svg", "png"):
-            written.append(render(dot_text, stem.with_name(f"{stem.name}.{fmt}"), fmt))
+            written.append(render(texts["dot"], stem.with_name(f"{stem.name}.{fmt}"), fmt))
     return written

@@ -26,7 +26,7 @@ from typing import Any, NamedTuple
 
 from missionctl.bt.export_btcpp import xml_id
 from missionctl.bt.formats import make_folder, write_text, write_tree
-from missionctl.bt.synthesis import SynthesisResult, synthesize
+from missionctl.bt.synthesis import synthesize
 from missionctl.bt.tree import Node
 from missionctl.spec.model import CapabilityLibrary, Mission
 
@@ -62,14 +62,6 @@ def root_tree(task_tree: Node, default_tree: Node) -> Node:
     )
 
 
-def _results(
-    library: CapabilityLibrary, task_type: str, alternatives: bool
-) -> tuple[SynthesisResult, SynthesisResult]:
-    task = synthesize(library, library.goal_for_task_type(task_type), alternatives=alternatives)
-    default = synthesize(library, library.default_goal, alternatives=alternatives)
-    return task, default
-
-
 def mission_trees(
     library: CapabilityLibrary, task_type: str = "inspect", *, alternatives: bool = False
 ) -> MissionTrees:
@@ -77,7 +69,8 @@ def mission_trees(
 
     Raises the errors of :func:`~missionctl.bt.synthesis.synthesize`.
     """
-    task, default = _results(library, task_type, alternatives)
+    task = synthesize(library, library.goal_for_task_type(task_type), alternatives=alternatives)
+    default = synthesize(library, library.default_goal, alternatives=alternatives)
     return MissionTrees(task.tree, default.tree, root_tree(task.tree, default.tree))
 
 
@@ -125,9 +118,12 @@ def write_mission_trees(
     for agent in mission.agents:
         folder = Path(_safe(agent.name))
         trees: list[dict[str, Any]] = []
-        default: SynthesisResult | None = None
+        library = agent.library
+        # The default tree does not depend on the task type: synthesized once per agent.
+        default = synthesize(library, library.default_goal, alternatives=alternatives)
         for task_type in _task_types(mission):
-            task, default = _results(agent.library, task_type, alternatives)
+            goal = library.goal_for_task_type(task_type)
+            task = synthesize(library, goal, alternatives=alternatives)
             kind = _safe(task_type)
             task_id = xml_id(f"{task_type} task")
             trees.append(
@@ -154,7 +150,6 @@ def write_mission_trees(
                     {task_id: task.tree, "DefaultBehaviour": default.tree},
                 )
             )
-        assert default is not None  # _task_types is never empty
         trees.append(
             _emit(
                 out_dir,
