@@ -34,8 +34,9 @@ __all__ = ["REHEARSAL_MAX_STEP_S", "ScaledClock"]
 #: ``max_step_s`` of a rehearsal's clock: a quarter of PX4's shortest timer (the 1 s offboard
 #: loss), and more than ten of the emulator's 20 ms physics steps, which read the clock each.
 REHEARSAL_MAX_STEP_S = 0.25
-#: Wall seconds after which a silent member stops holding the clock back.
-_MEMBER_STALE_S = 0.5
+#: Wall seconds after which a silent member stops holding the clock back. Every member loops at
+#: least every 50 ms of wall time; one silent for 2 s is stuck, not waiting for the CPU.
+_MEMBER_STALE_S = 2.0
 
 
 class ScaledClock:

@@ -28,7 +28,7 @@ from missionctl.errors import DispatchError
 from missionctl.vehicles.px4.clock import ScaledClock
 from missionctl.vehicles.px4.mavlink import PX4_AUTOPILOT, mavutil
 
-__all__ = ["LinkState", "LocalPosition", "Px4Link"]
+__all__ = ["LinkState", "LocalPosition", "Px4Link", "check_port_free"]
 
 _MAV_TYPE_GCS = 6
 _MAV_AUTOPILOT_INVALID = 8
@@ -66,7 +66,7 @@ class LinkState:
     other_systems: frozenset[int] = frozenset()
 
 
-def _check_port_free(url: str) -> None:
+def check_port_free(url: str) -> None:
     """Refuse a ``udpin`` port another process holds.
 
     pymavlink binds with SO_REUSEADDR, so a second bind "succeeds" and the two processes then
@@ -119,7 +119,7 @@ class Px4Link:
         self._stop = threading.Event()
         self._listeners: list[Callable[[Any, float], None]] = []
         self._services: list[Callable[[float], None]] = []
-        _check_port_free(url)
+        check_port_free(url)
         try:
             self._conn = mavutil().mavlink_connection(
                 url,

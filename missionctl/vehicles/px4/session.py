@@ -20,6 +20,7 @@ from missionctl.spec.model import Mission
 from missionctl.vehicles.px4.backend import Px4Tuning
 from missionctl.vehicles.px4.clock import REHEARSAL_MAX_STEP_S, ScaledClock
 from missionctl.vehicles.px4.fleet import Px4Fleet, connect_fleet, signing_key_from_env
+from missionctl.vehicles.px4.link import check_port_free
 
 __all__ = ["Px4Session", "px4_session"]
 
@@ -98,6 +99,12 @@ def px4_session(
                         for a, p in zip(mission.agents, ports, strict=True)
                     ),
                 )
+            else:
+                # Before any emulator sends: ours, with the same system ids, would fly in
+                # whatever rehearsal already listens on these ports.
+                for agent in mission.agents:
+                    if agent.link:
+                        check_port_free(agent.link)
             emulators = stack.enter_context(
                 start_for_mission(
                     mission, map=voxel_map, faults=faults, clock=clock, signing_key=key

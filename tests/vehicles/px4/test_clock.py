@@ -96,7 +96,7 @@ def test_an_elastic_clock_waits_for_a_starved_member() -> None:
         wall.t += 0.05
         assert clock.now_s() == pytest.approx(0.6)
         # Silent for longer than the stale limit: blocked or gone, it no longer holds it back.
-        wall.t += 0.6
+        wall.t += 2.1
         assert clock.now_s() == pytest.approx(0.85)
         wall.t += 0.02
         assert clock.now_s() == pytest.approx(1.05)

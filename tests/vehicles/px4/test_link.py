@@ -159,3 +159,36 @@ def test_a_failing_service_is_the_vehicles_fault_and_the_heartbeat_goes_on(
     assert _wait(lambda: rig.server.packets_in > seen + 5)
     assert v.arm().name == "FAILURE"  # a vehicle with a fault is not flown on
     assert thread_errors == []
+
+
+def test_a_rehearsal_on_ports_in_use_is_refused_before_its_emulators_send() -> None:
+    # A second rehearsal on the example's ports must not spray its vehicles' telemetry (same
+    # system ids) into the first: that is also a new udpin client address for the first.
+    import dataclasses
+
+    from missionctl.errors import DispatchError
+    from missionctl.spec import load_mission
+    from missionctl.vehicles.px4 import px4_session
+    from tests.conftest import FIELD_DEMO
+
+    holder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as pymavlink binds
+    holder.bind(("127.0.0.1", 0))
+    holder.setblocking(False)
+    port = holder.getsockname()[1]
+    mission = load_mission(FIELD_DEMO)
+    first, *others = mission.agents
+    mission = dataclasses.replace(
+        mission, agents=(dataclasses.replace(first, link=f"udpin:127.0.0.1:{port}"), *others)
+    )
+    try:
+        with (
+            pytest.raises(DispatchError, match=f"UDP port {port} is already in use"),
+            px4_session(mission, emulate=True, time_scale=5.0),
+        ):
+            pass
+        time.sleep(0.2)
+        with pytest.raises(BlockingIOError):
+            holder.recv(2048)  # not a single datagram arrived
+    finally:
+        holder.close()
