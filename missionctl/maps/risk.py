@@ -41,11 +41,15 @@ def clearance_m(voxel_map: VoxelMap) -> npt.NDArray[np.float32]:
 
     A map without any occupied voxel has infinite clearance everywhere.
     """
+    return _clearance_in(voxel_map, open_box(voxel_map))
+
+
+def _clearance_in(voxel_map: VoxelMap, box: tuple[slice, slice, slice]) -> npt.NDArray[np.float32]:
+    """:func:`clearance_m`, given the map's :func:`open_box` (so a caller computes it once)."""
     from scipy.ndimage import distance_transform_edt
 
     state = voxel_map.state
     out = np.zeros(voxel_map.shape, dtype=np.float32)
-    box = open_box(voxel_map)
     open_space = state[box] != OCCUPIED
     if open_space.all() and not (state == OCCUPIED).any():
         out[:] = np.inf
@@ -58,11 +62,11 @@ def clearance_m(voxel_map: VoxelMap) -> npt.NDArray[np.float32]:
 
 def risk_field(voxel_map: VoxelMap, risk: RiskParams) -> npt.NDArray[np.float32]:
     """The cost rate ``k = c_r + c_u * [unknown]`` of every voxel; ``inf`` for occupied voxels."""
-    d = clearance_m(voxel_map)
+    box = open_box(voxel_map)
+    d = _clearance_in(voxel_map, box)
     c_u = np.float32(risk.unknown_cost)
     state = voxel_map.state
     k = np.full(voxel_map.shape, np.inf, dtype=np.float32)
-    box = open_box(voxel_map)
     # c_u / (d + 1) only where d < r, computed on the open box to keep a 1 M-voxel field cheap.
     db = d[box]
     kb = db + np.float32(1.0)
