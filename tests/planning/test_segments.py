@@ -16,19 +16,26 @@ coord = st.one_of(
 points = st.tuples(coord, coord, coord)
 
 
-@settings(max_examples=100, deadline=None)
+def _keys(cells: np.ndarray) -> np.ndarray:
+    """One integer per voxel (coordinates here stay within +-8), for vectorized set tests."""
+    c = np.asarray(cells, dtype=np.int64) + 16
+    return (c[:, 0] * 64 + c[:, 1]) * 64 + c[:, 2]
+
+
+@settings(max_examples=200, deadline=None)
 @given(a=points, b=points)
 def test_segment_voxels_cover_every_touched_voxel(a: tuple, b: tuple) -> None:
     pa, pb = np.array(a), np.array(b)
-    got = {tuple(c) for c in segment_voxels(pa, pb).tolist()}
-    t = np.linspace(0, 1, 1601)[:, None]
+    got = segment_voxels(pa, pb)
+    t = np.linspace(0, 1, 4001)[:, None]
     samples = pa + t * (pb - pa) + 0.5
     lo, hi = np.floor(samples - 1e-9), np.floor(samples + 1e-9)
     for pick in itertools.product((0, 1), repeat=3):
-        cells = np.where(np.array(pick, bool), hi, lo).astype(int)
-        assert {tuple(c) for c in cells.tolist()} <= got
+        cells = np.where(np.array(pick, bool), hi, lo)
+        missed = ~np.isin(_keys(cells), _keys(got))
+        assert not missed.any(), cells[missed][:3]
     # And nothing far away: every reported voxel is within one voxel of the segment.
-    cells = np.array(sorted(got), dtype=float)
+    cells = np.unique(got, axis=0).astype(float)
     d = pb - pa
     s = np.clip(((cells - pa) @ d) / max(float(d @ d), 1e-12), 0, 1)
     dist = np.linalg.norm(cells - (pa + s[:, None] * d), axis=1)
