@@ -20,6 +20,7 @@ Run: ``python benchmarks/allocation.py`` (fixed seeds; prints tables).
 
 from __future__ import annotations
 
+import functools
 import statistics
 import time
 from collections.abc import Callable
@@ -31,6 +32,7 @@ from missionctl.allocation import (
     EuclideanCostOracle,
     PlannerCostOracle,
     TaskState,
+    bundle,
     make_policy,
     profit_matrix,
     run_round,
@@ -188,6 +190,21 @@ def bench_round_and_insertion() -> None:
     bundle_round = make_policy(AuctionSettings(policy="bundle"))
     med, lo, hi = timed(lambda: run_round(agents, tasks, bundle_round, oracle), 3)
     print(f"full bundle round (rebuild of every queue, 50 x 500): median {med:.0f} ms")
+    # Reference: the same rebuild on given lengths, with and without the makespan bound of the
+    # distance objective (which builds a MiniMax plan first).
+    for slack in (bundle.MAKESPAN_SLACK, None):
+        rebuild = functools.partial(
+            build_queues,
+            L,
+            D,
+            [None] * n_agents,
+            range(n_tasks),
+            np.isfinite(L),
+            scale=np.ones(n_agents),
+            makespan_slack=slack,
+        )
+        med, _, _ = timed(rebuild, 3)
+        print(f"  build_queues on given lengths, makespan_slack={slack}: median {med:.0f} ms")
 
     print("\n## bundle insertion of one new task, 50 agents holding 500 tasks")
     print(row("what", "median ms", "min ms", "max ms"))
