@@ -36,12 +36,20 @@ class MeshPlacement:
     pose: FloatArray
 
 
+def _numbers(text: str, count: int, what: str) -> list[float]:
+    """The ``count`` numbers of an SDF element's text, or a MapError quoting it."""
+    try:
+        values = [float(v) for v in text.split()]
+    except ValueError:
+        values = []
+    if len(values) != count:
+        raise MapError(f"{what} '{text.strip()}' must be {count} numbers")
+    return values
+
+
 def pose_matrix(text: str) -> FloatArray:
     """The 4x4 transform of an SDF ``<pose>`` text ``x y z roll pitch yaw``."""
-    values = [float(v) for v in text.split()]
-    if len(values) != 6:
-        raise MapError(f"SDF pose '{text}' must have 6 numbers")
-    x, y, z, roll, pitch, yaw = values
+    x, y, z, roll, pitch, yaw = _numbers(text, 6, "SDF pose x y z roll pitch yaw")
     cr, sr, cp, sp, cy, sy = (
         np.cos(roll),
         np.sin(roll),
@@ -107,44 +115,58 @@ def read_world(path: Path) -> list[MeshPlacement]:
     world = root.find("world")
     if world is None:
         raise MapError(f"{path}: no <world> element; is this an SDF world file?")
+    try:
+        placed = _placements(world)
+    except MapError as exc:
+        raise MapError(f"{path}: {exc}") from None
+    dirs = _model_dirs(path)
+    out = [
+        MeshPlacement(name, _resolve(uri, path, dirs), scale, pose)
+        for name, uri, scale, pose in placed
+    ]
+    if not out:
+        raise MapError(f"{path}: the world places no meshes")
+    return out
+
+
+def _pose_of(element: ET.Element) -> FloatArray:
+    pose = element.find("pose")
+    return pose_matrix(pose.text) if pose is not None and pose.text else np.eye(4)
+
+
+def _placements(
+    world: ET.Element,
+) -> list[tuple[str, str, tuple[float, float, float], FloatArray]]:
+    """(model, mesh URI, scale, world pose) of every mesh link; errors name the model."""
     state_links: dict[tuple[str, str], FloatArray] = {}
     for model in world.findall("state/model"):
         for link in model.findall("link"):
             link_state = link.find("pose")
             if link_state is not None and link_state.text:
                 key = (model.get("name", ""), link.get("name", ""))
-                state_links[key] = pose_matrix(link_state.text)
-    dirs = _model_dirs(path)
-    out: list[MeshPlacement] = []
+                try:
+                    state_links[key] = pose_matrix(link_state.text)
+                except MapError as exc:
+                    raise MapError(f"state of model '{key[0]}', link '{key[1]}': {exc}") from None
+    out = []
     for model in world.findall("model"):
         name = model.get("name", "")
-        model_pose = model.find("pose")
-        m_pose = (
-            pose_matrix(model_pose.text)
-            if model_pose is not None and model_pose.text
-            else np.eye(4)
-        )
-        for link in model.findall("link"):
-            mesh = link.find("collision/geometry/mesh")
-            if mesh is None:
-                mesh = link.find("visual/geometry/mesh")
-            if mesh is None:
-                continue  # planes, boxes: not part of the mine's surface
-            uri = mesh.findtext("uri", "").strip()
-            scale_text = mesh.findtext("scale", "1 1 1").split()
-            scale = (float(scale_text[0]), float(scale_text[1]), float(scale_text[2]))
-            pose = state_links.get((name, link.get("name", "")))
-            if pose is None:
-                link_pose = link.find("pose")
-                l_pose = (
-                    pose_matrix(link_pose.text)
-                    if link_pose is not None and link_pose.text
-                    else np.eye(4)
-                )
-                pose = m_pose @ l_pose
-            out.append(MeshPlacement(name, _resolve(uri, path, dirs), scale, pose))
-    if not out:
-        raise MapError(f"{path}: the world places no meshes")
+        try:
+            m_pose = _pose_of(model)
+            for link in model.findall("link"):
+                mesh = link.find("collision/geometry/mesh")
+                if mesh is None:
+                    mesh = link.find("visual/geometry/mesh")
+                if mesh is None:
+                    continue  # planes, boxes: not part of the mine's surface
+                uri = mesh.findtext("uri", "").strip()
+                sx, sy, sz = _numbers(mesh.findtext("scale", "1 1 1"), 3, "mesh scale")
+                pose = state_links.get((name, link.get("name", "")))
+                if pose is None:
+                    pose = m_pose @ _pose_of(link)
+                out.append((name, uri, (sx, sy, sz), pose))
+        except MapError as exc:
+            raise MapError(f"model '{name}': {exc}") from None
     return out
 
 

@@ -243,6 +243,31 @@ def test_seed_errors_name_the_point(tmp_path: Path) -> None:
     )
 
 
+def test_sdf_errors_name_the_model(tmp_path: Path) -> None:
+    box_obj(tmp_path / "box.obj", (0, 0, 0), (6, 4, 3))
+
+    def world(pose: str, scale: str) -> Path:
+        path = tmp_path / "world.sdf"
+        mesh = f"<mesh><uri>box.obj</uri><scale>{scale}</scale></mesh>"
+        path.write_text(
+            '<sdf version="1.6"><world name="w"><model name="drift">'
+            f'<pose>{pose}</pose><link name="l"><collision name="c"><geometry>{mesh}'
+            "</geometry></collision></link></model></world></sdf>"
+        )
+        return path
+
+    assert len(read_world(world("1 2 3 0 0 0", "1 1 1"))) == 1
+    path = world("0 0 zero 0 0 0", "1 1 1")
+    with pytest.raises(MapError) as err:
+        read_world(path)
+    assert str(err.value) == (
+        f"{path}: model 'drift': SDF pose x y z roll pitch yaw '0 0 zero 0 0 0' must be 6 numbers"
+    )
+    with pytest.raises(MapError) as err:
+        read_world(world("0 0 0 0 0 0", "2 2"))
+    assert str(err.value) == f"{path}: model 'drift': mesh scale '2 2' must be 3 numbers"
+
+
 def test_format_errors(tmp_path: Path) -> None:
     with pytest.raises(MapError, match=r"nothing\.stl: map file not found$"):
         import_map(tmp_path / "nothing.stl", resolution_m=0.5)
