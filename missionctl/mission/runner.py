@@ -24,7 +24,9 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from missionctl.errors import MissionError
+import numpy as np
+
+from missionctl.errors import MissionError, NoPath
 from missionctl.mission.agent import MissionAgent
 from missionctl.mission.bidding import FleetOracle
 from missionctl.mission.clock import Clock, VirtualClock, WallClock
@@ -91,31 +93,73 @@ def _operator_events(mission: Mission, extra: Iterable[OperatorEvent]) -> list[O
     return sorted(events, key=lambda e: (e.at_s, isinstance(e, CancelTask)))
 
 
-def _check_task_points(mission: Mission, pending: Sequence[OperatorEvent], grid: Any) -> None:
-    """A task in rock or outside the map can never be done: say so now, not at the guard."""
+def _source(mission: Mission) -> str:
+    return f" of {mission.source.name}" if mission.source is not None else ""
+
+
+def _mission_tasks(mission: Mission, pending: Sequence[OperatorEvent]) -> list[tuple[Task, str]]:
+    """Every task of the run with where it comes from (``tasks[3] of mission.yaml``)."""
+    source = _source(mission)
+    tasks = [(t, f"tasks[{i}]{source}") for i, t in enumerate(mission.tasks)]
+    added = {t.id for t in mission.tasks}
+    tasks += [
+        (e.task, "added task") for e in pending if isinstance(e, AddTask) and e.task.id not in added
+    ]
+    return tasks
+
+
+def _check_points(mission: Mission, tasks: Sequence[tuple[Task, str]], grid: Any) -> None:
+    """A start or a task in rock or outside the map can never be used: say so now, by name."""
     from missionctl.vehicles.sim.occupancy import points_blocked
 
-    tasks = [*mission.tasks, *(e.task for e in pending if isinstance(e, AddTask))]
-    if not tasks:
-        return
-    blocked = points_blocked(grid, [t.location_m for t in tasks])
-    source = f" of {mission.source.name}" if mission.source is not None else ""
-    for index, (task, bad) in enumerate(zip(tasks, blocked, strict=True)):
+    source = _source(mission)
+    named = [
+        (f"agent '{a.name}' (agents[{i}]{source}): start_m", a.start_m)
+        for i, a in enumerate(mission.agents)
+    ]
+    named += [(f"task '{t.id}' ({where}): location_m", t.location_m) for t, where in tasks]
+    blocked = points_blocked(grid, [p for _, p in named])
+    for (what, point), bad in zip(named, blocked, strict=True):
         if bad:
-            where = f"tasks[{index}]{source}" if index < len(mission.tasks) else "added task"
-            raise MissionError(f"task '{task.id}' ({where}): location_m {_why_blocked(grid, task)}")
+            raise MissionError(f"{what} {_why_blocked(grid, point)}")
 
 
-def _why_blocked(grid: Any, task: Task) -> str:
-    """Why a point cannot be reached, and where the nearest free space is, for the user to fix."""
+def _check_reachable(mission: Mission, tasks: Sequence[tuple[Task, str]], planner: Any) -> None:
+    """A task no capable agent can reach from its start is never reachable (the map is fixed).
+
+    Refused now rather than at the ``max_duration_s`` guard, an hour of mission time later.
+    """
+    for task, where in tasks:
+        able = [
+            a for a in mission.agents if task.requires is None or task.requires in a.capabilities
+        ]
+        if not able:
+            continue  # the spec refuses a task whose capability no agent carries
+        try:
+            lengths = planner.lengths_m(
+                np.asarray([a.start_m for a in able], float), task.location_m
+            )
+        except NoPath:
+            lengths = np.full(len(able), math.inf)
+        if not np.isfinite(lengths).any():
+            point = ", ".join(f"{c:.2f}" for c in task.location_m)
+            names = ", ".join(a.name for a in able)
+            raise MissionError(
+                f"task '{task.id}' ({where}): location_m ({point}) cannot be reached from the "
+                f"start of any agent that can do it ({names})"
+            )
+
+
+def _why_blocked(grid: Any, point_m: Vec3) -> str:
+    """Why a point cannot be used, and where the nearest free space is, for the user to fix."""
     from missionctl.maps import OCCUPIED
 
-    point = ", ".join(f"{c:.2f}" for c in task.location_m)
-    state = grid.state_at(task.location_m)
+    point = ", ".join(f"{c:.2f}" for c in point_m)
+    state = grid.state_at(point_m)
     if state < 0:
         return f"({point}) is outside the map"
     what = "inside rock" if state == OCCUPIED else "not in free space"
-    centre, dist = grid.nearest_free(task.location_m)
+    centre, dist = grid.nearest_free(point_m)
     near = ", ".join(f"{c:.2f}" for c in centre)
     return f"({point}) is {what}; the nearest free voxel is {dist:.2f} m away, at ({near})"
 
@@ -201,7 +245,9 @@ def run_mission(
     planner = planner if planner is not None else _make_planner(mission, grid)
     if clock is None:
         clock = VirtualClock() if vehicles is None else WallClock()
-    _check_task_points(mission, pending, grid)
+    tasks = _mission_tasks(mission, pending)
+    _check_points(mission, tasks, grid)
+    _check_reachable(mission, tasks, planner)
     fleet = _fleet(mission, grid, vehicles)
     log = EventLog()
     windows: dict[str, list[tuple[float, float]]] = {}

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from missionctl.errors import MissionError
-from missionctl.maps import VoxelMap
+from missionctl.maps import FREE, OCCUPIED, VoxelMap
 from missionctl.mission import AddTask, CancelTask, run_mission
 from missionctl.report import MissionReport, report_json
 from missionctl.spec import Fault, Mission, Task
@@ -185,6 +185,42 @@ def test_task_in_rock_is_refused_before_the_mission(
     assert str(info.value) == (
         "task 'TX' (tasks[7] of mission.yaml): location_m (100.00, 5.00, 2.00) is inside rock; "
         "the nearest free voxel is 18.55 m away, at (82.00, 9.50, 2.00)"
+    )
+
+
+def test_agent_starting_in_rock_is_refused_before_the_mission(
+    field_mission: Mission, run_field: RunFn
+) -> None:
+    uav2 = dataclasses.replace(field_mission.agents[1], start_m=(100.0, 5.0, 2.0))
+    agents = (field_mission.agents[0], uav2, *field_mission.agents[2:])
+    with pytest.raises(MissionError) as info:
+        run_field(dataclasses.replace(field_mission, agents=agents))
+    assert str(info.value) == (
+        "agent 'uav2' (agents[1] of mission.yaml): start_m (100.00, 5.00, 2.00) is inside rock; "
+        "the nearest free voxel is 18.55 m away, at (82.00, 9.50, 2.00)"
+    )
+
+
+def test_task_no_agent_can_reach_is_refused_before_the_mission(field_mission: Mission) -> None:
+    # A room for the fleet and, behind solid rock, a sealed pocket with a task in it.
+    state = np.full((40, 20, 12), OCCUPIED, dtype=np.uint8)
+    state[1:30, 1:19, 1:11] = FREE
+    state[34:38, 5:10, 2:8] = FREE
+    grid = VoxelMap(state, origin_m=(0.0, 0.0, 0.0), resolution_m=0.5)
+    agents = tuple(
+        dataclasses.replace(a, start_m=(2.0, 2.0 + 2 * i, 0.5))
+        for i, a in enumerate(field_mission.agents)
+    )
+    tasks = (
+        Task(id="A", location_m=(5.0, 5.0, 2.0)),
+        Task(id="B", location_m=(18.0, 3.5, 2.0)),
+    )
+    mission = dataclasses.replace(field_mission, agents=agents, tasks=tasks)
+    with pytest.raises(MissionError) as info:
+        run_mission(mission, voxel_map=grid)
+    assert str(info.value) == (
+        "task 'B' (tasks[1] of mission.yaml): location_m (18.00, 3.50, 2.00) cannot be reached "
+        "from the start of any agent that can do it (uav1, uav2, uav3)"
     )
 
 
