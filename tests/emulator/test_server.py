@@ -90,3 +90,29 @@ def test_set_message_interval_changes_a_rate(wire: tuple[Any, ScaledClock]) -> N
     collect(conn, clock, 0.5)
     count = collections.Counter(m.get_type() for m in collect(conn, clock, 4.0))
     assert 30 <= count["LOCAL_POSITION_NED"] <= 50  # 10 Hz now
+
+
+def test_an_exception_in_the_emulator_silences_it_without_a_traceback(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import threading
+    import time
+
+    escaped: list[object] = []
+    monkeypatch.setattr(threading, "excepthook", lambda args: escaped.append(args.exc_value))
+    (port,) = free_udp_ports(1)
+    with start_fleet(1, clock=ScaledClock(SCALE), gcs_ports=[port]) as fleet:
+        server = fleet.vehicle(0)
+
+        def broken(now_s: float) -> None:
+            raise ZeroDivisionError("physics")
+
+        server.call(lambda m: setattr(m, "step", broken))
+        deadline = time.monotonic() + 5.0
+        while server.error is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert server.error == "px4-emulator-1: ZeroDivisionError('physics')"
+        sent = server.packets_out
+        time.sleep(0.2)
+        assert server.packets_out == sent  # silent, like a crashed autopilot
+    assert escaped == []
