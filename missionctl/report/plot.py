@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from missionctl.errors import MissionError
 from missionctl.report.model import MissionReport
-from missionctl.vehicles.sim.occupancy import OCCUPIED, OccupancyGrid
 
-__all__ = ["draw_base_map", "plot_formats", "plot_paths"]
+if TYPE_CHECKING:
+    from missionctl.maps import VoxelMap
+
+__all__ = ["plot_formats", "plot_paths"]
 
 
 def plot_formats() -> frozenset[str]:
@@ -21,35 +23,7 @@ def plot_formats() -> frozenset[str]:
     return frozenset(FigureCanvasBase.get_supported_filetypes())
 
 
-def draw_base_map(ax: Any, grid: OccupancyGrid) -> None:
-    """The maps package's renderer when it exists, else a top-down projection of the rock.
-
-    A column of voxels is drawn as rock when none of its voxels is free (floors and roofs are
-    rock everywhere, so projecting occupied voxels would paint the whole map).
-    """
-    import importlib
-
-    try:
-        draw_map = importlib.import_module("missionctl.maps.render").draw_map
-    except (ImportError, AttributeError):
-        draw_map = None
-    if draw_map is not None:
-        draw_map(ax, grid, z=None)
-        return
-    occupied = ~np.any(np.asarray(grid.state) != OCCUPIED, axis=2)
-    origin = np.asarray(grid.origin_m, dtype=float)
-    res = float(grid.resolution_m)
-    nx, ny = occupied.shape
-    extent = (
-        origin[0] - res / 2,
-        origin[0] + (nx - 0.5) * res,
-        origin[1] - res / 2,
-        origin[1] + (ny - 0.5) * res,
-    )
-    ax.imshow(occupied.T, origin="lower", extent=extent, cmap="Greys", alpha=0.6)
-
-
-def plot_paths(report: MissionReport, grid: OccupancyGrid, path: Path, *, title: str = "") -> None:
+def plot_paths(report: MissionReport, grid: VoxelMap, path: Path, *, title: str = "") -> None:
     """Write a PNG (or any of :func:`plot_formats` by suffix) of the mission seen from above.
 
     Raises
@@ -62,9 +36,11 @@ def plot_paths(report: MissionReport, grid: OccupancyGrid, path: Path, *, title:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from missionctl.maps.render import draw_map
+
     fig, ax = plt.subplots(figsize=(8, 7), dpi=120)
     try:
-        draw_base_map(ax, grid)
+        draw_map(ax, grid)  # top-down: a column is free if any voxel of it is
         colours = plt.get_cmap("tab10")
         for i, (name, pts) in enumerate(sorted(report.paths_m.items())):
             if not pts:
