@@ -15,6 +15,7 @@ stack height), then keys and depths follow level by level.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -66,9 +67,16 @@ def _header(path: Path, data: bytes) -> tuple[str, float, int, int]:
         key, _, value = line.partition(" ")
         fields[key] = value.strip()
     try:
-        return fields.get("id", ""), float(fields["res"]), int(fields.get("size", "0")), pos
-    except (KeyError, ValueError) as exc:
-        raise MapError(f"{path}: OctoMap header lacks a valid 'res' line") from exc
+        res = float(fields["res"])
+    except (KeyError, ValueError):
+        res = math.nan
+    if not 0 < res < math.inf:
+        raise MapError(f"{path}: OctoMap header lacks a valid 'res' line (a resolution > 0)")
+    try:
+        size = int(fields.get("size", "0"))
+    except ValueError:
+        raise MapError(f"{path}: OctoMap header 'size {fields['size']}' is not a count") from None
+    return fields.get("id", ""), res, size, pos
 
 
 def _parents(arity: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:

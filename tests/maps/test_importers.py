@@ -92,6 +92,17 @@ def test_octomap_errors(tmp_path: Path, shared_data: Path) -> None:
     assert str(err.value) == (
         f"{bad}: not an OctoMap file (first line must start '# Octomap OcTree')"
     )
+    header = b"# Octomap OcTree binary file\nid OcTree\nsize 532566\nres 0.08\ndata\n"
+    for old, new, why in (
+        (b"res 0.08", b"res 0", "lacks a valid 'res' line (a resolution > 0)"),
+        (b"res 0.08", b"res nan", "lacks a valid 'res' line (a resolution > 0)"),
+        (b"res 0.08\n", b"", "lacks a valid 'res' line (a resolution > 0)"),
+        (b"size 532566", b"size many", "'size many' is not a count"),
+    ):
+        bad.write_bytes(header.replace(old, new))
+        with pytest.raises(MapError) as err:
+            read_octomap(bad)
+        assert str(err.value) == f"{bad}: OctoMap header {why}"
     cut = tmp_path / "cut.bt"
     cut.write_bytes((shared_data / "octomap" / "geb079.bt").read_bytes()[:5000])
     with pytest.raises(
