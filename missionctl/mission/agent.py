@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from missionctl.bt.primitives import Outcome, PrimitiveRegistry
+from missionctl.errors import NoPath
 from missionctl.mission.behaviour import TreeRunnerLike, check_bindings, make_root_runner
 from missionctl.mission.primitives import AgentPrimitives
 from missionctl.spec.model import Agent, Task, Vec3
@@ -112,14 +113,15 @@ class MissionAgent:
     def bid_lengths_m(self, goals_m: Sequence[Vec3]) -> np.ndarray:
         """Path lengths [m] from where the agent is to each goal; ``inf`` where unreachable.
 
-        Each length is one lookup in the planner's cached cost-to-go field of that goal.
+        Each length is one lookup in the planner's cached cost-to-go field of that goal. A goal
+        the planner refuses (``NoPath``) cannot be bid on; any other error is a bug and raises.
         """
         start = np.asarray([self.position_m()], dtype=float)
         out = np.full(len(goals_m), math.inf)
         for j, goal in enumerate(goals_m):
             try:
                 out[j] = float(np.asarray(self.planner.lengths_m(start, tuple(goal)))[0])
-            except Exception:
+            except NoPath:
                 out[j] = math.inf
         return out
 
