@@ -125,6 +125,25 @@ def test_failed_agents_task_is_assumed_done_under_assume_done(
     assert all(_finished_counts(report)[t] == 1 for t in others)
 
 
+def test_assumed_done_task_is_finished_at_most_once_by_its_holder(
+    field_mission: Mission, run_field: RunFn
+) -> None:
+    # The documented assume_done exception: uav1 is lost on its way to T1, T1 is closed as
+    # assumed done and nobody else flies to it; uav1 finishes it out of contact and reports it
+    # when the link returns, so the real finish time is kept, once, under uav1.
+    report = run_field(field_mission, faults=[Fault(agent="uav1", comm_loss_s=(5.0, 80.0))])
+    assumed = [e for e in _events(report, "assumed_done") if e.task == "T1"]
+    assert [e.agent for e in assumed] == ["uav1"]
+    assert [e.agent for e in _events(report, "started") if e.task == "T1"] == ["uav1"]
+    finish = [e for e in _events(report, "finished") if e.task == "T1"]
+    assert [e.agent for e in finish] == ["uav1"] and finish[0].t_s > assumed[0].t_s
+    t1 = next(t for t in report.tasks if t.id == "T1")
+    assert (t1.status, t1.agent) == ("finished", "uav1")
+    assert t1.finished_s == pytest.approx(finish[0].data["finished_at_s"])
+    assert t1.finished_s < finish[0].t_s
+    assert set(_finished_counts(report).values()) == {1}
+
+
 def test_comm_loss_does_not_abort_the_current_task(
     field_mission: Mission, nominal: MissionReport, run_field: RunFn
 ) -> None:
