@@ -13,7 +13,16 @@ from missionctl.bt.export_text import to_text
 from missionctl.bt.tree import Node
 from missionctl.errors import SynthesisError
 
-__all__ = ["EXTENSIONS", "FORMATS", "Format", "export", "make_folder", "write_text", "write_tree"]
+__all__ = [
+    "EXTENSIONS",
+    "FORMATS",
+    "Format",
+    "export",
+    "make_folder",
+    "write_bytes",
+    "write_text",
+    "write_tree",
+]
 
 Format = Literal["text", "json", "dot", "btcpp"]
 
@@ -53,6 +62,15 @@ def write_text(path: Path, text: str) -> Path:
     return path
 
 
+def write_bytes(path: Path, data: bytes) -> Path:
+    """Write a binary file; an unwritable path is a :class:`SynthesisError` naming it."""
+    try:
+        path.write_bytes(data)
+    except OSError as exc:
+        raise SynthesisError(f"{path}: cannot write: {exc.strerror or exc}") from None
+    return path
+
+
 def make_folder(path: Path) -> Path:
     """Create a folder and its parents; a path that cannot be one is a :class:`SynthesisError`."""
     try:
@@ -69,10 +87,14 @@ def write_tree(
     tree_id: str,
     subtrees: Mapping[str, Node] | None = None,
     renders: bool | None = None,
+    rendered: dict[tuple[str, str], Path] | None = None,
 ) -> list[Path]:
     """Write ``stem.txt``, ``.json``, ``.dot`` and ``.xml``, and ``.svg``/``.png`` renders.
 
-    ``renders=None`` renders when Graphviz ``dot`` is on the PATH. Returns the files written.
+    ``renders=None`` renders when Graphviz ``dot`` is on the PATH. ``rendered``, shared across
+    calls, maps (DOT text, format) to a render already written: an identical tree (agents of
+    one platform) is then copied rather than run through ``dot`` again. Returns the files
+    written.
     """
     make_folder(stem.parent)
     written: list[Path] = []
@@ -83,5 +105,13 @@ def write_tree(
         renders = dot_available()
     if renders:
         for fmt in ("svg", "png"):
-            written.append(render(texts["dot"], stem.with_name(f"{stem.name}.{fmt}"), fmt))
+            path = stem.with_name(f"{stem.name}.{fmt}")
+            earlier = None if rendered is None else rendered.get((texts["dot"], fmt))
+            if earlier is None:
+                render(texts["dot"], path, fmt)
+            else:
+                write_bytes(path, earlier.read_bytes())
+            if rendered is not None:
+                rendered[(texts["dot"], fmt)] = path
+            written.append(path)
     return written

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from missionctl.bt.export_btcpp import xml_id
+from missionctl.bt.export_dot import dot_available
 from missionctl.bt.formats import make_folder, write_text, write_tree
 from missionctl.bt.synthesis import synthesize
 from missionctl.bt.tree import Node
@@ -91,8 +92,17 @@ def _emit(
     unexpanded: tuple[str, ...],
     renders: bool | None,
     subtrees: dict[str, Node] | None = None,
+    *,
+    rendered: dict[tuple[str, str], Path],
 ) -> dict[str, Any]:
-    files = write_tree(node, out_dir / stem, tree_id=tree_id, subtrees=subtrees, renders=renders)
+    files = write_tree(
+        node,
+        out_dir / stem,
+        tree_id=tree_id,
+        subtrees=subtrees,
+        renders=renders,
+        rendered=rendered,
+    )
     return {
         "tree": stem.name,
         "goal": None if goal is None else list(goal),
@@ -114,6 +124,10 @@ def write_mission_trees(
     (sensed) conditions, and its files relative to ``out_dir``.
     """
     make_folder(out_dir)
+    if renders is None:
+        renders = dot_available()
+    # Agents of one platform have identical trees: each distinct drawing goes through dot once.
+    rendered: dict[tuple[str, str], Path] = {}
     agents: list[dict[str, Any]] = []
     for agent in mission.agents:
         folder = Path(_safe(agent.name))
@@ -135,6 +149,7 @@ def write_mission_trees(
                     task.goal,
                     task.unexpanded,
                     renders,
+                    rendered=rendered,
                 )
             )
             sensed = (HAS_TASK, *task.unexpanded, IDLE_TIMEOUT_ELAPSED, *default.unexpanded)
@@ -148,6 +163,7 @@ def write_mission_trees(
                     tuple(dict.fromkeys(sensed)),
                     renders,
                     {task_id: task.tree, "DefaultBehaviour": default.tree},
+                    rendered=rendered,
                 )
             )
         trees.append(
@@ -159,6 +175,7 @@ def write_mission_trees(
                 default.goal,
                 default.unexpanded,
                 renders,
+                rendered=rendered,
             )
         )
         agents.append({"agent": agent.name, "library": agent.library.name, "trees": trees})
