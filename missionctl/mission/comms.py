@@ -56,12 +56,6 @@ class Comms:
         """Whether the agent and the coordinator can exchange messages now."""
         return not self.radio_down(agent, t_s) and self.in_range(position_m)
 
-    def nearest_node(self, position_m: Vec3) -> CommsNode | None:
-        """The node closest to a position (where an agent out of range heads), if any."""
-        if not self.nodes:
-            return None
-        return min(self.nodes, key=lambda n: math.dist(position_m, n.position_m))
-
     def send(self, message: Mapping[str, object]) -> int:
         """Count one message on the link and return its size [bytes]."""
         size = message_bytes(message)

@@ -17,31 +17,7 @@ from missionctl.errors import NoPath
 from missionctl.spec.model import Vec3
 from missionctl.vehicles.base import VehicleBackend
 
-__all__ = ["ACTION_PRIMITIVES", "CONDITION_PRIMITIVES", "AgentPrimitives", "PathFollower"]
-
-#: Action primitive names this module provides.
-ACTION_PRIMITIVES = (
-    "set_home_location",
-    "arm",
-    "set_flight_mode_offboard",
-    "takeoff",
-    "update_path",
-    "follow_path",
-    "return_home",
-    "land",
-)
-#: Condition primitive names this module provides (``has_task`` and ``idle_timeout_elapsed`` come
-#: from the agent itself, for the root tree).
-CONDITION_PRIMITIVES = (
-    "has_home_location",
-    "is_armed",
-    "in_offboard_mode",
-    "is_flying",
-    "has_path",
-    "at_goal_point",
-    "at_home",
-    "is_landed",
-)
+__all__ = ["AgentPrimitives", "PathFollower"]
 
 
 class PathFollower:

@@ -23,8 +23,6 @@ def test_range_and_windows() -> None:
     assert comms.in_contact("uav1", (9.0, 0.0, 0.0), 20.0)  # window end is exclusive
     assert not comms.in_contact("uav2", (18.0, 0.0, 0.0), 0.0)  # between the two nodes
     assert comms.in_contact("uav2", (27.0, 0.0, 0.0), 0.0)
-    nearest = comms.nearest_node((18.0, 0.0, 0.0))
-    assert nearest is not None and nearest.name == ""
     assert Comms().in_contact("anyone", (1e6, 0.0, 0.0), 0.0)  # no nodes: covered everywhere
 
 

@@ -108,10 +108,6 @@ class SimVehicle(VehicleBackend):
     def fault(self) -> str | None:
         return "failed" if self._failed else None
 
-    @property
-    def failed(self) -> bool:
-        return self._failed
-
     def busy(self) -> bool:
         """True while a command is still moving the vehicle."""
         return self._cmd is not None and not self._cmd.done and not self._failed
