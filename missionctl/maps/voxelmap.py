@@ -72,6 +72,12 @@ class VoxelMap:
             raise MapError(f"voxel map origin_m must have 3 values, got {origin.tolist()}")
         if not resolution_m > 0:
             raise MapError(f"voxel map resolution_m must be > 0, got {resolution_m}")
+        # An infinite resolution or origin would put every voxel centre at inf or NaN.
+        if not np.isfinite(resolution_m) or not np.all(np.isfinite(origin)):
+            raise MapError(
+                f"voxel map resolution_m and origin_m must be finite, got {resolution_m} and "
+                f"{origin.tolist()}"
+            )
         grid.flags.writeable = False
         origin.flags.writeable = False
         self._state = grid

@@ -138,6 +138,13 @@ def test_constructor_errors() -> None:
         VoxelMap(np.zeros((1, 1, 1)), origin_m=(0,), resolution_m=1.0)
     with pytest.raises(MapError, match=r"^voxel map resolution_m must be > 0, got 0$"):
         VoxelMap(np.zeros((1, 1, 1)), origin_m=(0, 0, 0), resolution_m=0)
+    with pytest.raises(MapError) as err:
+        VoxelMap(np.zeros((1, 1, 1)), origin_m=(0, 0, 0), resolution_m=float("inf"))
+    assert str(err.value) == (
+        "voxel map resolution_m and origin_m must be finite, got inf and [0.0, 0.0, 0.0]"
+    )
+    with pytest.raises(MapError, match=r"must be finite, got 1\.0 and \[0\.0, nan, 0\.0\]$"):
+        VoxelMap(np.zeros((1, 1, 1)), origin_m=(0, float("nan"), 0), resolution_m=1.0)
 
 
 def test_state_is_read_only() -> None:
