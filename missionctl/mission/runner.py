@@ -310,7 +310,7 @@ def run_mission(
         coordinator.step(now)
         tracker.record(now)
         if progress is not None:
-            progress(_snapshot(now, coordinator, agents))
+            progress(_snapshot(now, coordinator, agents, tracker))
         if (
             not pending
             and coordinator.all_closed
@@ -372,7 +372,7 @@ def _advance(
 
 
 def _snapshot(
-    now_s: float, coordinator: Coordinator, agents: Mapping[str, MissionAgent]
+    now_s: float, coordinator: Coordinator, agents: Mapping[str, MissionAgent], tracker: Tracker
 ) -> MissionProgress:
     recs = coordinator.tasks.values()
     return MissionProgress(
@@ -384,7 +384,7 @@ def _snapshot(
                 name=n,
                 state=a.state() if a.in_contact or a.failed else a.state() + " (no link)",
                 task=None if a.task is None else a.task.id,
-                distance_m=float(getattr(a.vehicle, "distance_m", 0.0)),
+                distance_m=tracker.distance_m(n),
             )
             for n, a in agents.items()
         ),
