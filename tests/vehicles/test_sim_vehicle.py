@@ -86,6 +86,21 @@ def test_failed_vehicle_stops_dead() -> None:
     assert v.goto((2.0, 2.0, 2.0)) is Outcome.FAILURE and v.land() is Outcome.FAILURE
 
 
+def _crosses_pillar(a: tuple[float, ...], b: tuple[float, float]) -> bool:
+    """Whether the segment a-b, seen from above, meets the pillar's voxels (slab test)."""
+    lo, hi = (8.75, -0.25), (10.75, 5.75)  # voxel faces of state[18:22, 0:12]
+    t0, t1 = 0.0, 1.0
+    for k in range(2):
+        d = b[k] - a[k]
+        if abs(d) < 1e-12:
+            if not lo[k] <= a[k] <= hi[k]:
+                return False
+            continue
+        u, w = sorted(((lo[k] - a[k]) / d, (hi[k] - a[k]) / d))
+        t0, t1 = max(t0, u), min(t1, w)
+    return t0 <= t1
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     x=st.floats(0.5, 19.0),
@@ -93,13 +108,17 @@ def test_failed_vehicle_stops_dead() -> None:
     z=st.floats(1.0, 5.5),
 )
 def test_a_goto_either_stays_out_of_rock_or_is_refused(x: float, y: float, z: float) -> None:
+    from missionctl.vehicles.sim import points_blocked
+
     grid = _box_map()
     v = _flying(grid)
+    start = v.position_m()
     try:
         v.goto((x, y, z))
     except MissionError:
+        # Refused only when the straight line really meets the pillar (not a blanket refusal).
+        assert _crosses_pillar(start, (x, y)) and v.position_m() == start
         return
-    from missionctl.vehicles.sim import points_blocked
 
     for _ in range(200):
         v.advance(0.1)
