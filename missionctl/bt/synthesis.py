@@ -84,10 +84,10 @@ class _Synthesizer:
                 self.achievers.setdefault(post, []).append(action)
         self.declared = {decl.name for decl in library.conditions}
         self.cost: dict[str, float] = {}
-        self.options: dict[str, list[tuple[float, int, Action]]] = {}
+        # Conditions some action achieves (they get a Fallback); the others reached are sensed.
+        self.achieved: set[str] = set()
         self.infeasible: dict[str, _Missing | _Blocked] = {}
         self.nodes: dict[str, Node] = {}
-        self.order_index = {a.name: i for i, a in enumerate(library.actions)}
 
     # -- analysis ---------------------------------------------------------------------------
 
@@ -135,7 +135,7 @@ class _Synthesizer:
             else:
                 self.infeasible[cond] = _Missing()
             return
-        options: list[tuple[float, int, Action]] = []
+        options: list[tuple[float, Action]] = []
         blocked: _Blocked | None = None
         for action in achievers:
             bad = next((p for p in action.pre if p in self.infeasible), None)
@@ -143,19 +143,20 @@ class _Synthesizer:
                 blocked = blocked or _Blocked(action, bad)
                 continue
             total = action.cost + sum(self.cost[p] for p in self.pre[action.name])
-            options.append((total, self.order_index[action.name], action))
+            options.append((total, action))
         if not options:
             assert blocked is not None
             self.infeasible[cond] = blocked
             return
-        options.sort(key=lambda o: (o[0], o[1]))
-        self.options[cond] = options
+        # Achievers are listed in library order and the sort is stable: ties keep that order.
+        options.sort(key=lambda o: o[0])
+        self.achieved.add(cond)
         self.cost[cond] = options[0][0]
         chosen = options if self.alternatives else options[:1]
         self.nodes[cond] = Node.fallback(
             cond,
             Node.condition(cond, self.library.condition_primitive(cond)),
-            *(self.body(action) for _, _, action in chosen),
+            *(self.body(action) for _, action in chosen),
         )
 
     def body(self, action: Action) -> Node:
@@ -228,7 +229,7 @@ def synthesize(
     for cond in run.order(goals):
         run.evaluate(cond)
     for cond in goals:
-        if cond not in run.options:
+        if cond not in run.achieved:
             raise run.unsatisfiable(cond)
     parts = [run.nodes[g] for g in goals]
     tree = parts[0] if len(parts) == 1 else Node.sequence(goal_name(goals), *parts)
@@ -250,7 +251,7 @@ def _unexpanded(tree: Node, run: _Synthesizer) -> tuple[str, ...]:
         if id(node) in seen:
             continue
         seen.add(id(node))
-        if node.type == "Condition" and node.name not in run.options:
+        if node.type == "Condition" and node.name not in run.achieved:
             found[node.name] = None
         stack.extend(reversed(node.children))
     return tuple(found)
