@@ -90,11 +90,13 @@ class AgentPrimitives:
     def _plan(self, goal_m: Vec3) -> PathFollower:
         start = self.vehicle.position_m()
         path = self.planner.path(start, goal_m)
-        waypoints = tuple(tuple(float(c) for c in w) for w in path.waypoints_m)
+        waypoints: tuple[Vec3, ...] = tuple(
+            (float(w[0]), float(w[1]), float(w[2])) for w in path.waypoints_m
+        )
         # The planner ends at the goal voxel's centre; finish on the exact point when it is free.
         if not waypoints or (math.dist(waypoints[-1], goal_m) > 1e-6 and self._is_free(goal_m)):
             waypoints = (*waypoints, goal_m)
-        return PathFollower(goal_m, waypoints)  # type: ignore[arg-type]
+        return PathFollower(goal_m, waypoints)
 
     def _near(self, a: Vec3, b: Vec3) -> bool:
         return math.dist(a, b) <= self._tol_m
