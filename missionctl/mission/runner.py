@@ -243,8 +243,6 @@ def run_mission(
     alloc_policy = make_policy(settings)
     grid = voxel_map if voxel_map is not None else load_mission_map(mission)
     planner = planner if planner is not None else _make_planner(mission, grid)
-    if clock is None:
-        clock = VirtualClock() if vehicles is None else WallClock()
     tasks = _mission_tasks(mission, pending)
     _check_points(mission, tasks, grid)
     _check_reachable(mission, tasks, planner)
@@ -287,6 +285,10 @@ def run_mission(
         if t.added_at_s <= 0:
             coordinator.add_task(t, 0.0)
     tracker = Tracker(agents)
+    if clock is None:
+        # Made here, after the checks and the set-up, so that a wall clock starts at t = 0 with
+        # the mission rather than seconds earlier with the map and the cost-to-go fields.
+        clock = VirtualClock() if vehicles is None else WallClock()
     wall0 = time.monotonic()
     while True:
         now = clock.now_s()
