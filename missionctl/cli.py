@@ -302,6 +302,8 @@ def map_import(
     from missionctl.report.progress import DelayedProgress
 
     seeds = [_parse_point(p, "--free-seed") for p in free_seed or []]
+    if output.suffix.lower() != ".npz":  # refused before a long import, not after it
+        raise typer.BadParameter(f"'{output}' must be named *.npz", param_hint="--output")
     progress = DelayedProgress()
     try:
         vm = import_map(

@@ -205,9 +205,12 @@ class VoxelMap:
         Raises
         ------
         MapError
-            If the file cannot be written.
+            If the file cannot be written, or is not named ``*.npz``.
         """
         path = Path(path)
+        # numpy would silently append ".npz" to any other name, and the map be written elsewhere.
+        if path.suffix.lower() != ".npz":
+            raise MapError(f"{path}: a voxel map is saved as .npz; name the file *.npz")
         try:
             np.savez_compressed(
                 path,

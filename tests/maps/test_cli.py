@@ -142,6 +142,9 @@ def test_usage_errors_exit_2(tunnels_npz: Path, tmp_path: Path) -> None:
     )
     assert result.exit_code == 2
     assert "Invalid value for --free-seed: '1,2' is not a point x,y,z" in result.output
+    result = runner.invoke(app, ["map", "import", str(tunnels_npz), "-o", str(tmp_path / "x.map")])
+    assert result.exit_code == 2
+    assert "must be named *.npz" in result.output and not (tmp_path / "x.map.npz").exists()
     assert runner.invoke(app, ["map", "render", str(tunnels_npz)]).exit_code == 2
 
 

@@ -127,6 +127,11 @@ def test_save_error_names_the_file(tmp_path: Path) -> None:
     with pytest.raises(MapError) as err:
         vm.save(out)
     assert str(err.value) == f"{out}: cannot write voxel map: No such file or directory"
+    other = tmp_path / "map.bin"
+    with pytest.raises(MapError) as err:
+        vm.save(other)
+    assert str(err.value) == f"{other}: a voxel map is saved as .npz; name the file *.npz"
+    assert not list(tmp_path.iterdir())
 
 
 def test_constructor_errors() -> None:
