@@ -235,11 +235,10 @@ class Coordinator:
     # -- auction ----------------------------------------------------------------------------
     def _round(self, now_s: float) -> None:
         bidders = [n for n in self.agents if not self._views[n].lost and self.link_up(n)]
-        held = {n: (self._views[n].executing, self._views[n].queue) for n in bidders}
         pool = [
             r
             for r in self.tasks.values()
-            if r.status == "open" or (r.status in ("queued", "executing") and r.agent in held)
+            if r.status == "open" or (r.status in ("queued", "executing") and r.agent in bidders)
         ]
         announceable = [r for r in pool if r.status != "executing" or self.settings.preempt]
         if not bidders or not announceable:
