@@ -11,7 +11,7 @@ import pytest
 from typer.main import get_command
 from typer.testing import CliRunner
 
-from missionctl.cli import app
+from missionctl.cli import app, main
 from missionctl.maps import generate_tunnels
 
 runner = CliRunner()
@@ -115,23 +115,35 @@ def test_errors_exit_1_with_the_message(tmp_path: Path) -> None:
     assert result.stderr == f"error: {src}: a resolution is needed to voxelize '.stl' files\n"
 
 
-def test_render_errors_name_the_height_or_file(tunnels_npz: Path, tmp_path: Path) -> None:
+@pytest.fixture
+def cli(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]):
+    """Through ``main()`` in this process (a subprocess costs seconds of imports per run)."""
+
+    def run(*args: str) -> tuple[int, str, str]:
+        monkeypatch.setattr(sys, "argv", ["missionctl", *args])
+        with pytest.raises(SystemExit) as info:
+            main()
+        out, err = capsys.readouterr()
+        return (0 if info.value.code is None else int(info.value.code)), out, err
+
+    return run
+
+
+def test_render_errors_name_the_height_or_file(cli, tunnels_npz: Path, tmp_path: Path) -> None:
     png = tmp_path / "top.png"
     for z, shown in (("8", "8"), ("-1", "-1"), ("nan", "nan")):
-        result = run_cli("map", "render", str(tunnels_npz), "-o", str(png), "--z", z)
-        assert (result.returncode, result.stderr) == (
+        assert cli("map", "render", str(tunnels_npz), "-o", str(png), "--z", z) == (
             1,
+            "",
             f"error: slice height z = {shown} m is outside the map (z from -0.25 to 7.75 m)\n",
         )
     text = tmp_path / "top.txt"
-    result = run_cli("map", "render", str(tunnels_npz), "-o", str(text))
-    assert result.stderr == f"error: {text}: the render is a PNG; name the output *.png\n"
+    _, _, err = cli("map", "render", str(tunnels_npz), "-o", str(text))
+    assert err == f"error: {text}: the render is a PNG; name the output *.png\n"
     nowhere = tmp_path / "no" / "top.png"
-    result = run_cli("map", "render", str(tunnels_npz), "-o", str(nowhere))
-    assert result.returncode == 1
-    assert (
-        result.stderr == f"error: {nowhere}: cannot write the render: No such file or directory\n"
-    )
+    code, _, err = cli("map", "render", str(tunnels_npz), "-o", str(nowhere))
+    assert code == 1
+    assert err == f"error: {nowhere}: cannot write the render: No such file or directory\n"
     assert not png.exists()
 
 
