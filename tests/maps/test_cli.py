@@ -102,17 +102,19 @@ def test_import_writes_a_map_and_prints_its_info(tmp_path: Path) -> None:
     assert json.loads(again.stdout)["free"] == 11 * 7 * 5
 
 
-def test_errors_exit_1_with_the_message(tmp_path: Path) -> None:
+def test_errors_exit_1_with_the_message(cli, tmp_path: Path) -> None:
     missing = tmp_path / "missing.npz"
-    result = run_cli("map", "info", str(missing))
+    result = run_cli("map", "info", str(missing))  # once through the real entry point
     assert result.returncode == 1
     assert result.stderr == f"error: {missing}: map file not found\n"
     assert result.stdout == ""
     src = tmp_path / "box.stl"
     src.write_text("solid x\nendsolid x\n")
-    result = run_cli("map", "import", str(src), "-o", str(tmp_path / "o.npz"))
-    assert result.returncode == 1
-    assert result.stderr == f"error: {src}: a resolution is needed to voxelize '.stl' files\n"
+    assert cli("map", "import", str(src), "-o", str(tmp_path / "o.npz")) == (
+        1,
+        "",
+        f"error: {src}: a resolution is needed to voxelize '.stl' files\n",
+    )
 
 
 @pytest.fixture
