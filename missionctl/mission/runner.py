@@ -77,17 +77,24 @@ def _operator_events(mission: Mission, extra: Iterable[OperatorEvent]) -> list[O
             events.append(AddTask(t.added_at_s, t))
         if t.cancel_at_s is not None:
             events.append(CancelTask(t.cancel_at_s, t.id))
-    known = {t.id for t in mission.tasks}
+    added_at = {t.id: max(t.added_at_s, 0.0) for t in mission.tasks}
     for e in extra:
         if isinstance(e, AddTask):
-            if e.task.id in known:
+            if e.task.id in added_at:
                 raise MissionError(f"add task: task id '{e.task.id}' is already taken")
-            known.add(e.task.id)
+            added_at[e.task.id] = e.at_s
         events.append(e)
     for e in events:
-        if isinstance(e, CancelTask) and e.task_id not in known:
+        if not isinstance(e, CancelTask):
+            continue
+        if e.task_id not in added_at:
             raise MissionError(
-                f"cancel: unknown task '{e.task_id}' (tasks: {', '.join(sorted(known))})"
+                f"cancel: unknown task '{e.task_id}' (tasks: {', '.join(sorted(added_at))})"
+            )
+        if e.at_s < added_at[e.task_id]:
+            raise MissionError(
+                f"cancel: task '{e.task_id}' is cancelled at {e.at_s:g} s, before it is added "
+                f"at {added_at[e.task_id]:g} s"
             )
     # Adds before cancels at the same instant, otherwise in time order; stable for equal keys.
     return sorted(events, key=lambda e: (e.at_s, isinstance(e, CancelTask)))

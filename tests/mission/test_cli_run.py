@@ -49,6 +49,11 @@ def _run(*args: str) -> tuple[int, str, str]:
         ("--comm-loss", "uav1@-5-10", "--comm-loss: expected AGENT@T0-T1"),
         ("--cancel-task", "T1@-3", "--cancel-task: expected ID@T (for example T3@60)"),
         ("--add-task", "T9:30,30,2@-1", "--add-task: expected ID:x,y,z@T"),
+        (
+            "--cancel-task",
+            "T7@50",
+            "cancel: task 'T7' is cancelled at 50 s, before it is added at 116 s",
+        ),
     ],
 )
 def test_bad_flags_exit_1_naming_the_value(flag: str, value: str, message: str) -> None:
