@@ -46,8 +46,6 @@ def load_map(
     path = Path(spec.file)
     if not path.is_absolute() and base_dir is not None:
         path = Path(base_dir) / path
-    if path.suffix.lower() == ".npz":
-        return VoxelMap.load(path)
-    from missionctl.maps.importers import import_map
+    from missionctl.maps.importers import import_map  # reads .npz files as they are, too
 
     return import_map(path, resolution_m=spec.resolution_m, free_seeds_m=free_seeds_m)
