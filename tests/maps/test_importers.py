@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from missionctl.errors import MapError
-from missionctl.maps import FREE, OCCUPIED, VoxelMap
+from missionctl.maps import FREE, OCCUPIED, VoxelMap, importers
 from missionctl.maps.freespace import label_free_space
 from missionctl.maps.importers import import_map
 from missionctl.maps.octomap import octomap_to_map, read_octomap
@@ -279,7 +279,7 @@ def test_sdf_errors_name_the_model(tmp_path: Path) -> None:
     assert str(err.value) == f"{path}: model 'drift': mesh scale '2 2' must be 3 numbers"
 
 
-def test_format_errors(tmp_path: Path) -> None:
+def test_format_errors(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     with pytest.raises(MapError, match=r"nothing\.stl: map file not found$"):
         import_map(tmp_path / "nothing.stl", resolution_m=0.5)
     doc = tmp_path / "map.docx"
@@ -294,8 +294,11 @@ def test_format_errors(tmp_path: Path) -> None:
     empty.write_text("# nothing\n")
     with pytest.raises(MapError, match=r"empty\.obj: no triangles or points found in the file$"):
         import_map(empty, resolution_m=0.5)
-    with pytest.raises(MapError, match=r"grid would have .* voxels"):
-        import_map(obj, resolution_m=0.001)
+    # Refused from the bounds alone: sampling 12 triangles at 0.25 mm first took 34 s and GBs.
+    with monkeypatch.context() as patch:
+        patch.setattr(importers, "sample_triangles", lambda *a: pytest.fail("sampled first"))
+        with pytest.raises(MapError, match=r"grid would have .* voxels"):
+            import_map(obj, resolution_m=0.001)
     for bad in (0.0, -0.5, math.inf, math.nan):
         with pytest.raises(MapError) as err:
             import_map(obj, resolution_m=bad)
