@@ -328,6 +328,22 @@ def run_mission(
             break
         if now >= max_duration_s:
             raise MissionError(_timeout_message(now, coordinator, agents))
+        if all(a.failed for a in agents.values()):
+            # Nobody is left to fly: once the coordinator has had its heartbeat timeout to
+            # conclude (assume_done closes the tasks in execution), an open task that no pending
+            # cancel will close stays open forever.
+            last_s = max(e.t_s for e in log.of_type("agent_failed"))
+            cancels = {e.task_id for e in pending if isinstance(e, CancelTask)}
+            stuck = [
+                f"{r.task.id} ({r.status})"
+                for r in coordinator.tasks.values()
+                if not r.closed and r.task.id not in cancels
+            ]
+            if stuck and now >= last_s + settings.heartbeat_timeout_s + dt_s:
+                raise MissionError(
+                    f"every agent has failed (the last at {last_s:g} s); tasks that cannot be "
+                    "done: " + ", ".join(stuck)
+                )
         _advance(clock, fleet, dt_s, realtime, wall0)
     return build_report(
         duration_s=clock.now_s(),

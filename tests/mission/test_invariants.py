@@ -265,6 +265,25 @@ def test_an_added_task_id_already_taken_is_named(field_mission: Mission, run_fie
         run_field(field_mission, operator_events=[again])
 
 
+def test_a_fleet_that_all_failed_ends_the_mission_at_once(
+    field_mission: Mission, run_field: RunFn
+) -> None:
+    # Not an hour of mission time to the guard: once the coordinator has concluded (here
+    # assume_done closed the tasks in execution), what is still open can never be done.
+    every = [Fault(agent=a.name, fail_at_s=5.0) for a in field_mission.agents]
+    with pytest.raises(MissionError) as info:
+        run_field(field_mission, faults=every)
+    assert str(info.value) == (
+        "every agent has failed (the last at 5 s); tasks that cannot be done: "
+        "T2 (open), T5 (open), T6 (open)"
+    )
+    # With the open work cancelled by the operator, the same mission ends normally.
+    cancels = [CancelTask(1.0, t) for t in ("T2", "T5", "T6")] + [CancelTask(116.0, "T7")]
+    report = run_field(field_mission, faults=every, operator_events=cancels)
+    assert all(a.failed for a in report.agents)
+    assert {t.status for t in report.tasks} == {"assumed_done", "cancelled"}
+
+
 def test_unknown_fault_agent_is_named(field_mission: Mission, run_field: RunFn) -> None:
     with pytest.raises(MissionError, match="unknown agent 'uav9'"):
         run_field(field_mission, faults=[Fault(agent="uav9", fail_at_s=3)])
