@@ -20,22 +20,27 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
-from missionctl.errors import MissionError, NoPath
+from missionctl.errors import MissionError
 from missionctl.mission.agent import MissionAgent
 from missionctl.mission.bidding import FleetOracle
 from missionctl.mission.clock import Clock, VirtualClock, WallClock
 from missionctl.mission.comms import Comms
 from missionctl.mission.coordinator import Coordinator
 from missionctl.mission.events import AddTask, CancelTask, EventLog, OperatorEvent
+from missionctl.mission.preflight import (
+    check_faults,
+    check_points,
+    check_reachable,
+    mission_tasks,
+    scripted_events,
+)
 from missionctl.mission.reporting import Tracker, build_report
 from missionctl.report.model import MissionReport
-from missionctl.spec.model import Fault, Mission, Task, Vec3
+from missionctl.spec.model import Fault, Mission, Vec3
 from missionctl.vehicles.base import VehicleBackend
 
 __all__ = ["AgentProgress", "MissionProgress", "load_mission_map", "run_mission"]
@@ -59,116 +64,6 @@ class MissionProgress:
     tasks_done: int
     tasks_total: int
     agents: tuple[AgentProgress, ...]
-
-
-def _check_faults(mission: Mission, faults: Sequence[Fault]) -> None:
-    names = {a.name for a in mission.agents}
-    for f in faults:
-        if f.agent not in names:
-            raise MissionError(
-                f"fault: unknown agent '{f.agent}' (agents: {', '.join(sorted(names))})"
-            )
-
-
-def _operator_events(mission: Mission, extra: Iterable[OperatorEvent]) -> list[OperatorEvent]:
-    events: list[OperatorEvent] = []
-    for t in mission.tasks:
-        if t.added_at_s > 0:
-            events.append(AddTask(t.added_at_s, t))
-        if t.cancel_at_s is not None:
-            events.append(CancelTask(t.cancel_at_s, t.id))
-    added_at = {t.id: max(t.added_at_s, 0.0) for t in mission.tasks}
-    for e in extra:
-        if isinstance(e, AddTask):
-            if e.task.id in added_at:
-                raise MissionError(f"add task: task id '{e.task.id}' is already taken")
-            added_at[e.task.id] = e.at_s
-        events.append(e)
-    for e in events:
-        if not isinstance(e, CancelTask):
-            continue
-        if e.task_id not in added_at:
-            raise MissionError(
-                f"cancel: unknown task '{e.task_id}' (tasks: {', '.join(sorted(added_at))})"
-            )
-        if e.at_s < added_at[e.task_id]:
-            raise MissionError(
-                f"cancel: task '{e.task_id}' is cancelled at {e.at_s:g} s, before it is added "
-                f"at {added_at[e.task_id]:g} s"
-            )
-    # Adds before cancels at the same instant, otherwise in time order; stable for equal keys.
-    return sorted(events, key=lambda e: (e.at_s, isinstance(e, CancelTask)))
-
-
-def _source(mission: Mission) -> str:
-    return f" of {mission.source.name}" if mission.source is not None else ""
-
-
-def _mission_tasks(mission: Mission, pending: Sequence[OperatorEvent]) -> list[tuple[Task, str]]:
-    """Every task of the run with where it comes from (``tasks[3] of mission.yaml``)."""
-    source = _source(mission)
-    tasks = [(t, f"tasks[{i}]{source}") for i, t in enumerate(mission.tasks)]
-    added = {t.id for t in mission.tasks}
-    tasks += [
-        (e.task, "added task") for e in pending if isinstance(e, AddTask) and e.task.id not in added
-    ]
-    return tasks
-
-
-def _check_points(mission: Mission, tasks: Sequence[tuple[Task, str]], grid: Any) -> None:
-    """A start or a task in rock or outside the map can never be used: say so now, by name."""
-    from missionctl.vehicles.sim.occupancy import points_blocked
-
-    source = _source(mission)
-    named = [
-        (f"agent '{a.name}' (agents[{i}]{source}): start_m", a.start_m)
-        for i, a in enumerate(mission.agents)
-    ]
-    named += [(f"task '{t.id}' ({where}): location_m", t.location_m) for t, where in tasks]
-    blocked = points_blocked(grid, [p for _, p in named])
-    for (what, point), bad in zip(named, blocked, strict=True):
-        if bad:
-            raise MissionError(f"{what} {_why_blocked(grid, point)}")
-
-
-def _check_reachable(mission: Mission, tasks: Sequence[tuple[Task, str]], planner: Any) -> None:
-    """A task no capable agent can reach from its start is never reachable (the map is fixed).
-
-    Refused now rather than at the ``max_duration_s`` guard, an hour of mission time later.
-    """
-    for task, where in tasks:
-        able = [
-            a for a in mission.agents if task.requires is None or task.requires in a.capabilities
-        ]
-        if not able:
-            continue  # the spec refuses a task whose capability no agent carries
-        try:
-            lengths = planner.lengths_m(
-                np.asarray([a.start_m for a in able], float), task.location_m
-            )
-        except NoPath:
-            lengths = np.full(len(able), math.inf)
-        if not np.isfinite(lengths).any():
-            point = ", ".join(f"{c:.2f}" for c in task.location_m)
-            names = ", ".join(a.name for a in able)
-            raise MissionError(
-                f"task '{task.id}' ({where}): location_m ({point}) cannot be reached from the "
-                f"start of any agent that can do it ({names})"
-            )
-
-
-def _why_blocked(grid: Any, point_m: Vec3) -> str:
-    """Why a point cannot be used, and where the nearest free space is, for the user to fix."""
-    from missionctl.maps import OCCUPIED
-
-    point = ", ".join(f"{c:.2f}" for c in point_m)
-    state = grid.state_at(point_m)
-    if state < 0:
-        return f"({point}) is outside the map"
-    what = "inside rock" if state == OCCUPIED else "not in free space"
-    centre, dist = grid.nearest_free(point_m)
-    near = ", ".join(f"{c:.2f}" for c in centre)
-    return f"({point}) is {what}; the nearest free voxel is {dist:.2f} m away, at ({near})"
 
 
 def _make_planner(mission: Mission, voxel_map: Any) -> Any:
@@ -240,8 +135,8 @@ def run_mission(
     """
     del seed  # see the docstring: no randomness to seed
     all_faults = (*mission.faults, *faults)
-    _check_faults(mission, all_faults)
-    pending = _operator_events(mission, operator_events)
+    check_faults(mission, all_faults)
+    pending = scripted_events(mission, operator_events)
     settings = (
         mission.auction if policy is None else dataclasses.replace(mission.auction, policy=policy)  # type: ignore[arg-type]
     )
@@ -250,9 +145,9 @@ def run_mission(
     alloc_policy = make_policy(settings)
     grid = voxel_map if voxel_map is not None else load_mission_map(mission)
     planner = planner if planner is not None else _make_planner(mission, grid)
-    tasks = _mission_tasks(mission, pending)
-    _check_points(mission, tasks, grid)
-    _check_reachable(mission, tasks, planner)
+    tasks = mission_tasks(mission, pending)
+    check_points(mission, tasks, grid)
+    check_reachable(mission, tasks, planner)
     fleet = _fleet(mission, grid, vehicles)
     log = EventLog()
     windows: dict[str, list[tuple[float, float]]] = {}

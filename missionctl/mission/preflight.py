@@ -1,0 +1,135 @@
+"""Checks before a mission flies: every name, time, point and task it uses must make sense.
+
+Each raises :class:`~missionctl.errors.MissionError` naming the entry of the mission file (or
+the operator event) and what to fix, so a bad input never surfaces mid-mission or as the
+``max_duration_s`` guard an hour of mission time later.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+
+from missionctl.errors import MissionError, NoPath
+from missionctl.mission.events import AddTask, CancelTask, OperatorEvent
+from missionctl.spec.model import Fault, Mission, Task, Vec3
+
+__all__ = ["check_faults", "check_points", "check_reachable", "mission_tasks", "scripted_events"]
+
+
+def check_faults(mission: Mission, faults: Sequence[Fault]) -> None:
+    """Every fault names an agent of the mission."""
+    names = {a.name for a in mission.agents}
+    for f in faults:
+        if f.agent not in names:
+            raise MissionError(
+                f"fault: unknown agent '{f.agent}' (agents: {', '.join(sorted(names))})"
+            )
+
+
+def scripted_events(mission: Mission, extra: Iterable[OperatorEvent]) -> list[OperatorEvent]:
+    """The mission's own adds and cancels with ``extra``, checked, in the order they happen.
+
+    An added id must be new, a cancel must name a known task and come no earlier than its add.
+    """
+    events: list[OperatorEvent] = []
+    for t in mission.tasks:
+        if t.added_at_s > 0:
+            events.append(AddTask(t.added_at_s, t))
+        if t.cancel_at_s is not None:
+            events.append(CancelTask(t.cancel_at_s, t.id))
+    added_at = {t.id: max(t.added_at_s, 0.0) for t in mission.tasks}
+    for e in extra:
+        if isinstance(e, AddTask):
+            if e.task.id in added_at:
+                raise MissionError(f"add task: task id '{e.task.id}' is already taken")
+            added_at[e.task.id] = e.at_s
+        events.append(e)
+    for e in events:
+        if not isinstance(e, CancelTask):
+            continue
+        if e.task_id not in added_at:
+            raise MissionError(
+                f"cancel: unknown task '{e.task_id}' (tasks: {', '.join(sorted(added_at))})"
+            )
+        if e.at_s < added_at[e.task_id]:
+            raise MissionError(
+                f"cancel: task '{e.task_id}' is cancelled at {e.at_s:g} s, before it is added "
+                f"at {added_at[e.task_id]:g} s"
+            )
+    # Adds before cancels at the same instant, otherwise in time order; stable for equal keys.
+    return sorted(events, key=lambda e: (e.at_s, isinstance(e, CancelTask)))
+
+
+def _source(mission: Mission) -> str:
+    return f" of {mission.source.name}" if mission.source is not None else ""
+
+
+def mission_tasks(mission: Mission, pending: Sequence[OperatorEvent]) -> list[tuple[Task, str]]:
+    """Every task of the run with where it comes from (``tasks[3] of mission.yaml``)."""
+    source = _source(mission)
+    tasks = [(t, f"tasks[{i}]{source}") for i, t in enumerate(mission.tasks)]
+    added = {t.id for t in mission.tasks}
+    tasks += [
+        (e.task, "added task") for e in pending if isinstance(e, AddTask) and e.task.id not in added
+    ]
+    return tasks
+
+
+def check_points(mission: Mission, tasks: Sequence[tuple[Task, str]], grid: Any) -> None:
+    """A start or a task in rock or outside the map can never be used: say so now, by name."""
+    from missionctl.vehicles.sim.occupancy import points_blocked
+
+    source = _source(mission)
+    named = [
+        (f"agent '{a.name}' (agents[{i}]{source}): start_m", a.start_m)
+        for i, a in enumerate(mission.agents)
+    ]
+    named += [(f"task '{t.id}' ({where}): location_m", t.location_m) for t, where in tasks]
+    blocked = points_blocked(grid, [p for _, p in named])
+    for (what, point), bad in zip(named, blocked, strict=True):
+        if bad:
+            raise MissionError(f"{what} {_why_blocked(grid, point)}")
+
+
+def check_reachable(mission: Mission, tasks: Sequence[tuple[Task, str]], planner: Any) -> None:
+    """A task no capable agent can reach from its start is never reachable (the map is fixed).
+
+    Refused now rather than at the ``max_duration_s`` guard, an hour of mission time later.
+    """
+    for task, where in tasks:
+        able = [
+            a for a in mission.agents if task.requires is None or task.requires in a.capabilities
+        ]
+        if not able:
+            continue  # the spec refuses a task whose capability no agent carries
+        try:
+            lengths = planner.lengths_m(
+                np.asarray([a.start_m for a in able], float), task.location_m
+            )
+        except NoPath:
+            lengths = np.full(len(able), math.inf)
+        if not np.isfinite(lengths).any():
+            point = ", ".join(f"{c:.2f}" for c in task.location_m)
+            names = ", ".join(a.name for a in able)
+            raise MissionError(
+                f"task '{task.id}' ({where}): location_m ({point}) cannot be reached from the "
+                f"start of any agent that can do it ({names})"
+            )
+
+
+def _why_blocked(grid: Any, point_m: Vec3) -> str:
+    """Why a point cannot be used, and where the nearest free space is, for the user to fix."""
+    from missionctl.maps import OCCUPIED
+
+    point = ", ".join(f"{c:.2f}" for c in point_m)
+    state = grid.state_at(point_m)
+    if state < 0:
+        return f"({point}) is outside the map"
+    what = "inside rock" if state == OCCUPIED else "not in free space"
+    centre, dist = grid.nearest_free(point_m)
+    near = ", ".join(f"{c:.2f}" for c in centre)
+    return f"({point}) is {what}; the nearest free voxel is {dist:.2f} m away, at ({near})"
