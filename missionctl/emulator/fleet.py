@@ -113,8 +113,9 @@ def start_fleet(
     params: Px4Params | None = None,
     seed: int = 0,
     signing_key: bytes | None = None,
+    system_ids: Sequence[int] | None = None,
 ) -> EmulatorFleet:
-    """Start ``n`` emulated PX4 vehicles, instance i with system id i + 1.
+    """Start ``n`` emulated PX4 vehicles, instance i with system id ``system_ids[i]`` or i + 1.
 
     Instance i sends to ``host:gcs_ports[i]`` (default 14540 + i) from ``vehicle_ports[i]``
     (default 0, any free port; ``missionctl emulate`` uses PX4's 14580 + i). ``spawns_enu_m`` puts
@@ -132,14 +133,15 @@ def start_fleet(
             obstacle = _Obstacle(map, LocalFrame(spawn)) if map is not None else None
             gcs_port = gcs_ports[i] if gcs_ports is not None else GCS_BASE_PORT + i
             own_port = vehicle_ports[i] if vehicle_ports is not None else 0
+            sysid = system_ids[i] if system_ids is not None else i + 1
             servers.append(
                 VehicleServer(
-                    system_id=i + 1,
+                    system_id=sysid,
                     gcs_address=(host, gcs_port),
                     bind_address=(host, own_port),
                     clock=clock,
                     params=params,
-                    faults=plan.for_vehicle(i + 1),
+                    faults=plan.for_vehicle(sysid),
                     seed=plan.seed + seed,
                     obstacle=obstacle,
                     signing_key=signing_key,
@@ -175,7 +177,8 @@ def start_for_mission(
 ) -> EmulatorFleet:
     """One emulated PX4 per agent, for a rehearsal of ``mission`` (``run --px4 --emulate``).
 
-    Vehicle i (system id i + 1, as :func:`missionctl.vehicles.px4.connect_fleet` assumes) starts
+    Vehicle i (the agent's ``system_id``, default i + 1, as
+    :func:`missionctl.vehicles.px4.connect_fleet` assumes) starts
     at the agent's ``start_m`` and sends to the port of the agent's ``link:`` on 127.0.0.1 (a
     ``udpin:0.0.0.0:P`` link listens there too).
     """
@@ -199,4 +202,5 @@ def start_for_mission(
         gcs_ports=ports,
         seed=seed,
         signing_key=signing_key,
+        system_ids=[a.system_id or i + 1 for i, a in enumerate(mission.agents)],
     )

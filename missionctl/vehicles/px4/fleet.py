@@ -37,9 +37,9 @@ class Px4Fleet(dict[str, Px4Vehicle]):
         self.close()
 
 
-def signing_key_from_env() -> bytes | None:
-    """The signing key from ``$MISSIONCTL_MAVLINK_KEY``, or None when unset."""
-    secret = os.environ.get(SIGNING_KEY_ENV, "")
+def signing_key_from_env(variable: str = SIGNING_KEY_ENV) -> bytes | None:
+    """The signing key from the environment variable (``$MISSIONCTL_MAVLINK_KEY``), or None."""
+    secret = os.environ.get(variable, "")
     return signing_key_from_text(secret) if secret.strip() else None
 
 
@@ -58,13 +58,14 @@ def connect_fleet(
     """Open one :class:`Px4Vehicle` per agent and (by default) wait until each is ready to fly.
 
     The link of an agent is ``urls[name]`` or the agent's ``link:``; its system id is
-    ``system_ids[name]`` or, as PX4 SITL numbers instances, its index in the mission + 1. Its
-    local NED frame starts at its ``start_m``. The signing key defaults to
-    ``$MISSIONCTL_MAVLINK_KEY``. Raises :class:`MissionError` for an agent without a link and
+    ``system_ids[name]``, else the agent's ``system_id``, else, as PX4 SITL numbers instances, its
+    index in the mission + 1. Its local NED frame starts at its ``start_m``. The signing key
+    defaults to the variable the mission names in ``mavlink.signing_key_env``
+    (``$MISSIONCTL_MAVLINK_KEY``). Raises :class:`MissionError` for an agent without a link and
     :class:`DispatchError` for a vehicle that is not ready within ``ready_timeout_s``.
     """
     clock = clock or ScaledClock(time_scale)
-    key = signing_key if signing_key is not None else signing_key_from_env()
+    key = signing_key if signing_key is not None else signing_key_from_env(mission.signing_key_env)
     fleet = Px4Fleet()
     try:
         for index, agent in enumerate(mission.agents):
@@ -78,7 +79,7 @@ def connect_fleet(
             fleet[agent.name] = Px4Vehicle(
                 agent.name,
                 url=url,
-                system_id=(system_ids or {}).get(agent.name, index + 1),
+                system_id=(system_ids or {}).get(agent.name) or agent.system_id or index + 1,
                 origin_enu_m=agent.start_m,
                 clock=clock,
                 speed_mps=agent.speed_mps,

@@ -84,7 +84,7 @@ def px4_session(
         raise ValueError("a real PX4 runs on the wall clock: time_scale must be 1")
     # Emulated PX4s share this process and its stalls: an elastic clock pauses for them.
     clock = ScaledClock(time_scale, max_step_s=REHEARSAL_MAX_STEP_S if emulate else None)
-    key = signing_key if signing_key is not None else signing_key_from_env()
+    key = signing_key if signing_key is not None else signing_key_from_env(mission.signing_key_env)
     with ExitStack() as stack:
         emulators = None
         if emulate:
