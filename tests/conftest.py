@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -25,3 +27,27 @@ def shared_data() -> Path:
     if not SHARED_DATA.is_dir():
         pytest.fail(f"shared real maps not found at {SHARED_DATA}; CI must provide ../shared/data")
     return SHARED_DATA
+
+
+#: ``cli("plan", path, "--json")`` -> (exit code, stdout, stderr).
+CliRun = Callable[..., tuple[int, str, str]]
+
+
+@pytest.fixture
+def cli(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> CliRun:
+    """Run ``missionctl ARGS`` through ``main()`` in this process.
+
+    ``main()`` is the console entry point, so a library error takes the real exit-1 path; a
+    subprocess would cost seconds of imports per call.
+    """
+    from missionctl.cli import main
+
+    def run(*args: str) -> tuple[int, str, str]:
+        monkeypatch.setattr(sys, "argv", ["missionctl", *args])
+        with pytest.raises(SystemExit) as info:
+            main()
+        out, err = capsys.readouterr()
+        code = info.value.code
+        return (0 if code is None else int(code)), out, err
+
+    return run

@@ -3,35 +3,18 @@
 from __future__ import annotations
 
 import json
-import sys
-from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
-from missionctl.cli import main
-from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY
+from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY, CliRun
 
-Run = Callable[..., tuple[int, str, str]]
 POLICIES = ("reactive", "bundle", "local", "tour", "greedy")
 QUEUE_POLICIES = ("bundle", "tour")
 
 
-@pytest.fixture
-def cli(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> Run:
-    def run(*args: str) -> tuple[int, str, str]:
-        monkeypatch.setattr(sys, "argv", ["missionctl", *args])
-        with pytest.raises(SystemExit) as info:
-            main()
-        out, err = capsys.readouterr()
-        code = info.value.code
-        return (0 if code is None else int(code)), out, err
-
-    return run
-
-
 @pytest.mark.parametrize("policy", POLICIES)
-def test_plan_json_on_the_field_demo(cli: Run, policy: str) -> None:
+def test_plan_json_on_the_field_demo(cli: CliRun, policy: str) -> None:
     code, out, err = cli("plan", str(FIELD_DEMO), "--policy", policy, "--json")
     assert code == 0, err
     doc = json.loads(out)
@@ -65,7 +48,7 @@ def test_plan_json_on_the_field_demo(cli: Run, policy: str) -> None:
             assert award["cost"] == costs[row][doc["tasks"].index(award["task"])]
 
 
-def test_bundle_plans_an_earlier_finish_than_the_single_drone_tour(cli: Run) -> None:
+def test_bundle_plans_an_earlier_finish_than_the_single_drone_tour(cli: CliRun) -> None:
     plans = {}
     for policy in QUEUE_POLICIES:
         code, out, _ = cli("plan", str(FIELD_DEMO), "--policy", policy, "--json")
@@ -79,7 +62,7 @@ def test_bundle_plans_an_earlier_finish_than_the_single_drone_tour(cli: Run) -> 
     assert sum(len(q) > 0 for q in plans["tour"]["queues"].values()) == 1
 
 
-def test_plan_text_prints_tables(cli: Run) -> None:
+def test_plan_text_prints_tables(cli: CliRun) -> None:
     code, out, _ = cli("plan", str(FIELD_DEMO), "--policy", "bundle")
     assert code == 0
     assert "bids (distance, m x cost_scale)" in out
@@ -87,7 +70,7 @@ def test_plan_text_prints_tables(cli: Run) -> None:
     assert "planned distance" in out
 
 
-def test_plan_local_radius_override(cli: Run) -> None:
+def test_plan_local_radius_override(cli: CliRun) -> None:
     code, out, _ = cli("plan", str(FIELD_DEMO), "-p", "local", "--radius-m", "30", "--json")
     assert code == 0
     doc = json.loads(out)
@@ -117,7 +100,7 @@ tasks:
     return path
 
 
-def test_unreachable_points_give_null_bids_and_warnings(cli: Run, tmp_path: Path) -> None:
+def test_unreachable_points_give_null_bids_and_warnings(cli: CliRun, tmp_path: Path) -> None:
     lib = REFERENCE_LIBRARY.as_posix()
     path = _mission(
         tmp_path,
@@ -144,18 +127,18 @@ def test_unreachable_points_give_null_bids_and_warnings(cli: Run, tmp_path: Path
     assert "Infinity" not in out and "NaN" not in out
 
 
-def test_plan_of_a_missing_file_is_exit_1(cli: Run, tmp_path: Path) -> None:
+def test_plan_of_a_missing_file_is_exit_1(cli: CliRun, tmp_path: Path) -> None:
     code, out, err = cli("plan", str(tmp_path / "nope.yaml"))
     assert code == 1 and out == ""
     assert err.startswith("error: ") and "nope.yaml" in err
 
 
-def test_plan_unknown_policy_is_a_usage_error(cli: Run) -> None:
+def test_plan_unknown_policy_is_a_usage_error(cli: CliRun) -> None:
     code, _, err = cli("plan", str(FIELD_DEMO), "--policy", "auction")
     assert code == 2 and "auction" in err
 
 
-def test_plan_help_names_every_option(cli: Run) -> None:
+def test_plan_help_names_every_option(cli: CliRun) -> None:
     code, out, _ = cli("plan", "--help")
     assert code == 0
     for option in ("--policy", "--radius-m", "--k-nearest", "--json"):

@@ -12,26 +12,11 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-import pytest
-
-from missionctl.cli import app, main
+from missionctl.cli import app
 from tests.bt.test_synthesis import REFERENCE_DEFAULT, REFERENCE_TREE
 from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY
 
 LIB = str(REFERENCE_LIBRARY)
-
-
-@pytest.fixture
-def cli(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]):
-    def run(*args: str) -> tuple[int, str, str]:
-        monkeypatch.setattr(sys, "argv", ["missionctl", *args])
-        with pytest.raises(SystemExit) as info:
-            main()
-        out, err = capsys.readouterr()
-        code = info.value.code
-        return (0 if code is None else int(code)), out, err
-
-    return run
 
 
 def test_done_when_json_prints_the_reference_tree() -> None:

@@ -11,7 +11,7 @@ import pytest
 from typer.main import get_command
 from typer.testing import CliRunner
 
-from missionctl.cli import app, main
+from missionctl.cli import app
 from missionctl.maps import generate_tunnels
 
 runner = CliRunner()
@@ -115,20 +115,6 @@ def test_errors_exit_1_with_the_message(cli, tmp_path: Path) -> None:
         "",
         f"error: {src}: a resolution is needed to voxelize '.stl' files\n",
     )
-
-
-@pytest.fixture
-def cli(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]):
-    """Through ``main()`` in this process (a subprocess costs seconds of imports per run)."""
-
-    def run(*args: str) -> tuple[int, str, str]:
-        monkeypatch.setattr(sys, "argv", ["missionctl", *args])
-        with pytest.raises(SystemExit) as info:
-            main()
-        out, err = capsys.readouterr()
-        return (0 if info.value.code is None else int(info.value.code)), out, err
-
-    return run
 
 
 def test_render_errors_name_the_height_or_file(cli, tunnels_npz: Path, tmp_path: Path) -> None:
