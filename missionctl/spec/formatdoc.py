@@ -72,6 +72,18 @@ def _table(obj: dict[str, Any]) -> list[str]:
     return rows
 
 
+def _section(heading: str, description: str | None, obj: dict[str, Any]) -> list[str]:
+    """A ``####`` heading, its description (if any) and the field table of ``obj``."""
+    lines = [f"#### {heading}", ""]
+    if description is not None:
+        lines += [description, ""]
+    return [*lines, *_table(obj), ""]
+
+
+def _is_object(node: dict[str, Any]) -> bool:
+    return node.get("type") == "object" and "properties" in node
+
+
 def render_reference() -> str:
     """The generated Markdown: one section per kind, one table per object."""
     out: list[str] = [BEGIN, ""]
@@ -81,39 +93,27 @@ def render_reference() -> str:
         out += _table(schema)
         out.append("")
         for name, sub in schema.get("$defs", {}).items():
-            if sub.get("type") == "object" and "properties" in sub:
-                out += [f"#### `{name}`", "", sub.get("description", ""), ""]
-                out += _table(sub)
-                out.append("")
+            if _is_object(sub):
+                out += _section(f"`{name}`", sub.get("description", ""), sub)
             elif sub.get("type") == "array":
                 item = sub.get("items", {})
                 if isinstance(item, dict) and item.get("type") == "object":
-                    out += [f"#### `{name}` items", ""]
-                    out += _table(item)
-                    out.append("")
+                    out += _section(f"`{name}` items", None, item)
         for prop_name, prop in schema.get("properties", {}).items():
-            if prop.get("type") == "object" and "properties" in prop:
-                out += [f"#### `{prop_name}`", "", prop.get("description", ""), ""]
-                out += _table(prop)
-                out.append("")
+            if _is_object(prop):
+                out += _section(f"`{prop_name}`", prop.get("description", ""), prop)
             items = prop.get("items", {})
             if prop.get("type") == "array" and items.get("type") == "object":
-                out += [f"#### `{prop_name}` items", "", prop.get("description", ""), ""]
-                out += _table(items)
-                out.append("")
+                out += _section(f"`{prop_name}` items", prop.get("description", ""), items)
                 for sub_name, sub in items.get("properties", {}).items():
-                    if sub.get("type") == "object" and "properties" in sub:
-                        out += [f"#### `{prop_name}[].{sub_name}`", "", sub["description"], ""]
-                        out += _table(sub)
-                        out.append("")
+                    if _is_object(sub):
+                        out += _section(f"`{prop_name}[].{sub_name}`", sub["description"], sub)
         for sub_name, sub in schema.get("$defs", {}).items():
             for field_name, field in sub.get("properties", {}).items():
                 nested = field.get("items", field)
-                if nested.get("type") == "object" and "properties" in nested:
+                if _is_object(nested):
                     title = f"{sub_name}.{field_name}" + ("[]" if nested is not field else "")
-                    out += [f"#### `{title}`", "", field.get("description", ""), ""]
-                    out += _table(nested)
-                    out.append("")
+                    out += _section(f"`{title}`", field.get("description", ""), nested)
     out.append(END)
     return "\n".join(out) + "\n"
 
