@@ -7,7 +7,13 @@ backends and a real mission on a :class:`WallClock` with PX4 backends (see ``doc
 from missionctl.mission.clock import Clock, VirtualClock, WallClock
 from missionctl.mission.comms import Comms
 from missionctl.mission.events import AddTask, CancelTask, Event, EventLog, OperatorEvent
-from missionctl.mission.runner import AgentProgress, MissionProgress, load_mission_map, run_mission
+from missionctl.mission.runner import (
+    AgentProgress,
+    MissionProgress,
+    MissionRun,
+    load_mission_map,
+    run_mission,
+)
 
 __all__ = [
     "AddTask",
@@ -18,6 +24,7 @@ __all__ = [
     "Event",
     "EventLog",
     "MissionProgress",
+    "MissionRun",
     "OperatorEvent",
     "VirtualClock",
     "WallClock",

@@ -43,7 +43,7 @@ from missionctl.report.model import MissionReport
 from missionctl.spec.model import Fault, Mission, Vec3
 from missionctl.vehicles.base import VehicleBackend
 
-__all__ = ["AgentProgress", "MissionProgress", "load_mission_map", "run_mission"]
+__all__ = ["AgentProgress", "MissionProgress", "MissionRun", "load_mission_map", "run_mission"]
 
 
 @dataclass(frozen=True)
@@ -134,120 +134,197 @@ def run_mission(
         Guard: raise :class:`MissionError` if the mission has not ended by then.
     """
     del seed  # see the docstring: no randomness to seed
-    all_faults = (*mission.faults, *faults)
-    check_faults(mission, all_faults)
-    pending = scripted_events(mission, operator_events)
-    settings = (
-        mission.auction if policy is None else dataclasses.replace(mission.auction, policy=policy)  # type: ignore[arg-type]
+    run = MissionRun(
+        mission,
+        policy=policy,
+        faults=faults,
+        operator_events=operator_events,
+        vehicles=vehicles,
+        clock=clock,
+        voxel_map=voxel_map,
+        planner=planner,
+        dt_s=dt_s,
+        max_duration_s=max_duration_s,
     )
-    from missionctl.allocation.policy import make_policy
-
-    alloc_policy = make_policy(settings)
-    grid = voxel_map if voxel_map is not None else load_mission_map(mission)
-    planner = planner if planner is not None else _make_planner(mission, grid)
-    tasks = mission_tasks(mission, pending)
-    check_points(mission, tasks, grid)
-    check_reachable(mission, tasks, planner)
-    fleet = _fleet(mission, grid, vehicles)
-    log = EventLog()
-    windows: dict[str, list[tuple[float, float]]] = {}
-    for f in all_faults:
-        if f.comm_loss_s is not None:
-            windows.setdefault(f.agent, []).append(f.comm_loss_s)
-    fail_at = sorted((f.fail_at_s, f.agent) for f in all_faults if f.fail_at_s is not None)
-    comms = Comms(mission.comms_nodes, windows)
-
-    def is_free(p: Vec3) -> bool:
-        from missionctl.vehicles.sim.occupancy import points_blocked
-
-        return not bool(points_blocked(grid, p)[0])
-
-    agents = {
-        a.name: MissionAgent(
-            a,
-            fleet[a.name],
-            planner,
-            idle_timeout_s=mission.default_behaviour.idle_timeout_s,
-            is_free=is_free,
-            log=log.append,
-        )
-        for a in mission.agents
-    }
-    link: dict[str, bool] = {name: True for name in agents}
-    coordinator = Coordinator(
-        settings,
-        agents,
-        policy=alloc_policy,
-        oracle=FleetOracle(agents, planner),
-        comms=comms,
-        link_up=lambda name: link[name],
-        log=log,
-    )
-    for t in mission.tasks:
-        if t.added_at_s <= 0:
-            coordinator.add_task(t, 0.0)
-    tracker = Tracker(agents)
-    if clock is None:
-        # Made here, after the checks and the set-up, so that a wall clock starts at t = 0 with
-        # the mission rather than seconds earlier with the map and the cost-to-go fields.
-        clock = VirtualClock() if vehicles is None else WallClock()
     wall0 = time.monotonic()
     while True:
-        now = clock.now_s()
+        run.step()
+        if progress is not None:
+            progress(run.progress())
+        if run.done:
+            break
+        run.advance()
+        if realtime and isinstance(run.clock, VirtualClock):
+            delay = run.clock.now_s() - (time.monotonic() - wall0)
+            if delay > 0:
+                time.sleep(delay)
+    return run.report()
+
+
+class MissionRun:
+    """One mission, stepped from outside: :meth:`step`, then :meth:`advance`, until :attr:`done`.
+
+    ``run_mission`` loops over it; ``missionctl serve`` steps it from its own thread, paced by
+    the wall clock, and calls the operator methods (``add_task``, ...) between steps. The
+    parameters are those of :func:`run_mission`.
+    """
+
+    def __init__(
+        self,
+        mission: Mission,
+        *,
+        policy: str | None = None,
+        faults: Sequence[Fault] = (),
+        operator_events: Sequence[OperatorEvent] = (),
+        vehicles: Mapping[str, VehicleBackend] | None = None,
+        clock: Clock | None = None,
+        voxel_map: Any = None,
+        planner: Any = None,
+        dt_s: float = 0.2,
+        max_duration_s: float = 3600.0,
+    ) -> None:
+        self.mission = mission
+        self.dt_s = dt_s
+        self.max_duration_s = max_duration_s
+        all_faults = (*mission.faults, *faults)
+        check_faults(mission, all_faults)
+        self.pending = scripted_events(mission, operator_events)
+        settings = (
+            mission.auction
+            if policy is None
+            else dataclasses.replace(mission.auction, policy=policy)  # type: ignore[arg-type]
+        )
+        self.settings = settings
+        from missionctl.allocation.policy import make_policy
+
+        alloc_policy = make_policy(settings)
+        grid = voxel_map if voxel_map is not None else load_mission_map(mission)
+        self.grid = grid
+        self.planner = planner if planner is not None else _make_planner(mission, grid)
+        tasks = mission_tasks(mission, self.pending)
+        check_points(mission, tasks, grid)
+        check_reachable(mission, tasks, self.planner)
+        self.fleet = _fleet(mission, grid, vehicles)
+        self.log = EventLog()
+        windows: dict[str, list[tuple[float, float]]] = {}
+        for f in all_faults:
+            if f.comm_loss_s is not None:
+                windows.setdefault(f.agent, []).append(f.comm_loss_s)
+        self._fail_at = sorted(
+            (f.fail_at_s, f.agent) for f in all_faults if f.fail_at_s is not None
+        )
+        self.comms = Comms(mission.comms_nodes, windows)
+
+        def is_free(p: Vec3) -> bool:
+            from missionctl.vehicles.sim.occupancy import points_blocked
+
+            return not bool(points_blocked(grid, p)[0])
+
+        self.agents = {
+            a.name: MissionAgent(
+                a,
+                self.fleet[a.name],
+                self.planner,
+                idle_timeout_s=mission.default_behaviour.idle_timeout_s,
+                is_free=is_free,
+                log=self.log.append,
+            )
+            for a in mission.agents
+        }
+        self.link: dict[str, bool] = {name: True for name in self.agents}
+        self.coordinator = Coordinator(
+            settings,
+            self.agents,
+            policy=alloc_policy,
+            oracle=FleetOracle(self.agents, self.planner),
+            comms=self.comms,
+            link_up=lambda name: self.link[name],
+            log=self.log,
+        )
+        for t in mission.tasks:
+            if t.added_at_s <= 0:
+                self.coordinator.add_task(t, 0.0)
+        self.tracker = Tracker(self.agents)
+        if clock is None:
+            # Made here, after the checks and the set-up, so that a wall clock starts at t = 0
+            # with the mission rather than seconds earlier with the map and the cost-to-go fields.
+            clock = VirtualClock() if vehicles is None else WallClock()
+        self.clock: Clock = clock
+        self.done = False
+
+    def now_s(self) -> float:
+        return self.clock.now_s()
+
+    def step(self) -> None:
+        """One step at the clock's time: events due, radio, agents, coordinator, end check.
+
+        Raises :class:`MissionError` when the mission cannot end (the duration guard, or every
+        agent failed with tasks left).
+        """
+        now = self.clock.now_s()
+        coordinator, agents, pending = self.coordinator, self.agents, self.pending
         while pending and pending[0].at_s <= now + 1e-9:
             event = pending.pop(0)
             if isinstance(event, AddTask):
                 coordinator.add_task(event.task, now)
             else:
                 coordinator.cancel_task(event.task_id, now)
-        while fail_at and fail_at[0][0] <= now + 1e-9:
-            _, who = fail_at.pop(0)
+        while self._fail_at and self._fail_at[0][0] <= now + 1e-9:
+            _, who = self._fail_at.pop(0)
             agents[who].fail(now, "scripted")
         for name, agent in agents.items():
-            up = not agent.failed and comms.in_contact(name, agent.position_m(), now)
-            if up != link[name] and not agent.failed:
-                log.append(now, "comm_restored" if up else "comm_lost", agent=name)
-            link[name] = up
+            up = not agent.failed and self.comms.in_contact(name, agent.position_m(), now)
+            if up != self.link[name] and not agent.failed:
+                self.log.append(now, "comm_restored" if up else "comm_lost", agent=name)
+            self.link[name] = up
             agent.in_contact = up
         for agent in agents.values():
             agent.step(now)
         coordinator.step(now)
-        tracker.record(now)
-        if progress is not None:
-            progress(_snapshot(now, coordinator, agents, tracker))
+        self.tracker.record(now)
         if (
             not pending
             and coordinator.all_closed
             and all(a.failed or a.at_rest_home() for a in agents.values())
         ):
-            break
-        if now >= max_duration_s:
+            self.done = True
+            return
+        if now >= self.max_duration_s:
             raise MissionError(_timeout_message(now, coordinator, agents))
         if all(a.failed for a in agents.values()):
             # Nobody is left to fly: once the coordinator has had its heartbeat timeout to
             # conclude (assume_done closes the tasks in execution), an open task that no pending
             # cancel will close stays open forever.
-            last_s = max(e.t_s for e in log.of_type("agent_failed"))
+            last_s = max(e.t_s for e in self.log.of_type("agent_failed"))
             cancels = {e.task_id for e in pending if isinstance(e, CancelTask)}
             stuck = [
                 f"{r.task.id} ({r.status})"
                 for r in coordinator.tasks.values()
                 if not r.closed and r.task.id not in cancels
             ]
-            if stuck and now >= last_s + settings.heartbeat_timeout_s + dt_s:
+            if stuck and now >= last_s + self.settings.heartbeat_timeout_s + self.dt_s:
                 raise MissionError(
                     f"every agent has failed (the last at {last_s:g} s); tasks that cannot be "
                     "done: " + ", ".join(stuck)
                 )
-        _advance(clock, fleet, dt_s, realtime, wall0)
-    return build_report(
-        duration_s=clock.now_s(),
-        mission=mission,
-        coordinator=coordinator,
-        agents=agents,
-        tracker=tracker,
-        log=log,
-    )
+
+    def advance(self) -> None:
+        """Move time on by one step: a virtual clock and the simulated vehicles by ``dt_s``; on
+        any other clock, sleep until the next step (the vehicles move by themselves)."""
+        _advance(self.clock, self.fleet, self.dt_s)
+
+    def progress(self) -> MissionProgress:
+        return _snapshot(self.clock.now_s(), self.coordinator, self.agents, self.tracker)
+
+    def report(self) -> MissionReport:
+        return build_report(
+            duration_s=self.clock.now_s(),
+            mission=self.mission,
+            coordinator=self.coordinator,
+            agents=self.agents,
+            tracker=self.tracker,
+            log=self.log,
+        )
 
 
 def _fleet(
@@ -272,19 +349,13 @@ def _fleet(
     return fleet
 
 
-def _advance(
-    clock: Clock, fleet: Mapping[str, VehicleBackend], dt_s: float, realtime: bool, wall0: float
-) -> None:
+def _advance(clock: Clock, fleet: Mapping[str, VehicleBackend], dt_s: float) -> None:
     if isinstance(clock, VirtualClock):
         for vehicle in fleet.values():
             advance = getattr(vehicle, "advance", None)
             if advance is not None:
                 advance(dt_s)
         clock.advance(dt_s)
-        if realtime:
-            delay = clock.now_s() - (time.monotonic() - wall0)
-            if delay > 0:
-                time.sleep(delay)
     elif isinstance(clock, WallClock):
         clock.sleep_until(clock.now_s() + dt_s)
     else:
