@@ -2,7 +2,7 @@
 
 Run as ``python benchmarks/planning.py`` from the repository root. Maps:
 
-- the LTU cave (``../shared/data/cave_ltu/cave_world1_0p5m.npz``, 2.3 M voxels, 75,666 free);
+- the LTU cave (``tests/data/cave_ltu/cave_world1_0p5m.npz``, 2.3 M voxels, 75,666 free);
 - a generated mine, ``generate_tunnels(seed=1, size_m=(210, 100, 6))``: 1.008 M voxels, 95,357 free.
 
 The reference is a networkx Dijkstra over the same graph (same nodes, same edge costs), in the
@@ -36,7 +36,7 @@ from missionctl.planning import Planner  # noqa: E402
 from missionctl.planning.field import compute_field  # noqa: E402
 from missionctl.spec.model import RiskParams  # noqa: E402
 
-LTU = ROOT.parent / "shared" / "data" / "cave_ltu" / "cave_world1_0p5m.npz"
+LTU = ROOT / "tests" / "data" / "cave_ltu" / "cave_world1_0p5m.npz"
 RISK = RiskParams(radius_m=2.0, unknown_cost=10.0, distance_cost=1.0)
 GEN_SIZE_M = (210.0, 100.0, 6.0)
 

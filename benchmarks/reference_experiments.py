@@ -3,11 +3,11 @@
 Runs, with the dry-run simulator (``run_mission``):
 
 - the three cave scenarios (5 agents, 25 tasks) on the real LTU cave
-  (``../shared/data/cave_ltu/cave_world1_0p5m.npz``): (i) starts near the middle of the tasks,
+  (``tests/data/cave_ltu/cave_world1_0p5m.npz``): (i) starts near the middle of the tasks,
   (ii) the same tasks from the far end of the cave, (iii) as (i) with the busiest agent failing
   on its way to its second task, under ``reassign``;
 - the field test (3 agents, 7 tasks, T7 added at 116 s) on the real GM-KUM mine
-  (``../shared/data/mine_gm_kum/GM-KUM_0p5m.npz``);
+  (``tests/data/mine_gm_kum/GM-KUM_0p5m.npz``);
 - the single-agent ``tour`` baseline over the 25 cave tasks;
 
 for the policies ``reactive`` (the reference auction) and ``bundle``, and prints one table with the
@@ -47,7 +47,7 @@ from missionctl.spec import (
 from missionctl.vehicles.sim import SimVehicle
 
 ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT.parent / "shared" / "data"
+DATA = ROOT / "tests" / "data"
 CAVE = DATA / "cave_ltu" / "cave_world1_0p5m.npz"
 MINE = DATA / "mine_gm_kum" / "GM-KUM_0p5m.npz"
 LIBRARY = ROOT / "capability_libraries" / "px4_quadrotor.yaml"

@@ -1,4 +1,4 @@
-"""Importers on the shared real maps, and on small synthetic meshes and clouds with known answers."""
+"""Importers on the real maps in tests/data, and on small synthetic meshes and clouds with known answers."""
 
 from __future__ import annotations
 
@@ -25,9 +25,9 @@ def free_iou(a: VoxelMap, b: VoxelMap) -> float:
     return both / (a.counts()["free"] + len(cells) - both)
 
 
-def test_stl_mine_matches_the_shared_voxelization(shared_data: Path) -> None:
-    vm = import_map(shared_data / "mine_gm_kum" / "GM-KUM.stl", resolution_m=0.5)
-    ref = VoxelMap.load(shared_data / "mine_gm_kum" / "GM-KUM_0p5m.npz")
+def test_stl_mine_matches_the_reference_voxelization(data_dir: Path) -> None:
+    vm = import_map(data_dir / "mine_gm_kum" / "GM-KUM.stl", resolution_m=0.5)
+    ref = VoxelMap.load(data_dir / "mine_gm_kum" / "GM-KUM_0p5m.npz")
     c = vm.counts()
     assert abs(c["free"] - 8_251) < 0.1 * 8_251
     assert abs(c["occupied"] - 11_120) < 0.1 * 11_120
@@ -37,12 +37,12 @@ def test_stl_mine_matches_the_shared_voxelization(shared_data: Path) -> None:
     assert np.all(np.abs(extent - [113.5, 39.5, 12.0]) < 1.0)
 
 
-def test_sdf_cave_matches_the_shared_voxelization(shared_data: Path) -> None:
-    world = shared_data / "cave_ltu" / "cave_world1.sdf"
+def test_sdf_cave_matches_the_reference_voxelization(data_dir: Path) -> None:
+    world = data_dir / "cave_ltu" / "cave_world1.sdf"
     placements = read_world(world)
     tiles = [p for p in placements if p.model != "tunnel_entrance"]
     assert len(tiles) == 33  # 33 tiles and the entrance
-    ref = VoxelMap.load(shared_data / "cave_ltu" / "cave_world1_0p5m.npz")
+    ref = VoxelMap.load(data_dir / "cave_ltu" / "cave_world1_0p5m.npz")
     seed = (-30.0, 20.0, 2.0)  # a junction of the cave
     assert ref.is_free(seed)
     vm = import_map(world, resolution_m=0.5, free_seeds_m=[seed])
@@ -56,8 +56,8 @@ def test_sdf_cave_matches_the_shared_voxelization(shared_data: Path) -> None:
 
 
 @pytest.mark.parametrize("name", ["geb079.bt", "geb079_converted.ot"])
-def test_octomap_reader_counts(shared_data: Path, name: str) -> None:
-    leaves = read_octomap(shared_data / "octomap" / name)
+def test_octomap_reader_counts(data_dir: Path, name: str) -> None:
+    leaves = read_octomap(data_dir / "octomap" / name)
     assert leaves.n_nodes == 532_566
     assert len(leaves.size) == 428_144
     assert int(leaves.occupied.sum()) == 143_729
@@ -69,17 +69,17 @@ def test_octomap_reader_counts(shared_data: Path, name: str) -> None:
     assert c["free"] == int((leaves.size[~leaves.occupied] ** 3).sum())
 
 
-def test_bt_and_ot_give_the_same_map(shared_data: Path) -> None:
-    a = import_map(shared_data / "octomap" / "geb079.bt", resolution_m=0.4)
-    b = import_map(shared_data / "octomap" / "geb079_converted.ot", resolution_m=0.4)
+def test_bt_and_ot_give_the_same_map(data_dir: Path) -> None:
+    a = import_map(data_dir / "octomap" / "geb079.bt", resolution_m=0.4)
+    b = import_map(data_dir / "octomap" / "geb079_converted.ot", resolution_m=0.4)
     assert np.array_equal(a.state, b.state)
     # An indoor corridor of about 39 x 15 x 3 m.
     extent = a.bounds_max_m - a.bounds_min_m
     assert np.all(np.abs(extent - [39.0, 15.0, 3.1]) < 0.5)
 
 
-def test_octomap_errors(tmp_path: Path, shared_data: Path) -> None:
-    tree = shared_data / "octomap" / "geb079.bt"
+def test_octomap_errors(tmp_path: Path, data_dir: Path) -> None:
+    tree = data_dir / "octomap" / "geb079.bt"
     with pytest.raises(MapError) as err:
         import_map(tree, resolution_m=0.0)  # not taken for "the tree's own resolution"
     assert str(err.value) == f"{tree}: resolution must be > 0 and finite, got 0"
@@ -104,7 +104,7 @@ def test_octomap_errors(tmp_path: Path, shared_data: Path) -> None:
             read_octomap(bad)
         assert str(err.value) == f"{bad}: OctoMap header {why}"
     cut = tmp_path / "cut.bt"
-    cut.write_bytes((shared_data / "octomap" / "geb079.bt").read_bytes()[:5000])
+    cut.write_bytes((data_dir / "octomap" / "geb079.bt").read_bytes()[:5000])
     with pytest.raises(
         MapError, match=r"cut\.bt: OctoMap tree data is corrupt: tree data ends early$"
     ):

@@ -1,4 +1,4 @@
-"""VoxelMap: coordinates, counts, npz round trip, the shared real maps, errors."""
+"""VoxelMap: coordinates, counts, npz round trip, the real maps in tests/data, errors."""
 
 from __future__ import annotations
 
@@ -77,10 +77,10 @@ def test_nearest_free() -> None:
         ("mine_gm_kum/GM-KUM_0p5m.npz", (221, 73, 18), 8_251, 11_120),
     ],
 )
-def test_reads_the_shared_npz_maps(
-    shared_data: Path, name: str, shape: tuple, free: int, occupied: int
+def test_reads_the_reference_npz_maps(
+    data_dir: Path, name: str, shape: tuple, free: int, occupied: int
 ) -> None:
-    vm = VoxelMap.load(shared_data / name)
+    vm = VoxelMap.load(data_dir / name)
     assert vm.shape == shape
     assert vm.resolution_m == 0.5
     c = vm.counts()
