@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
+import typer.core
 
 from missionctl.errors import MissionctlError
 
@@ -39,6 +40,43 @@ def _emit_json(payload: object) -> None:
 
 def _stderr(message: str) -> None:
     sys.stderr.write(message + "\n")
+
+
+def _policy_name(value: str | None) -> str | None:
+    """``--policy``: a name in the allocation policy registry, the one list of policies.
+
+    The registry is read only when the option is given, so ``missionctl --help`` does not import
+    the allocation package, and a policy registered after import (a plugin, a test) is valid.
+    """
+    if value is None:
+        return None
+    from missionctl.allocation import policy_names
+
+    if value not in policy_names():
+        raise typer.BadParameter(f"{value!r} is not one of {', '.join(policy_names())}")
+    return value
+
+
+def _complete_policy(incomplete: str) -> list[str]:
+    from missionctl.allocation import policy_names
+
+    return [name for name in policy_names() if name.startswith(incomplete)]
+
+
+class PolicyCommand(typer.core.TyperCommand):
+    """A command whose ``--policy`` help lists the registry's policies, read when help is shown."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._policy = next(p for p in self.params if p.name == "policy")
+        self._policy_help = getattr(self._policy, "help", None) or ""
+
+    def format_help(self, ctx: Any, formatter: Any) -> None:
+        from missionctl.allocation import policy_summaries
+
+        lines = "; ".join(f"{name}: {text}" for name, text in policy_summaries().items())
+        self._policy.help = f"{self._policy_help} {lines}."  # type: ignore[attr-defined]
+        super().format_help(ctx, formatter)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -368,21 +406,18 @@ def map_render(
 # plan  (allocation)
 
 
-class PlanPolicy(StrEnum):
-    reactive = "reactive"
-    bundle = "bundle"
-    local = "local"
-    tour = "tour"
-    greedy = "greedy"
-
-
-@app.command()
+@app.command(cls=PolicyCommand)
 def plan(
     mission_path: Annotated[Path, typer.Argument(metavar="MISSION", help="A Mission file.")],
     policy: Annotated[
-        PlanPolicy | None,
+        str | None,
         typer.Option(
-            "--policy", "-p", help="Allocation policy; default: the mission's auction.policy."
+            "--policy",
+            "-p",
+            metavar="NAME",
+            callback=_policy_name,
+            autocompletion=_complete_policy,
+            help="Allocation policy; default: the mission's auction.policy.",
         ),
     ] = None,
     radius_m: Annotated[
@@ -414,7 +449,7 @@ def plan(
             k_nearest=mission.auction.k_nearest if k_nearest is None else k_nearest,
         )
         mission = replace(mission, auction=auction)
-    result = plan_mission(mission, policy=None if policy is None else policy.value)
+    result = plan_mission(mission, policy=policy)
     for warning in result.warnings:
         _stderr(f"warning: {warning}")
     if result.deferred:
@@ -437,12 +472,17 @@ def plan(
 # run  (mission loop, dry run and PX4)
 
 
-@app.command()
+@app.command(cls=PolicyCommand)
 def run(
     mission_path: Annotated[Path, typer.Argument(metavar="MISSION", help="Mission YAML file.")],
     policy: Annotated[
         str | None,
-        typer.Option(help="Override auction.policy: reactive, bundle, local, tour or greedy."),
+        typer.Option(
+            metavar="NAME",
+            callback=_policy_name,
+            autocompletion=_complete_policy,
+            help="Override auction.policy.",
+        ),
     ] = None,
     seed: Annotated[
         int,

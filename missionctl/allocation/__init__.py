@@ -6,6 +6,9 @@ task queues by sequential insertion (``bundle``), local bidding (``local``), the
 ``missionctl plan`` entry point. See docs/allocation.md.
 """
 
+# The built-in policies register themselves with the registry when imported; importing them here,
+# with the package, makes the registry complete before anyone can ask it for a name.
+from missionctl.allocation import baselines, bundle, local, reactive  # noqa: F401
 from missionctl.allocation.assignment import (
     Assignment,
     profit_matrix,
@@ -28,7 +31,11 @@ from missionctl.allocation.policy import (
     RoundProblem,
     make_policy,
     policy_names,
+    policy_schema,
+    policy_summaries,
     register_policy,
+    registered_policies,
+    unregister_policy,
 )
 from missionctl.allocation.round import RoundResult, bid_scale, run_round
 from missionctl.allocation.state import AgentState, TaskState, agent_state, capable, task_state
@@ -56,11 +63,15 @@ __all__ = [
     "plan_mission",
     "playout",
     "policy_names",
+    "policy_schema",
+    "policy_summaries",
     "profit_matrix",
     "register_policy",
+    "registered_policies",
     "run_round",
     "solve_assignment",
     "solve_profit",
     "task_length_matrix",
     "task_state",
+    "unregister_policy",
 ]

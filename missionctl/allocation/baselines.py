@@ -17,62 +17,18 @@ import numpy as np
 
 from missionctl.allocation.policy import Allocation, AllocationPolicy, RoundProblem, register_policy
 from missionctl.allocation.reactive import free_bids
-from missionctl.allocation.routes import improve_route, route_length
+from missionctl.allocation.routes import EXACT_TOUR_MAX, held_karp_path, improve_route, route_length
 
 __all__ = [
     "CHRISTOFIDES_MAX",
-    "EXACT_TOUR_MAX",
     "GreedyPolicy",
     "TourPolicy",
     "greedy_pairs",
-    "held_karp_path",
     "tour_path",
 ]
 
-#: Largest task count solved exactly by Held-Karp (2^12 * 12 states).
-EXACT_TOUR_MAX = 12
 #: Above this, Christofides' matching step is too slow in pure Python; greedy_tsp takes over.
 CHRISTOFIDES_MAX = 80
-
-
-def held_karp_path(start: np.ndarray, D: np.ndarray) -> tuple[list[int], float]:
-    """The shortest open path from the agent through every task, by dynamic programming.
-
-    ``start`` (n,) are lengths from the agent, ``D`` (n, n) between tasks. ``dp[S, j]`` is the
-    cheapest way to visit set ``S`` ending at ``j``; subsets are processed by size, vectorized.
-
-    Examples
-    --------
-    >>> held_karp_path(np.array([1.0, 5.0]), np.array([[0.0, 1.0], [1.0, 0.0]]))
-    ([0, 1], 2.0)
-    """
-    n = len(start)
-    if n == 0:
-        return [], 0.0
-    full = 1 << n
-    dp = np.full((full, n), np.inf)
-    parent = np.full((full, n), -1, dtype=np.int64)
-    bit = 1 << np.arange(n)
-    dp[bit, np.arange(n)] = start
-    masks = np.arange(full)
-    popcount = np.array([bin(m).count("1") for m in range(full)])
-    for size in range(2, n + 1):
-        sized = masks[popcount == size]
-        for j in range(n):
-            mj = sized[(sized & bit[j]) != 0]
-            prev = mj ^ bit[j]
-            total = dp[prev] + D[:, j][None, :]
-            best = np.argmin(total, axis=1)
-            dp[mj, j] = total[np.arange(mj.size), best]
-            parent[mj, j] = best
-    last = int(np.argmin(dp[full - 1]))
-    cost = float(dp[full - 1, last])
-    order = []
-    mask, j = full - 1, last
-    while j >= 0:
-        order.append(j)
-        mask, j = mask ^ int(bit[j]), int(parent[mask, j])
-    return order[::-1], cost
 
 
 def tour_path(start: np.ndarray, D: np.ndarray) -> tuple[list[int], float]:
@@ -127,6 +83,7 @@ class TourPolicy(AllocationPolicy):
     """One agent visits every task it may take, on a (near-)optimal open tour."""
 
     name = "tour"
+    summary = "one agent visits every task, the baseline of a single drone"
     plans_queues = True
 
     def allocate(self, problem: RoundProblem) -> Allocation:
@@ -181,6 +138,7 @@ class GreedyPolicy(AllocationPolicy):
     """Nearest free agent first: the smallest bid wins, then the next among the rest."""
 
     name = "greedy"
+    summary = "a baseline, the nearest free agent gets a task first"
 
     def allocate(self, problem: RoundProblem) -> Allocation:
         bids = free_bids(problem)

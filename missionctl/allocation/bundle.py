@@ -296,6 +296,7 @@ class BundlePolicy(AllocationPolicy):
     """Per-agent task queues by sequential insertion; objective distance or makespan."""
 
     name = "bundle"
+    summary = "task queues by sequential insertion"
     plans_queues = True
 
     def allocate(self, problem: RoundProblem) -> Allocation:

@@ -97,6 +97,7 @@ class LocalPolicy(AllocationPolicy):
     """Local bidding by path radius or k nearest, with a sparse reference LIP."""
 
     name = "local"
+    summary = "bid only on nearby tasks"
 
     def __init__(self, settings: AuctionSettings) -> None:
         if settings.radius_m is None and settings.k_nearest is None:

@@ -14,7 +14,13 @@ import math
 
 import numpy as np
 
-from missionctl.allocation.routes import improve_route, insertion_deltas, route_length
+from missionctl.allocation.routes import (
+    EXACT_TOUR_MAX,
+    held_karp_path,
+    improve_route,
+    insertion_deltas,
+    route_length,
+)
 
 __all__ = ["balance_makespan", "finish_s", "merge_queues", "relocate_tasks", "reorder_queue"]
 
@@ -34,8 +40,6 @@ def reorder_queue(start: np.ndarray, D: np.ndarray, queue: list[int], fixed: int
     A shorter route is also an earlier finish (the dwell times do not change), so this move
     serves every objective.
     """
-    from missionctl.allocation.baselines import EXACT_TOUR_MAX, held_karp_path
-
     tail = queue[fixed:]
     if len(tail) < 2:
         return queue

@@ -120,7 +120,7 @@ def plan_mission(
     AllocationError
         If the auction settings are unusable for the policy.
     """
-    settings = mission.auction if policy is None else replace(mission.auction, policy=policy)  # type: ignore[arg-type]
+    settings = mission.auction if policy is None else replace(mission.auction, policy=policy)
     chosen = make_policy(settings)
     if oracle is None:
         if planner is None:

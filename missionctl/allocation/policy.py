@@ -4,12 +4,19 @@ A policy sees one round's :class:`RoundProblem` (bidders, announced tasks, bids)
 agent's ordered queue of announced tasks. Everything a round does before and after that (which
 tasks are announced, how bids are made, what kept tasks do) lives once in
 :mod:`missionctl.allocation.round`.
+
+The registry is the one list of policy names. A policy class registers itself with
+:func:`register_policy`; the built-in ones are imported by the package (``missionctl.allocation``),
+never from here, so this module imports none of its plugins. The CLI's ``--policy`` choices and
+help come from :func:`policy_names` and :func:`policy_summaries`; the mission schema's
+``auction.policy`` enum and description are a static file, which a test keeps equal to the
+built-in entries.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
 
@@ -29,7 +36,11 @@ __all__ = [
     "RoundProblem",
     "make_policy",
     "policy_names",
+    "policy_schema",
+    "policy_summaries",
     "register_policy",
+    "registered_policies",
+    "unregister_policy",
 ]
 
 
@@ -91,6 +102,8 @@ class AllocationPolicy(ABC):
 
     #: The ``auction.policy`` name.
     name: ClassVar[str] = ""
+    #: One line for the CLI help and the schema's description of ``auction.policy``.
+    summary: ClassVar[str] = ""
     #: True if an agent may hold several tasks (bundle, tour); False for one-step policies, whose
     #: agents with a kept task do not bid.
     plans_queues: ClassVar[bool] = False
@@ -113,23 +126,70 @@ class AllocationPolicy(ABC):
         """Each agent's queue of announced tasks for this round."""
 
 
-_REGISTRY: dict[str, Callable[[AuctionSettings], AllocationPolicy]] = {}
+_REGISTRY: dict[str, type[AllocationPolicy]] = {}
 
 
-def register_policy(
-    cls: type[AllocationPolicy],
-) -> type[AllocationPolicy]:
-    """Class decorator: make ``cls`` available to :func:`make_policy` under ``cls.name``."""
+def register_policy(cls: type[AllocationPolicy]) -> type[AllocationPolicy]:
+    """Class decorator: make ``cls`` available to :func:`make_policy` under ``cls.name``.
+
+    Raises
+    ------
+    AllocationError
+        If the name is empty or taken, or the class has no ``summary``.
+
+    Examples
+    --------
+    >>> @register_policy
+    ... class Idle(AllocationPolicy):
+    ...     name = "idle_example"
+    ...     summary = "nobody gets anything"
+    ...     def allocate(self, problem):
+    ...         return Allocation({a.name: () for a in problem.agents}, "cost", 0.0)
+    >>> "idle_example" in policy_names()
+    True
+    >>> unregister_policy("idle_example")
+    """
     if not cls.name or cls.name in _REGISTRY:
         raise AllocationError(f"policy name {cls.name!r} is empty or already registered")
+    if not cls.summary:
+        raise AllocationError(f"policy {cls.name!r} has no summary (its one line of help)")
     _REGISTRY[cls.name] = cls
     return cls
 
 
+def unregister_policy(name: str) -> None:
+    """Remove a registered policy (a test's own policy, once the test is done)."""
+    if _REGISTRY.pop(name, None) is None:
+        raise AllocationError(f"policy {name!r} is not registered")
+
+
 def policy_names() -> tuple[str, ...]:
-    """The registered policy names."""
-    _load_builtin()
+    """The registered policy names, sorted."""
     return tuple(sorted(_REGISTRY))
+
+
+def policy_summaries() -> dict[str, str]:
+    """Each registered policy's one line of help, by name (sorted)."""
+    return {name: _REGISTRY[name].summary for name in policy_names()}
+
+
+def registered_policies() -> dict[str, type[AllocationPolicy]]:
+    """A copy of the registry: name to policy class."""
+    return dict(_REGISTRY)
+
+
+def policy_schema() -> dict[str, object]:
+    """The ``auction.policy`` property of schemas/mission.schema.json, from the registry.
+
+    The schema is a static file shipped in the wheel, so it cannot be generated at run time; a
+    test compares this with it (and prints this to paste when they differ).
+    """
+    lines = "; ".join(f"{name}: {summary}" for name, summary in policy_summaries().items())
+    return {
+        "enum": list(policy_names()),
+        "default": AuctionSettings.policy,
+        "description": f"The allocation policy. {lines}.",
+    }
 
 
 def make_policy(settings: AuctionSettings) -> AllocationPolicy:
@@ -138,21 +198,13 @@ def make_policy(settings: AuctionSettings) -> AllocationPolicy:
     Raises
     ------
     AllocationError
-        For an unknown name or settings the policy cannot work with (for example ``local`` with
-        neither ``radius_m`` nor ``k_nearest``).
+        For an unknown name or settings the policy cannot work with.
     """
-    _load_builtin()
     try:
         factory = _REGISTRY[settings.policy]
     except KeyError:
         raise AllocationError(
             f"auction.policy: unknown policy {settings.policy!r}; "
-            f"expected one of {', '.join(sorted(_REGISTRY))}"
+            f"expected one of {', '.join(policy_names())}"
         ) from None
     return factory(settings)
-
-
-def _load_builtin() -> None:
-    # The built-in policies register themselves on import; imported here, not at the top, because
-    # they import this module.
-    from missionctl.allocation import baselines, bundle, local, reactive  # noqa: F401

@@ -28,6 +28,7 @@ class ReactivePolicy(AllocationPolicy):
     """The reference LIP: maximize total profit ``(max_c - c + 1) + w * priority``."""
 
     name = "reactive"
+    summary = "the reference one-task linear assignment"
 
     def allocate(self, problem: RoundProblem) -> Allocation:
         priorities = np.array([t.priority for t in problem.tasks], dtype=float)

@@ -12,6 +12,8 @@ from collections.abc import Sequence
 import numpy as np
 
 __all__ = [
+    "EXACT_TOUR_MAX",
+    "held_karp_path",
     "improve_route",
     "insertion_deltas",
     "or_opt",
@@ -19,6 +21,50 @@ __all__ = [
     "route_length",
     "two_opt",
 ]
+
+
+#: Largest task count solved exactly by Held-Karp (2^12 * 12 states).
+EXACT_TOUR_MAX = 12
+
+
+def held_karp_path(start: np.ndarray, D: np.ndarray) -> tuple[list[int], float]:
+    """The shortest open path from the agent through every task, by dynamic programming.
+
+    ``start`` (n,) are lengths from the agent, ``D`` (n, n) between tasks. ``dp[S, j]`` is the
+    cheapest way to visit set ``S`` ending at ``j``; subsets are processed by size, vectorized.
+
+    Examples
+    --------
+    >>> held_karp_path(np.array([1.0, 5.0]), np.array([[0.0, 1.0], [1.0, 0.0]]))
+    ([0, 1], 2.0)
+    """
+    n = len(start)
+    if n == 0:
+        return [], 0.0
+    full = 1 << n
+    dp = np.full((full, n), np.inf)
+    parent = np.full((full, n), -1, dtype=np.int64)
+    bit = 1 << np.arange(n)
+    dp[bit, np.arange(n)] = start
+    masks = np.arange(full)
+    popcount = np.array([bin(m).count("1") for m in range(full)])
+    for size in range(2, n + 1):
+        sized = masks[popcount == size]
+        for j in range(n):
+            mj = sized[(sized & bit[j]) != 0]
+            prev = mj ^ bit[j]
+            total = dp[prev] + D[:, j][None, :]
+            best = np.argmin(total, axis=1)
+            dp[mj, j] = total[np.arange(mj.size), best]
+            parent[mj, j] = best
+    last = int(np.argmin(dp[full - 1]))
+    cost = float(dp[full - 1, last])
+    order = []
+    mask, j = full - 1, last
+    while j >= 0:
+        order.append(j)
+        mask, j = mask ^ int(bit[j]), int(parent[mask, j])
+    return order[::-1], cost
 
 
 def route_legs(start: np.ndarray, D: np.ndarray, order: Sequence[int]) -> np.ndarray:

@@ -192,7 +192,7 @@ class MissionRun:
         settings = (
             mission.auction
             if policy is None
-            else dataclasses.replace(mission.auction, policy=policy)  # type: ignore[arg-type]
+            else dataclasses.replace(mission.auction, policy=policy)
         )
         self.settings = settings
         from missionctl.allocation.policy import make_policy

@@ -161,7 +161,9 @@ class AuctionSettings:
     """Allocation settings. See docs/formats.md for the meaning of every field."""
 
     rate_hz: float = 0.2
-    policy: Literal["reactive", "bundle", "local", "tour", "greedy"] = "reactive"
+    #: A name in the allocation policy registry (``missionctl.allocation.policy_names()``); the
+    #: schema's enum lists the built-in ones, and a test keeps the two equal.
+    policy: str = "reactive"
     bid: Literal["distance", "time"] = "distance"
     objective: Literal["distance", "makespan"] = "distance"
     radius_m: float | None = None

@@ -7,10 +7,11 @@ from pathlib import Path
 
 import pytest
 
+from missionctl.allocation import policy_names, registered_policies
 from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY, CliRun
 
-POLICIES = ("reactive", "bundle", "local", "tour", "greedy")
-QUEUE_POLICIES = ("bundle", "tour")
+POLICIES = policy_names()
+QUEUE_POLICIES = tuple(n for n, c in registered_policies().items() if c.plans_queues)
 
 
 @pytest.mark.parametrize("policy", POLICIES)
@@ -50,7 +51,7 @@ def test_plan_json_on_the_field_demo(cli: CliRun, policy: str) -> None:
 
 def test_bundle_plans_an_earlier_finish_than_the_single_drone_tour(cli: CliRun) -> None:
     plans = {}
-    for policy in QUEUE_POLICIES:
+    for policy in ("bundle", "tour"):
         code, out, _ = cli("plan", str(FIELD_DEMO), "--policy", policy, "--json")
         assert code == 0
         plans[policy] = json.loads(out)

@@ -25,20 +25,17 @@ from missionctl.spec.model import AuctionSettings
 from .helpers import line_agents, line_tasks, matrix_oracle
 
 EUCLID = EuclideanCostOracle()
-POLICIES = ("reactive", "bundle", "local", "tour", "greedy")
+#: Every registered policy (the registry is the one list; tests/allocation/test_registry.py).
+POLICIES = policy_names()
 
 
 def policy(name: str = "reactive", **kw: object) -> object:
     return make_policy(AuctionSettings(policy=name, **kw))  # type: ignore[arg-type]
 
 
-def test_registry_names_every_policy() -> None:
-    assert policy_names() == tuple(sorted(POLICIES))
-
-
 def test_unknown_policy_is_named() -> None:
     with pytest.raises(AllocationError, match=r"unknown policy 'auction'; expected one of bundle"):
-        make_policy(replace(AuctionSettings(), policy="auction"))  # type: ignore[arg-type]
+        make_policy(replace(AuctionSettings(), policy="auction"))
 
 
 def test_task_in_execution_stays_and_is_not_announced() -> None:

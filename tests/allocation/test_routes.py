@@ -10,9 +10,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from missionctl.allocation.baselines import held_karp_path, tour_path
+from missionctl.allocation.baselines import tour_path
 from missionctl.allocation.bundle import MAKESPAN_SLACK, best_insertion, build_queues
 from missionctl.allocation.routes import (
+    held_karp_path,
     improve_route,
     insertion_deltas,
     or_opt,

@@ -64,8 +64,9 @@ def test_bad_flags_exit_1_naming_the_value(flag: str, value: str, message: str) 
 
 
 def test_unknown_policy_is_named() -> None:
+    # The registry is the one list of policies; an unknown name is a usage error (exit 2).
     code, _, err = _run("--policy", "magic")
-    assert code == 1 and "unknown policy 'magic'" in err
+    assert code == 2 and "'magic' is not one of bundle, greedy, local, reactive" in err
 
 
 def test_json_report_plot(tmp_path: Path) -> None:
