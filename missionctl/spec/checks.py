@@ -11,10 +11,13 @@ __all__ = ["duplicate_problems"]
 def duplicate_problems(
     doc: Document, section: str, key: str, noun: str, *, verb: str = "defined"
 ) -> list[tuple[Location, str]]:
-    """One problem per item of the list ``section`` whose ``key`` repeats an earlier item's."""
+    """One problem per item of the list ``section`` whose ``key`` repeats an earlier item's.
+
+    Only items that passed the schema take part (see :meth:`Document.items`).
+    """
     first: dict[object, int] = {}
     problems: list[tuple[Location, str]] = []
-    for i, item in enumerate(doc.data.get(section, [])):
+    for i, item in doc.items(section):
         value = item[key]
         if value in first:
             line = doc.location((section, first[value], key)).line

@@ -18,16 +18,19 @@ def _goal(value: Any) -> tuple[str, ...]:
 
 
 def check_library(doc: Document) -> list[tuple[Location, str]]:
-    """Problems beyond the schema: duplicates and conditions nothing produces or declares."""
-    data = doc.data
+    """Problems beyond the schema, in the parts that passed it: duplicates, and conditions
+    nothing produces or declares."""
     problems: list[tuple[Location, str]] = []
-    actions = data.get("actions", [])
-    produced = {c for a in actions for c in a.get("post", [])}
-    declared = {decl["name"] for decl in data.get("conditions", [])}
+    actions = doc.items("actions")
+    produced = {c for _, a in actions for c in a.get("post", [])}
+    declared = {decl["name"] for _, decl in doc.items("conditions")}
     problems += duplicate_problems(doc, "conditions", "name", "condition", verb="declared")
     problems += duplicate_problems(doc, "actions", "name", "action")
+    # "Not produced by any action" is only a fact when every action and declaration passed.
+    if not (doc.complete("actions") and doc.complete("conditions")):
+        return problems
     known = produced | declared
-    for i, action in enumerate(actions):
+    for i, action in actions:
         for j, cond in enumerate(action.get("pre", [])):
             if cond not in known:
                 problems.append(
@@ -37,7 +40,7 @@ def check_library(doc: Document) -> list[tuple[Location, str]]:
                         f"action nor declared in 'conditions'{did_you_mean(cond, known)}",
                     )
                 )
-    goals = data.get("goals", {})
+    goals = doc.section("goals", {})
     checked: list[tuple[tuple[str | int, ...], Any]] = [
         (("goals", "tasks", task_type), goal) for task_type, goal in goals.get("tasks", {}).items()
     ]

@@ -7,7 +7,13 @@ from pathlib import Path
 
 from missionctl.errors import Location, SpecError
 from missionctl.spec.library import build_library, check_library
-from missionctl.spec.mission import build_mission, check_mission, check_mission_goals, resolve
+from missionctl.spec.mission import (
+    build_mission,
+    check_mission,
+    check_mission_goals,
+    is_file,
+    resolve,
+)
 from missionctl.spec.model import CapabilityLibrary, Mission
 from missionctl.spec.schema import check_kind, validate_schema
 from missionctl.spec.yamlio import Document, load_document
@@ -35,20 +41,23 @@ class _Session:
         return self.libraries[key]
 
 
-def _checked(path: Path, expect: str | None = None) -> Document:
+def _checked(path: Path, expect: str | None = None) -> tuple[Document, list[tuple[Location, str]]]:
+    """The document with its failed parts marked, and its schema problems.
+
+    A file that cannot be read, or whose ``kind`` is missing or wrong, raises: nothing in it
+    can be checked further.
+    """
     doc = load_document(path)
     kind = check_kind(doc)
     if expect is not None and kind != expect:
         raise doc.error(("kind",), f"expected kind '{expect}', got '{kind}'")
-    problems = validate_schema(doc, kind)
-    if problems:
-        raise SpecError(problems)
-    return doc
+    problems, doc = validate_schema(doc, kind)
+    return doc, problems
 
 
 def _load_library(path: Path) -> CapabilityLibrary:
-    doc = _checked(path, "CapabilityLibrary")
-    problems = check_library(doc)
+    doc, problems = _checked(path, "CapabilityLibrary")
+    problems += check_library(doc)
     if problems:
         raise SpecError(problems)
     return build_library(doc)
@@ -62,24 +71,26 @@ def load_library(path: str | Path) -> CapabilityLibrary:
 def _mission_problems(
     doc: Document, session: _Session
 ) -> tuple[list[tuple[Location, str]], dict[int, CapabilityLibrary]]:
-    """The mission's own problems, and its libraries; library problems go to the session."""
+    """The cross-reference problems of the parts of a mission that passed the schema, and the
+    libraries of its agents; problems inside a library go to the session."""
     problems = check_mission(doc)
     libraries: dict[int, CapabilityLibrary] = {}
-    if not problems:
-        for i, agent in enumerate(doc.data["agents"]):
-            lib = session.library(resolve(doc, agent["library"]))
+    for i, agent in doc.items("agents"):
+        target = resolve(doc, agent["library"])
+        if is_file(target):  # a missing one is a problem of check_mission
+            lib = session.library(target)
             if lib is not None:
                 libraries[i] = lib
-        if len(libraries) == len(doc.data["agents"]):
-            problems.extend(check_mission_goals(doc, libraries))
+    problems.extend(check_mission_goals(doc, libraries))
     return problems, libraries
 
 
 def load_mission(path: str | Path) -> Mission:
     """Load, validate and type a ``Mission`` file and the libraries it references."""
-    doc = _checked(Path(path), "Mission")
+    doc, problems = _checked(Path(path), "Mission")
     session = _Session()
-    problems, libraries = _mission_problems(doc, session)
+    cross, libraries = _mission_problems(doc, session)
+    problems += cross
     if session.problems or problems:
         raise SpecError(session.problems + problems)
     return build_mission(doc, libraries)
@@ -123,18 +134,19 @@ def validate_paths(paths: list[Path]) -> ValidationReport:
     session = _Session()
     for path in files:
         try:
-            doc = _checked(path)
-            kind = doc.data["kind"]
-            if kind == "CapabilityLibrary":
-                session.library(path)
+            doc, schema_problems = _checked(path)
+            if doc.data["kind"] == "CapabilityLibrary":
+                session.library(path)  # reports its problems once, however many missions use it
             else:
+                problems.extend(schema_problems)
                 problems.extend(_mission_problems(doc, session)[0])
         except SpecError as exc:
             problems.extend(exc.problems)
     problems.extend(session.problems)
     unique: list[tuple[Location, str]] = []
     seen: set[tuple[str, int, int, str]] = set()
-    for loc, msg in problems:
+    # Through SpecError, which keeps every message on one line (a value may hold a newline).
+    for loc, msg in SpecError(problems).problems:
         ident = (loc.file, loc.line, loc.column, msg)
         if ident not in seen:
             seen.add(ident)

@@ -42,7 +42,8 @@ def resolve(doc: Document, relative: str) -> Path:
     return Path(os.path.normpath(doc.path.parent / relative))
 
 
-def _is_file(path: Path) -> bool:
+def is_file(path: Path) -> bool:
+    """Whether a path written in a document names a file (False, never an error, for any text)."""
     # A path with a NUL byte (possible through a YAML escape) makes the OS call raise ValueError.
     try:
         return path.is_file()
@@ -51,35 +52,38 @@ def _is_file(path: Path) -> bool:
 
 
 def check_mission(doc: Document) -> list[tuple[Location, str]]:
-    """Problems beyond the schema. Referenced libraries are checked by the caller."""
-    data = doc.data
+    """Problems beyond the schema, in the parts that passed it. Libraries are checked by the
+    caller."""
     problems: list[tuple[Location, str]] = []
 
     def add(path: tuple[str | int, ...], message: str) -> None:
         problems.append((doc.location(path), message))
 
-    m = data.get("map", {})
-    if "file" in m and "generator" in m:
-        add(("map", "generator"), "map: give either 'file' or 'generator', not both")
-    elif "file" not in m and "generator" not in m:
-        add(("map",), "map: give either 'file' or 'generator'")
-    if "file" in m:
-        target = resolve(doc, m["file"])
-        if not _is_file(target):
-            add(("map", "file"), f"map.file: file not found: {m['file']}")
-        elif target.suffix.lower() not in VOXEL_SUFFIXES and "resolution_m" not in m:
-            add(
-                ("map", "file"),
-                f"map.file: '{m['file']}' must be voxelized; add map.resolution_m",
-            )
+    m = doc.section("map")
+    if m is not None:
+        if "file" in m and "generator" in m:
+            add(("map", "generator"), "map: give either 'file' or 'generator', not both")
+        elif "file" not in m and "generator" not in m:
+            add(("map",), "map: give either 'file' or 'generator'")
+        if "file" in m:
+            target = resolve(doc, m["file"])
+            if not is_file(target):
+                add(("map", "file"), f"map.file: file not found: {m['file']}")
+            elif target.suffix.lower() not in VOXEL_SUFFIXES and "resolution_m" not in m:
+                add(
+                    ("map", "file"),
+                    f"map.file: '{m['file']}' must be voxelized; add map.resolution_m",
+                )
 
-    agents = data.get("agents", [])
+    agents = doc.items("agents")
+    # "No agent has ..." is only a fact when every agent passed the schema.
+    all_agents = doc.complete("agents")
     problems += duplicate_problems(doc, "agents", "name", "agent name")
     problems += duplicate_problems(doc, "tasks", "id", "task id")
-    names = {agent["name"] for agent in agents}
+    names = {agent["name"] for _, agent in agents}
     capabilities: set[str] = set()
     system_ids: dict[int, str] = {}
-    for i, agent in enumerate(agents):
+    for i, agent in agents:
         capabilities.update(agent.get("capabilities", []))
         sysid = agent.get("system_id")
         if sysid is not None:
@@ -91,14 +95,14 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
                 )
             system_ids[sysid] = agent["name"]
         target = resolve(doc, agent["library"])
-        if not _is_file(target):
+        if not is_file(target):
             add(
                 ("agents", i, "library"), f"agents[{i}].library: file not found: {agent['library']}"
             )
 
-    for i, task in enumerate(data.get("tasks", [])):
+    for i, task in doc.items("tasks"):
         req = task.get("requires")
-        if req is not None and req not in capabilities:
+        if req is not None and req not in capabilities and all_agents:
             have = ", ".join(sorted(capabilities)) or "none"
             add(
                 ("tasks", i, "requires"),
@@ -112,9 +116,9 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
                 f"tasks[{i}].cancel_at_s: {cancel} is before added_at_s {task['added_at_s']}",
             )
 
-    for i, fault in enumerate(data.get("faults", [])):
+    for i, fault in doc.items("faults"):
         who = fault["agent"]
-        if who not in names:
+        if who not in names and all_agents:
             add(
                 ("faults", i, "agent"),
                 f"faults[{i}].agent: unknown agent '{who}'{did_you_mean(who, names)}",
@@ -133,11 +137,16 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
 def check_mission_goals(
     doc: Document, libraries: dict[int, CapabilityLibrary]
 ) -> list[tuple[Location, str]]:
-    """Every task type and the default behaviour must be achievable by some agent's library."""
+    """Every task type and the default behaviour must be achievable by some agent's library.
+
+    ``libraries`` holds the libraries that loaded, by agent index. A task type is only checked
+    when every agent's library is there: any of them might achieve it.
+    """
     problems: list[tuple[Location, str]] = []
     if not libraries:
         return problems
-    for i, task in enumerate(doc.data.get("tasks", [])):
+    every = doc.complete("agents") and len(libraries) == len(doc.data.get("agents", []))
+    for i, task in doc.items("tasks") if every else []:
         ttype = task.get("type", "inspect")
         if not any(
             set(lib.goal_for_task_type(ttype)) <= lib.produced_conditions

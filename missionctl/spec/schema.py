@@ -152,11 +152,14 @@ def _message(error: ValidationError, doc: Document) -> tuple[FieldPath, str, boo
     return path, f"{where}: {error.message}", False
 
 
-def validate_schema(doc: Document, kind: str) -> list[tuple[Location, str]]:
-    """Every schema problem of a document, located and sorted by position."""
+def validate_schema(doc: Document, kind: str) -> tuple[list[tuple[Location, str]], Document]:
+    """Every schema problem of a document, located and sorted by position, and the document
+    with the parts that hold them marked failed (see :meth:`Document.with_failures`)."""
     problems: list[tuple[Location, str]] = []
+    failed: list[FieldPath] = []
     seen: set[tuple[int, int, str]] = set()
     for error in _validator(kind).iter_errors(doc.data):
+        failed.append(tuple(error.absolute_path))
         path, message, at_key = _message(error, doc)
         loc = doc.location(path, key=at_key)
         ident = (loc.line, loc.column, message)
@@ -164,7 +167,7 @@ def validate_schema(doc: Document, kind: str) -> list[tuple[Location, str]]:
             seen.add(ident)
             problems.append((loc, message))
     problems.sort(key=lambda p: (p[0].line, p[0].column))
-    return problems
+    return problems, doc.with_failures(failed)
 
 
 def check_kind(doc: Document) -> str:

@@ -7,7 +7,8 @@ Errors found later (schema, cross-references) then point at the exact node a use
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Iterable
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -33,12 +34,19 @@ def format_path(path: FieldPath) -> str:
 
 @dataclass(frozen=True)
 class Document:
-    """A loaded YAML document: its data, its file, and the marks of its nodes."""
+    """A loaded YAML document: its data, its file, and the marks of its nodes.
+
+    ``failed`` names the parts that failed the schema: a top-level field ``("map",)`` or an item
+    of a top-level list ``("agents", 2)``. Cross-reference checks read the document through
+    :meth:`items` and :meth:`section`, which skip those parts, so that one ``validate`` run
+    reports the schema problems and the cross-reference problems of everything else.
+    """
 
     path: Path
     data: Any
     value_marks: dict[FieldPath, tuple[int, int]] = field(repr=False)
     key_marks: dict[FieldPath, tuple[int, int]] = field(repr=False)
+    failed: frozenset[FieldPath] = frozenset()
 
     @property
     def display(self) -> str:
@@ -65,6 +73,44 @@ class Document:
 
     def error(self, path: FieldPath, message: str, *, key: bool = False) -> SpecError:
         return SpecError.at(self.location(path, key=key), message)
+
+    def with_failures(self, paths: Iterable[FieldPath]) -> Document:
+        """This document with the parts holding the schema errors at ``paths`` marked failed.
+
+        A problem anywhere inside an item of a top-level list fails that item alone; one inside
+        any other top-level field fails the field. A problem at the top level itself (a missing
+        or unknown top-level field) fails nothing: there is no part to leave out.
+        """
+        parts: set[FieldPath] = set()
+        for path in paths:
+            if not path:
+                continue
+            key = path[0]
+            if len(path) > 1 and isinstance(path[1], int) and isinstance(self.data.get(key), list):
+                parts.add((key, path[1]))
+            else:
+                parts.add((key,))
+        return replace(self, failed=frozenset(parts))
+
+    def section(self, key: str, default: Any = None) -> Any:
+        """The top-level field ``key`` if it is present and passed the schema, else ``default``."""
+        if (key,) in self.failed or key not in self.data:
+            return default
+        return self.data[key]
+
+    def items(self, key: str) -> list[tuple[int, Any]]:
+        """``(index, item)`` for the items of the top-level list ``key`` that passed the schema."""
+        value = self.section(key, [])
+        if not isinstance(value, list):
+            return []
+        return [(i, item) for i, item in enumerate(value) if (key, i) not in self.failed]
+
+    def complete(self, key: str) -> bool:
+        """Whether every part of the top-level field ``key`` passed the schema.
+
+        A check that concludes "no agent has ..." needs every agent, not only the ones that passed.
+        """
+        return not any(part[0] == key for part in self.failed)
 
 
 def _record(

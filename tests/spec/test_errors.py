@@ -252,3 +252,58 @@ def test_several_problems_are_all_reported_in_order(tmp_path: Path) -> None:
     code, out = validate(path)
     assert code == 1
     assert [line.split(": ", 1)[0] for line in out.splitlines()] == [f"{path}:8:14", f"{path}:9:16"]
+
+
+def test_cross_references_of_the_parts_that_pass_the_schema(tmp_path: Path) -> None:
+    # One run shows everything it can: a schema problem in the map and in a task does not hide
+    # the duplicate task id, the missing capability and the missing library elsewhere.
+    text = (
+        MISSION.replace("seed: 1", "seed: one")
+        .replace("[1, 2, 3]}", "[1, 2, 3], requires: gas_sensor}")
+        .replace(f"library: {LIB}", "library: nowhere.yaml")
+        + "  - {id: T1, location_m: [3, 2, 1]}\n"
+        + "  - {id: T3, location_m: [3, 2]}\n"
+    )
+    path = write(tmp_path, "m.yaml", text)
+    code, out = validate(path)
+    assert code == 1
+    assert out.splitlines() == [
+        f"{path}:4:36: map.generator.seed: expected an integer, got string 'one'",
+        f"{path}:7:14: agents[0].library: file not found: nowhere.yaml",
+        f"{path}:12:47: tasks[0].requires: no agent has capability 'gas_sensor' "
+        "(agents have: camera)",
+        f"{path}:13:10: tasks[1].id: duplicate task id 'T1' (first defined at line 12)",
+        f"{path}:14:26: tasks[2].location_m: expected 3 items, got 2",
+    ]
+
+
+def test_no_agent_conclusions_from_an_agent_that_failed_the_schema(tmp_path: Path) -> None:
+    # agents[1] failed, so it may well carry gas_sensor and be the faults' agent 'b': saying
+    # "no agent has" would be a guess.
+    text = (
+        MISSION.replace("[1, 2, 3]}", "[1, 2, 3], requires: gas_sensor}").replace(
+            "tasks:", f"  - {{name: b, speed_mps: 0, library: {LIB}, start_m: [0, 0, 1]}}\ntasks:"
+        )
+        + "faults:\n  - {agent: b, fail_at_s: 3}\n"
+    )
+    path = write(tmp_path, "m.yaml", text)
+    code, out = validate(path)
+    assert code == 1
+    assert out.splitlines() == [
+        f"{path}:11:26: agents[1].speed_mps: must be greater than 0, got 0",
+    ]
+
+
+def test_library_cross_references_beside_a_schema_problem(tmp_path: Path) -> None:
+    text = (
+        "kind: CapabilityLibrary\nname: l\nactions:\n  - {name: Arm, post: [Is armed]}\n"
+        "  - {name: Arm, post: [Armed], cost: x}\n  - {name: Fly, post: [Flying]}\n"
+        "  - {name: Fly, post: [Flying]}\n"
+    )
+    path = write(tmp_path, "lib.yaml", text)
+    code, out = validate(path)
+    assert code == 1
+    assert out.splitlines() == [
+        f"{path}:5:38: actions[1].cost: expected a number, got string 'x'",
+        f"{path}:7:12: actions[3].name: duplicate action 'Fly' (first defined at line 6)",
+    ]
