@@ -1,0 +1,131 @@
+"""``missionctl emulate``: PX4-like vehicles on loopback MAVLink until interrupted."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from missionctl.commands._output import emit_json, stderr
+from missionctl.errors import MissionctlError
+
+
+def emulate(
+    vehicles: Annotated[
+        int | None,
+        typer.Option(
+            "--vehicles",
+            "-n",
+            min=1,
+            help="Number of vehicles (default: one per agent of --mission, else 1).",
+        ),
+    ] = None,
+    map_path: Annotated[
+        Path | None,
+        typer.Option("--map", metavar="MAP", help="Voxel map (.npz) to collide with."),
+    ] = None,
+    faults_path: Annotated[
+        Path | None,
+        typer.Option("--faults", metavar="FILE", help="YAML/JSON fault file (docs/px4.md)."),
+    ] = None,
+    mission_path: Annotated[
+        Path | None,
+        typer.Option(
+            "--mission",
+            metavar="MISSION",
+            help="Take spawn points, link ports and (without --map) the map from a mission.",
+        ),
+    ] = None,
+    host: Annotated[str, typer.Option(help="Address the vehicles send to (the GCS).")] = (
+        "127.0.0.1"
+    ),
+    base_port: Annotated[
+        int, typer.Option(help="GCS port of vehicle 0; vehicle i uses BASE_PORT + i.")
+    ] = 14540,
+    vehicle_base_port: Annotated[
+        int,
+        typer.Option(help="Port vehicle 0 listens on (PX4 SITL: 14580); 0: any free port."),
+    ] = 14580,
+    time_scale: Annotated[
+        float, typer.Option(min=0.01, help="Run PX4 time this many times faster than real time.")
+    ] = 1.0,
+    seed: Annotated[int, typer.Option(help="Seed of the position noise and packet loss.")] = 0,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the endpoints as JSON on stdout, then run.")
+    ] = False,
+) -> None:
+    """Run PX4-like vehicles on UDP (system id i+1, sending to HOST:BASE_PORT+i) until Ctrl-C."""
+    import signal
+    import threading
+
+    from missionctl.emulator import load_faults, start_fleet
+    from missionctl.emulator.fleet import link_port
+    from missionctl.vehicles.px4 import signing_key_from_env
+
+    mission = None
+    if mission_path is not None:
+        from missionctl.spec import load_mission
+
+        mission = load_mission(mission_path)
+    n = vehicles if vehicles is not None else (len(mission.agents) if mission else 1)
+    spawns = [(2.0 * i, 0.0, 0.0) for i in range(n)]
+    ports = [base_port + i for i in range(n)]
+    if mission is not None:
+        for i, agent in enumerate(mission.agents[:n]):
+            spawns[i] = agent.start_m
+            if agent.link and agent.link.startswith(("udpin:", "udp:")):
+                ports[i] = link_port(agent.link)[1]
+    world = None
+    if map_path is not None:
+        from missionctl.maps import load_map
+        from missionctl.spec.model import MapSpec
+
+        world = load_map(MapSpec(file=map_path))
+    elif mission is not None:
+        from missionctl.maps import load_map
+
+        world = load_map(mission.map)
+    plan = load_faults(faults_path) if faults_path is not None else None
+    try:
+        fleet = start_fleet(
+            n,
+            map=world,
+            faults=plan,
+            time_scale=time_scale,
+            spawns_enu_m=spawns,
+            gcs_ports=ports,
+            vehicle_ports=[vehicle_base_port + i if vehicle_base_port else 0 for i in range(n)],
+            host=host,
+            seed=seed,
+            signing_key=signing_key_from_env(),
+        )
+    except OSError as exc:
+        raise MissionctlError(f"cannot bind the emulator's UDP ports: {exc}") from None
+    endpoints = [
+        {
+            "system_id": s.system_id,
+            "listens": f"{s.bound_address[0]}:{s.bound_address[1]}",
+            "sends_to": f"{s.gcs_address[0]}:{s.gcs_address[1]}",
+            "dispatcher_url": url,
+            "spawn_enu_m": list(spawns[i]),
+        }
+        for i, (s, url) in enumerate(zip(fleet.servers, fleet.urls, strict=True))
+    ]
+    if as_json:
+        emit_json({"vehicles": endpoints, "time_scale": time_scale})
+        sys.stdout.flush()
+    for e in endpoints:
+        stderr(f"PX4 emulator: system {e['system_id']} on {e['listens']} -> {e['sends_to']}")
+    stderr("running; Ctrl-C to stop")
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    try:
+        while not stop.wait(0.5):
+            pass
+    except KeyboardInterrupt:
+        pass
+    finally:
+        fleet.stop()
+    stderr("stopped")

@@ -1,0 +1,174 @@
+"""``missionctl map import|info|render``: voxel maps."""
+
+from __future__ import annotations
+
+import sys
+from enum import StrEnum
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from missionctl.commands._output import emit_json, stderr
+
+if TYPE_CHECKING:
+    from missionctl.maps import VoxelMap
+
+map_app = typer.Typer(
+    name="map",
+    help="Import, inspect and draw voxel maps.",
+    no_args_is_help=True,
+    rich_markup_mode=None,
+)
+
+
+class UpAxis(StrEnum):
+    z = "z"
+    y = "y"
+
+
+def _parse_point(text: str, option: str) -> tuple[float, float, float]:
+    parts = text.replace(" ", "").split(",")
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        x, y, z = (float(p) for p in parts)
+    except ValueError:
+        raise typer.BadParameter(f"'{text}' is not a point x,y,z", param_hint=option) from None
+    return (x, y, z)
+
+
+def _print_map_info(info: dict[str, Any]) -> None:
+    def vec(v: list[float]) -> str:
+        return "(" + ", ".join(f"{float(c):.2f}" for c in v) + ")"
+
+    shape = " x ".join(str(n) for n in info["shape"])
+    sys.stdout.write(
+        f"shape: {shape}\n"
+        f"resolution_m: {info['resolution_m']:g}\n"
+        f"origin_m: {vec(info['origin_m'])}\n"
+        f"bounds_min_m: {vec(info['bounds_min_m'])}\n"
+        f"bounds_max_m: {vec(info['bounds_max_m'])}\n"
+        f"free: {info['free']}\noccupied: {info['occupied']}\nunknown: {info['unknown']}\n"
+    )
+
+
+def _read_map(path: Path) -> VoxelMap:
+    from missionctl.maps.importers import import_map
+    from missionctl.report.progress import DelayedProgress
+
+    progress = DelayedProgress()
+    try:
+        return import_map(path, report=progress)
+    finally:
+        progress.stop()
+
+
+@map_app.command("import")
+def map_import(
+    src: Annotated[
+        Path,
+        typer.Argument(
+            help="Mesh (STL, OBJ, PLY, OFF, glTF), point cloud (PCD, PLY, XYZ), OctoMap "
+            "(.bt, .ot) or Gazebo world (.sdf).",
+            metavar="SRC",
+        ),
+    ],
+    output: Annotated[
+        Path, typer.Option("--output", "-o", help="The voxel map to write (.npz).", metavar="OUT")
+    ],
+    resolution_m: Annotated[
+        float | None,
+        typer.Option(
+            "--resolution",
+            "-r",
+            help="Voxel size [m] (> 0). Required except for OctoMaps (default: their own).",
+        ),
+    ] = None,
+    up: Annotated[
+        UpAxis, typer.Option("--up", help="Up axis of the mesh or cloud; y is rotated to z.")
+    ] = UpAxis.z,
+    free_seed: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--free-seed",
+            help="A point x,y,z in open space to flood-fill free space from (repeatable; "
+            "default: the largest enclosed open region).",
+            metavar="X,Y,Z",
+        ),
+    ] = None,
+    gap_voxels: Annotated[
+        int,
+        typer.Option(
+            "--gap-voxels", min=0, help="Close holes up to twice this many voxels before the fill."
+        ),
+    ] = 1,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print the new map's info as one JSON document.")
+    ] = False,
+) -> None:
+    """Voxelize a mesh, point cloud, OctoMap or Gazebo world into a .npz voxel map."""
+    from missionctl.maps.importers import import_map
+    from missionctl.report.progress import DelayedProgress
+
+    seeds = [_parse_point(p, "--free-seed") for p in free_seed or []]
+    if output.suffix.lower() != ".npz":  # refused before a long import, not after it
+        raise typer.BadParameter(f"'{output}' must be named *.npz", param_hint="--output")
+    progress = DelayedProgress()
+    try:
+        vm = import_map(
+            src,
+            resolution_m=resolution_m,
+            up="y" if up is UpAxis.y else "z",
+            free_seeds_m=seeds,
+            gap_voxels=gap_voxels,
+            report=progress,
+        )
+    finally:
+        progress.stop()
+    vm.save(output)
+    info = vm.info()
+    stderr(f"wrote {output}")
+    if as_json:
+        emit_json({"output": str(output), **info})
+    else:
+        _print_map_info(info)
+
+
+@map_app.command("info")
+def map_info(
+    map_path: Annotated[Path, typer.Argument(help="A voxel map (.npz) or OctoMap.", metavar="MAP")],
+    as_json: Annotated[
+        bool,
+        typer.Option(
+            "--json",
+            help="One JSON document: shape, resolution_m, origin_m, bounds_min_m, bounds_max_m, "
+            "free, occupied, unknown.",
+        ),
+    ] = False,
+) -> None:
+    """Print a map's shape, resolution, origin, bounds and voxel counts."""
+    info = _read_map(map_path).info()
+    if as_json:
+        emit_json(info)
+    else:
+        _print_map_info(info)
+
+
+@map_app.command("render")
+def map_render(
+    map_path: Annotated[Path, typer.Argument(help="A voxel map (.npz) or OctoMap.", metavar="MAP")],
+    output: Annotated[
+        Path, typer.Option("--output", "-o", help="The PNG to write.", metavar="PNG")
+    ],
+    z: Annotated[
+        float | None,
+        typer.Option("--z", help="Draw the horizontal slice at this height [m], not a top view."),
+    ] = None,
+) -> None:
+    """Draw a map top-down (free where any voxel of a column is free), or a slice at --z."""
+    from missionctl.maps.render import render_map
+
+    vm = _read_map(map_path)
+    render_map(vm, output, z=z)
+    stderr(f"wrote {output}")

@@ -1,0 +1,73 @@
+"""``missionctl plan``: the cost matrix and the first auction from the start state."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from missionctl.commands._output import emit_json, stderr
+from missionctl.commands._policy import complete_policy, policy_name
+
+
+def plan(
+    mission_path: Annotated[Path, typer.Argument(metavar="MISSION", help="A Mission file.")],
+    policy: Annotated[
+        str | None,
+        typer.Option(
+            "--policy",
+            "-p",
+            metavar="NAME",
+            callback=policy_name,
+            autocompletion=complete_policy,
+            help="Allocation policy; default: the mission's auction.policy.",
+        ),
+    ] = None,
+    radius_m: Annotated[
+        float | None,
+        typer.Option(
+            "--radius-m", min=0.0, help="Local policy: bid only within this path length [m]."
+        ),
+    ] = None,
+    k_nearest: Annotated[
+        int | None,
+        typer.Option("--k-nearest", min=1, help="Local policy: bid only on the k nearest tasks."),
+    ] = None,
+    as_json: Annotated[
+        bool,
+        typer.Option("--json", help="Print one JSON document (agents, tasks, costs, awards...)."),
+    ] = False,
+) -> None:
+    """Plan the first auction from the mission's start state, for the tasks available at t = 0."""
+    from dataclasses import replace
+
+    from missionctl.allocation import plan_mission
+    from missionctl.spec import load_mission
+
+    mission = load_mission(mission_path)
+    if radius_m is not None or k_nearest is not None:
+        auction = replace(
+            mission.auction,
+            radius_m=mission.auction.radius_m if radius_m is None else radius_m,
+            k_nearest=mission.auction.k_nearest if k_nearest is None else k_nearest,
+        )
+        mission = replace(mission, auction=auction)
+    result = plan_mission(mission, policy=policy)
+    for warning in result.warnings:
+        stderr(f"warning: {warning}")
+    if result.deferred:
+        stderr(f"note: not planned, added later by the operator: {', '.join(result.deferred)}")
+    doc = result.to_json()
+    if as_json:
+        emit_json(doc)
+        return
+    from rich.console import Console
+
+    from missionctl.report.plan_tables import plan_summary, plan_tables
+
+    console = Console(file=sys.stdout)
+    for table in plan_tables(doc, queues=result.queues is not None):
+        console.print(table)
+    console.print(plan_summary(doc))
