@@ -32,11 +32,14 @@ from missionctl.bt.tree import Node
 from missionctl.spec.model import CapabilityLibrary, Mission
 
 __all__ = [
+    "DEFAULT_TREE_ID",
     "HAS_TASK",
     "IDLE_TIMEOUT_ELAPSED",
+    "ROOT_TREE_ID",
     "MissionTrees",
     "mission_trees",
     "root_tree",
+    "task_tree_id",
     "write_mission_trees",
 ]
 
@@ -44,6 +47,15 @@ __all__ = [
 HAS_TASK = "Has task"
 #: Condition (primitive ``idle_timeout_elapsed``): no task for the mission's idle timeout.
 IDLE_TIMEOUT_ELAPSED = "Idle timeout elapsed"
+#: BehaviorTree.CPP ID (and DOT title) of the root tree; ``Root`` is reserved from BT.CPP 4.8.4.
+ROOT_TREE_ID = "MainTree"
+#: BehaviorTree.CPP ID (and DOT title) of the default tree.
+DEFAULT_TREE_ID = "DefaultBehaviour"
+
+
+def task_tree_id(task_type: str) -> str:
+    """BehaviorTree.CPP ID (and DOT title) of the task tree of ``task_type``: ``InspectTask``."""
+    return xml_id(f"{task_type} task")
 
 
 class MissionTrees(NamedTuple):
@@ -105,6 +117,7 @@ def _emit(
     )
     return {
         "tree": stem.name,
+        "tree_id": tree_id,
         "goal": None if goal is None else list(goal),
         "unexpanded": list(unexpanded),
         "files": [f.relative_to(out_dir).as_posix() for f in files],
@@ -121,7 +134,8 @@ def write_mission_trees(
     default: when Graphviz ``dot`` is on the PATH), ``svg`` and ``png``. One root tree is written
     per task type of the mission's tasks (``inspect`` when there are none). The summary, also
     written to ``summary.json``, lists each tree's goal (``null`` for a root), its unexpanded
-    (sensed) conditions, and its files relative to ``out_dir``.
+    (sensed) conditions, its BehaviorTree.CPP ``tree_id`` (the main tree of its ``.xml``, the
+    title of its ``.dot``), and its files relative to ``out_dir``.
     """
     make_folder(out_dir)
     if renders is None:
@@ -139,7 +153,7 @@ def write_mission_trees(
             goal = library.goal_for_task_type(task_type)
             task = synthesize(library, goal, alternatives=alternatives)
             kind = _safe(task_type)
-            task_id = xml_id(f"{task_type} task")
+            task_id = task_tree_id(task_type)
             trees.append(
                 _emit(
                     out_dir,
@@ -157,12 +171,12 @@ def write_mission_trees(
                 _emit(
                     out_dir,
                     folder / f"root_{kind}",
-                    "Root",
+                    ROOT_TREE_ID,
                     root_tree(task.tree, default.tree),
                     None,
                     tuple(dict.fromkeys(sensed)),
                     renders,
-                    {task_id: task.tree, "DefaultBehaviour": default.tree},
+                    {task_id: task.tree, DEFAULT_TREE_ID: default.tree},
                     rendered=rendered,
                 )
             )
@@ -170,7 +184,7 @@ def write_mission_trees(
             _emit(
                 out_dir,
                 folder / "default",
-                "DefaultBehaviour",
+                DEFAULT_TREE_ID,
                 default.tree,
                 default.goal,
                 default.unexpanded,

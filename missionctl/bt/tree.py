@@ -8,7 +8,7 @@ vehicle primitives. Synthesis shares the subtree of a condition wherever it is n
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Literal, get_args
 
@@ -17,7 +17,7 @@ from missionctl.spec.model import primitive_name
 if TYPE_CHECKING:
     from missionctl.spec.model import CapabilityLibrary
 
-__all__ = ["COMPOSITES", "LEAVES", "Node", "NodeType", "library_primitive", "walk"]
+__all__ = ["COMPOSITES", "LEAVES", "Interned", "Node", "NodeType", "library_primitive", "walk"]
 
 NodeType = Literal["Fallback", "Sequence", "Condition", "Action"]
 #: Types that have children.
@@ -111,3 +111,46 @@ def library_primitive(kind: str, name: str, library: CapabilityLibrary, default:
     if kind == "Condition":
         return library.condition_primitive(name)
     return next((a.primitive for a in library.actions if a.name == name), default)
+
+
+class Interned:
+    """The distinct subtrees of some trees, each numbered once, equal structure = one number.
+
+    Synthesis shares a condition's subtree by identity, and separate synthesis runs (task and
+    default trees) build equal subtrees as separate objects; both become one entry here. The
+    work is linear in the number of distinct nodes in memory, never in the size of the trees
+    they denote (hashing a ``Node`` would walk the whole expanded tree).
+
+    ``order`` lists one node per number, children before parents; ``number(node)`` gives the
+    number of any node reachable from the roots.
+    """
+
+    def __init__(self, roots: Iterable[Node]) -> None:
+        self._number: dict[int, int] = {}
+        self._keep: list[Node] = []  # holds the nodes whose id() is a key, so ids are not reused
+        keys: dict[tuple[str, str, str, tuple[int, ...]], int] = {}
+        self.order: list[Node] = []
+        stack: list[tuple[Node, bool]] = [(root, False) for root in roots]
+        while stack:
+            node, expanded = stack.pop()
+            if id(node) in self._number:
+                continue
+            if node.children and not expanded:
+                stack.append((node, True))
+                stack.extend((c, False) for c in node.children if id(c) not in self._number)
+                continue
+            key = (
+                node.type,
+                node.name,
+                node.primitive,
+                tuple(self.number(c) for c in node.children),
+            )
+            if key not in keys:
+                keys[key] = len(keys)
+                self.order.append(node)
+            self._number[id(node)] = keys[key]
+            self._keep.append(node)
+
+    def number(self, node: Node) -> int:
+        """The number of ``node``'s structure (``KeyError`` for a node not under the roots)."""
+        return self._number[id(node)]

@@ -132,6 +132,11 @@ def test_mission_writes_every_agent_tree_in_every_format(cli, tmp_path: Path) ->
     assert [a["agent"] for a in summary["agents"]] == ["uav1", "uav2", "uav3"]
     for agent in summary["agents"]:
         assert [t["tree"] for t in agent["trees"]] == ["task_inspect", "root_inspect", "default"]
+        assert [t["tree_id"] for t in agent["trees"]] == [
+            "InspectTask",
+            "MainTree",
+            "DefaultBehaviour",
+        ]
         for tree in agent["trees"]:
             suffixes = sorted(Path(f).suffix for f in tree["files"])
             assert suffixes == [".dot", ".json", ".png", ".svg", ".txt", ".xml"]
@@ -149,7 +154,7 @@ def test_mission_writes_every_agent_tree_in_every_format(cli, tmp_path: Path) ->
     assert (uav1 / "task_inspect.png").read_bytes().startswith(b"\x89PNG")
     xml = ET.parse(uav1 / "root_inspect.xml").getroot()
     assert [t.get("ID") for t in xml.findall("BehaviorTree")] == [
-        "Root",
+        "MainTree",
         "InspectTask",
         "DefaultBehaviour",
     ]

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import pytest
 from hypothesis import given
-from hypothesis import strategies as st
 
 from missionctl.bt import (
     FORMATS,
@@ -24,18 +23,19 @@ from missionctl.bt import (
     to_btcpp,
     to_dict,
     to_dot,
+    to_json,
     to_text,
     walk,
     write_tree,
     xml_id,
 )
-from missionctl.bt.export_btcpp import xml_text
+from missionctl.bt.export_btcpp import MAX_XML_DEPTH, xml_text
 from missionctl.errors import SynthesisError
-from missionctl.spec import CapabilityLibrary, load_library
+from missionctl.spec import Action, CapabilityLibrary, load_library
+from tests.bt import btcpp_rules, strategies
 from tests.conftest import LIBRARIES, REFERENCE_LIBRARY
 
 LIBRARY_FILES = sorted(LIBRARIES.glob("*.yaml"))
-XML_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*")
 
 
 def trees_of(library: CapabilityLibrary) -> dict[str, Node]:
@@ -73,27 +73,17 @@ def dot_exe() -> str:
 @pytest.mark.parametrize(("path", "name"), CASES)
 def test_btcpp_is_well_formed_and_models_every_id(path: Path, name: str) -> None:
     tree = trees_of(load_library(path))[name]
-    root = ET.fromstring(export(tree, "btcpp", tree_id="Main"))
+    xml = export(tree, "btcpp", tree_id="Main")
+    root = ET.fromstring(xml)
     assert root.tag == "root"
     assert root.attrib == {"BTCPP_format": "4", "main_tree_to_execute": "Main"}
     (behavior_tree,) = root.findall("BehaviorTree")
     assert behavior_tree.get("ID") == "Main"
-    used: dict[str, str] = {}
-    for element in behavior_tree.iter():
-        if element is behavior_tree:
-            continue
-        assert element.tag in {"ReactiveFallback", "ReactiveSequence", "Action", "Condition"}
-        if element.tag in {"Action", "Condition"}:
-            ident = element.get("ID", "")
-            assert XML_NAME.fullmatch(ident), ident
-            assert used.setdefault(ident, element.tag) == element.tag, f"{ident} used as both"
-            assert len(element) == 0
-        else:
-            assert len(element) > 0
-    modelled = {e.get("ID"): e.tag for e in root.findall("TreeNodesModel/*")}
-    assert modelled == used
-    # The same node count as the model: nothing dropped, nothing invented.
-    assert sum(1 for _ in behavior_tree.iter()) - 1 == sum(1 for _ in walk(tree))
+    assert btcpp_rules.violations(xml) == []
+    # Nothing dropped, nothing invented, in order; leaves modelled with their own kind.
+    assert btcpp_rules.expanded(xml) == [(n.type, n.name) for _, n in walk(tree)]
+    modelled = [e.tag for e in root.findall("TreeNodesModel/*")]
+    assert modelled == sorted(modelled, key=lambda kind: kind != "Action")
 
 
 @pytest.mark.parametrize(("path", "name"), CASES)
@@ -161,9 +151,96 @@ def test_btcpp_ids_are_camel_case_and_unique() -> None:
     tree = Node.fallback(
         "Main", Node.condition("Takeoff"), Node.action("takeoff"), Node.action("Main")
     )
-    root = ET.fromstring(to_btcpp(tree, tree_id="Main"))
-    ids = [e.get("ID") for e in root.iter() if e.tag in {"Action", "Condition"}]
-    assert ids[:3] == ["Takeoff", "Takeoff2", "Main2"]
+    xml = to_btcpp(tree, tree_id="Main")
+    assert leaf_ids(xml) == ["Takeoff", "TakeoffAction", "MainAction"]
+    assert btcpp_rules.violations(xml) == []
+
+
+def leaf_ids(xml: str) -> list[str]:
+    """The element names (IDs) of the main tree's leaves, in pre-order."""
+    root = ET.fromstring(xml)
+    (main,) = (
+        t for t in root.iter("BehaviorTree") if t.get("ID") == root.get("main_tree_to_execute")
+    )
+    return [e.tag for e in main.iter() if len(e) == 0 and e.tag != "SubTree"]
+
+
+def test_btcpp_ids_avoid_every_reserved_name() -> None:
+    # The cases of issue 11 (an action "Sleep" bound BT.CPP's SleepNode, a condition "Timeout"
+    # became a decorator, an action "root" became Root), a kind suffix that is itself a
+    # built-in (ScriptCondition), and a tag of the format.
+    tree = Node.sequence(
+        "S",
+        Node.action("Sleep"),
+        Node.condition("Timeout"),
+        Node.action("root"),
+        Node.condition("Script"),
+        Node.action("Action"),
+        Node.condition("Sub tree"),
+        Node.action("sleep"),
+    )
+    xml = to_btcpp(tree)
+    assert leaf_ids(xml) == [
+        "SleepAction",
+        "TimeoutCondition",
+        "RootAction",
+        "ScriptCondition2",
+        "ActionAction",
+        "SubTreeCondition",
+        "SleepAction2",
+    ]
+    assert btcpp_rules.violations(xml) == []
+
+
+@pytest.mark.parametrize("tree_id", ["Root", "root", "Sleep", "Action", "My.tree", "a-b", "1st"])
+def test_a_reserved_or_unsafe_tree_id_is_refused(tree_id: str) -> None:
+    with pytest.raises(ValueError, match=f"tree ID '{re.escape(tree_id)}' is "):
+        to_btcpp(Node.action("Go"), tree_id=tree_id)
+
+
+def test_a_deep_tree_is_cut_into_subtrees_at_expanded_conditions() -> None:
+    # A 300-deep chain nests 600 levels: each part stays within MAX_XML_DEPTH, the cuts are at
+    # Fallbacks (conditions), and the parts inline back to exactly the tree.
+    actions = [
+        Action(f"Step {i}", pre=(f"C{i - 1}",) if i else (), post=(f"C{i}",)) for i in range(300)
+    ]
+    tree = synthesize(CapabilityLibrary("deep", tuple(actions)), "C299").tree
+    assert max(d for d, _ in walk(tree)) == 599
+    xml = to_btcpp(tree)
+    root = ET.fromstring(xml)
+    assert btcpp_rules.depth(root) <= MAX_XML_DEPTH
+    assert btcpp_rules.violations(xml) == []
+    parts = root.findall("BehaviorTree")[1:]
+    # Cut only where needed: 600 levels in 10 trees of at most 61 (a Fallback every second
+    # level is cut once its part is 59 or 60 deep).
+    assert len(parts) == 9
+    assert all(
+        p[0].tag == "ReactiveFallback" and p.get("ID") == xml_id(p[0].get("name", "")) + "Tree"
+        for p in parts
+    )
+    assert btcpp_rules.expanded(xml) == [(n.type, n.name) for _, n in walk(tree)]
+
+
+def test_every_format_exports_a_600_deep_chain() -> None:
+    # 1,200 levels: json.dumps, a recursive to_dict or from_dict, and ElementTree's serializer
+    # of an uncut tree all pass the recursion limit.
+    actions = [
+        Action(f"a{i}", pre=(f"c{i - 1}",) if i else (), post=(f"c{i}",)) for i in range(600)
+    ]
+    tree = synthesize(CapabilityLibrary("deep", tuple(actions)), "c599").tree
+    texts = {fmt: export(tree, fmt) for fmt in FORMATS}
+    assert texts["text"].count("\n") == texts["dot"].count("->") + 1 == 4 * 600 - 1
+    assert to_json(from_dict(to_dict(tree))) == texts["json"].rstrip("\n")
+
+
+def test_a_deep_tree_of_sequences_is_cut_too() -> None:
+    tree = Node.action("Leaf")
+    for i in range(150):
+        tree = Node.sequence(f"S{i}", tree)
+    xml = to_btcpp(tree)
+    assert btcpp_rules.violations(xml) == []
+    assert btcpp_rules.depth(ET.fromstring(xml)) <= MAX_XML_DEPTH
+    assert btcpp_rules.expanded(xml) == [(n.type, n.name) for _, n in walk(tree)]
 
 
 def test_from_dict_names_the_bad_node() -> None:
@@ -178,56 +255,44 @@ def test_from_dict_names_the_bad_node() -> None:
         from_dict(bad)
 
 
-names = st.text(st.characters(codec="utf-8", exclude_categories=("Cs",)), min_size=1, max_size=12)
-leaves = st.builds(Node.condition, names) | st.builds(Node.action, names)
-trees = st.recursive(
-    leaves,
-    lambda kids: st.builds(
-        lambda kind, name, children: Node(kind, name, tuple(children)),
-        st.sampled_from(["Fallback", "Sequence"]),
-        names,
-        st.lists(kids, min_size=1, max_size=4),
-    ),
-    max_leaves=20,
-)
+trees = strategies.trees(strategies.any_names, max_children=4, max_leaves=20)
 
 
 @given(trees)
 def test_json_round_trip(tree: Node) -> None:
     assert from_dict(json.loads(export(tree, "json"))) == tree
+    # Written without json.dumps (which is recursive), in exactly its layout.
+    for indent in (None, 0, 2):
+        assert to_json(tree, indent=indent) == json.dumps(
+            to_dict(tree), indent=indent, ensure_ascii=False
+        )
     assert to_dict(from_dict(to_dict(tree))) == to_dict(tree)
 
 
 @given(trees)
 def test_btcpp_of_any_names_is_well_formed(tree: Node) -> None:
-    root = ET.fromstring(to_btcpp(tree))
-    names = [e.get("name") for e in root.iter() if e.get("name") is not None]
-    assert names == [xml_text(n.name) for _, n in walk(tree)]
+    xml = to_btcpp(tree)
+    assert btcpp_rules.violations(xml) == []
+    assert btcpp_rules.expanded(xml) == [(n.type, xml_text(n.name)) for _, n in walk(tree)]
 
 
 @pytest.mark.parametrize("path", LIBRARY_FILES, ids=lambda p: p.stem)
 def test_btcpp_root_with_subtrees(path: Path) -> None:
     task, default, root_node = mission_trees(load_library(path))
-    xml = to_btcpp(root_node, tree_id="Root", subtrees={"Task": task, "Default": default})
+    xml = to_btcpp(root_node, tree_id="MainTree", subtrees={"Task": task, "Default": default})
+    assert btcpp_rules.violations(xml) == []
     root = ET.fromstring(xml)
     trees = {t.get("ID"): t for t in root.findall("BehaviorTree")}
-    assert list(trees) == ["Root", "Task", "Default"]
-    assert root.get("main_tree_to_execute") == "Root"
-    refs = [e.get("ID") for e in trees["Root"].iter("SubTree")]
+    assert list(trees) == ["MainTree", "Task", "Default"]
+    assert root.get("main_tree_to_execute") == "MainTree"
+    refs = [e.get("ID") for e in trees["MainTree"].iter("SubTree")]
     assert refs == ["Task", "Default"]
     assert not list(trees["Task"].iter("SubTree")) and not list(trees["Default"].iter("SubTree"))
     # Each subtree replaces exactly its own nodes.
+    assert btcpp_rules.expanded(xml) == [(n.type, n.name) for _, n in walk(root_node)]
     counts = {ident: sum(1 for _ in t.iter()) - 1 for ident, t in trees.items()}
     assert counts["Task"] == sum(1 for _ in walk(task))
     assert counts["Default"] == sum(1 for _ in walk(default))
-    assert counts["Root"] - 2 + counts["Task"] + counts["Default"] == sum(
-        1 for _ in walk(root_node)
-    )
-    used = {
-        e.get("ID") for t in trees.values() for e in t.iter() if e.tag in {"Action", "Condition"}
-    }
-    modelled = {e.get("ID") for e in root.findall("TreeNodesModel/*")}
-    assert used == modelled
 
 
 def test_without_dot_no_renders_are_written(
