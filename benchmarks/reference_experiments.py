@@ -14,7 +14,7 @@ for the policies ``reactive`` (the reference auction) and ``bundle``, and prints
 paper's numbers (DESIGN.md, "Published results") and the bundle-vs-reactive margins. It also times
 the 5 x 25 cave mission (goal: at most 5 s of wall time) against a reference loop that ticks every
 agent's tree on every step. Points are placed deterministically by
-:mod:`missionctl.mission.scenarios` in the largest free component of each map.
+:mod:`missionctl.maps.placement` in the largest free component of each map.
 
 Run: ``python benchmarks/reference_experiments.py [--plots DIR]`` from the repository root.
 """
@@ -30,8 +30,8 @@ from typing import Any
 import numpy as np
 
 from missionctl.maps import load_map
+from missionctl.maps.placement import pick_starts, pick_task_points
 from missionctl.mission import VirtualClock, run_mission
-from missionctl.mission.scenarios import pick_starts, pick_task_points
 from missionctl.planning import Planner
 from missionctl.report import MissionReport
 from missionctl.spec import (

@@ -1,7 +1,7 @@
 # yaml-language-server: $schema=../../schemas/mission.schema.json
 #
 # Reference cave scenario (ii): the same 25 points, the 5 agents start at the far end of the cave.
-# Points were placed by missionctl.mission.scenarios (pick_task_points seed 1, clearance
+# Points were placed by missionctl.maps.placement (pick_task_points seed 1, clearance
 # 1.5 m; pick_starts on the floor) on the generated cave below.
 kind: Mission
 name: cave_scenario_2

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,9 +17,21 @@ from missionctl.spec.mission import (
 )
 from missionctl.spec.model import CapabilityLibrary, Mission
 from missionctl.spec.schema import check_kind, validate_schema
-from missionctl.spec.yamlio import Document, load_document
+from missionctl.spec.yamlio import Document, FieldPath, load_document
 
-__all__ = ["ValidationReport", "load_library", "load_mission", "validate_paths"]
+__all__ = [
+    "MissionCheck",
+    "ValidationReport",
+    "load_library",
+    "load_mission",
+    "locate_fields",
+    "validate_paths",
+]
+
+#: A further check of a mission document, run by :func:`validate_paths` after the built-in ones
+#: (for example the points against the map, which lives in a layer above ``spec``). It reads
+#: the parts that passed the schema (:meth:`Document.items`) and returns located problems.
+MissionCheck = Callable[[Document], list[tuple[Location, str]]]
 
 YAML_SUFFIXES = (".yaml", ".yml")
 
@@ -102,6 +115,8 @@ class ValidationReport:
 
     files: tuple[Path, ...]
     problems: tuple[tuple[Location, str], ...]
+    #: What could not be checked, and why (for example a mesh map that was never imported).
+    notes: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -124,13 +139,16 @@ def _collect(paths: list[Path]) -> tuple[list[Path], list[tuple[Location, str]]]
     return files, problems
 
 
-def validate_paths(paths: list[Path]) -> ValidationReport:
+def validate_paths(
+    paths: Sequence[Path], *, mission_checks: Sequence[MissionCheck] = ()
+) -> ValidationReport:
     """Validate files and folders (recursively, ``*.yaml`` and ``*.yml``), collecting all problems.
 
     A mission's libraries are validated with it; problems in a library are reported once, at the
-    library's own file, however many missions and folders reach it.
+    library's own file, however many missions and folders reach it. Each of ``mission_checks``
+    runs on every mission document that could be read.
     """
-    files, problems = _collect(paths)
+    files, problems = _collect(list(paths))
     session = _Session()
     for path in files:
         try:
@@ -140,6 +158,8 @@ def validate_paths(paths: list[Path]) -> ValidationReport:
             else:
                 problems.extend(schema_problems)
                 problems.extend(_mission_problems(doc, session)[0])
+                for check in mission_checks:
+                    problems.extend(check(doc))
         except SpecError as exc:
             problems.extend(exc.problems)
     problems.extend(session.problems)
@@ -153,3 +173,16 @@ def validate_paths(paths: list[Path]) -> ValidationReport:
             unique.append((loc, msg))
     unique.sort(key=lambda p: (p[0].file, p[0].line, p[0].column))
     return ValidationReport(files=tuple(files), problems=tuple(unique))
+
+
+def locate_fields(path: Path, fields: Sequence[FieldPath]) -> list[Location] | None:
+    """Where each field is written in the YAML file ``path``; None if it cannot be read.
+
+    For messages about a loaded mission (``plan``, ``run``) that should point at the same
+    ``FILE:LINE:COLUMN`` as ``validate`` does.
+    """
+    try:
+        doc = load_document(path)
+    except SpecError:
+        return None
+    return [doc.location(f) for f in fields]

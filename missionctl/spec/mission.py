@@ -25,7 +25,14 @@ from missionctl.spec.model import (
 from missionctl.spec.schema import did_you_mean
 from missionctl.spec.yamlio import Document
 
-__all__ = ["build_mission", "check_mission", "resolve"]
+__all__ = [
+    "build_map_spec",
+    "build_mission",
+    "check_mission",
+    "check_mission_goals",
+    "is_file",
+    "resolve",
+]
 
 #: Map files that are already voxel maps; anything else is voxelized and needs ``resolution_m``.
 VOXEL_SUFFIXES = {".npz", ".bt", ".ot"}
@@ -178,13 +185,12 @@ def _vec(value: Any) -> Vec3:
     return (float(value[0]), float(value[1]), float(value[2]))
 
 
-def build_mission(doc: Document, libraries: dict[int, CapabilityLibrary]) -> Mission:
-    """The typed mission of a document that passed all checks."""
-    data = doc.data
-    m = data["map"]
+def build_map_spec(doc: Document) -> MapSpec:
+    """The typed ``map:`` section of a document whose map section passed all checks."""
+    m = doc.data["map"]
     risk = m.get("risk", {})
     gen = m.get("generator")
-    map_spec = MapSpec(
+    return MapSpec(
         file=resolve(doc, m["file"]).resolve() if "file" in m else None,
         generator=GeneratorSpec(
             type=gen["type"],
@@ -201,6 +207,12 @@ def build_mission(doc: Document, libraries: dict[int, CapabilityLibrary]) -> Mis
             distance_cost=float(risk.get("distance_cost", 1.0)),
         ),
     )
+
+
+def build_mission(doc: Document, libraries: dict[int, CapabilityLibrary]) -> Mission:
+    """The typed mission of a document that passed all checks."""
+    data = doc.data
+    map_spec = build_map_spec(doc)
     agents = tuple(
         Agent(
             name=a["name"],

@@ -1,42 +1,35 @@
-"""Deterministic placement of start and task points in a map, for examples and experiments.
+"""Deterministic placement of start and task points in a map: ``missionctl map points``,
+examples and experiments.
 
 The reference experiments need "5 starts and 25 inspection points in the cave" on maps nobody
-annotated. These functions pick them reproducibly: points in the largest connected free region,
-with room around them, spread by farthest-point sampling from a seeded first point.
+annotated, and a user needs task candidates that are sure to be free. These functions pick them
+reproducibly: points in the largest connected free region, with room around them, spread by
+farthest-point sampling from a seeded first point.
 """
 
 from __future__ import annotations
-
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from missionctl.errors import MapError
+from missionctl.maps.risk import clearance_m as _clearance
+from missionctl.maps.voxelmap import FREE, OCCUPIED, VoxelMap
 from missionctl.spec.model import Vec3
 
 __all__ = ["largest_free_component", "pick_starts", "pick_task_points", "spread"]
-
-_FREE = 0
-_OCCUPIED = 1
 
 
 def largest_free_component(state: npt.NDArray[np.uint8]) -> npt.NDArray[np.bool_]:
     """Mask of the largest 26-connected region of free voxels."""
     from scipy import ndimage
 
-    labels, n = ndimage.label(state == _FREE, structure=np.ones((3, 3, 3), dtype=bool))
+    labels, n = ndimage.label(state == FREE, structure=np.ones((3, 3, 3), dtype=bool))
     if n == 0:
         raise MapError("the map has no free voxel to place points in")
     sizes = np.bincount(labels.ravel())
     sizes[0] = 0
     return np.asarray(labels == int(np.argmax(sizes)))
-
-
-def _clearance(voxel_map: Any) -> npt.NDArray[np.float32]:
-    from missionctl.maps import clearance_m
-
-    return clearance_m(voxel_map)
 
 
 def spread(points: npt.NDArray[np.float64], n: int, first: int) -> npt.NDArray[np.int64]:
@@ -50,35 +43,41 @@ def spread(points: npt.NDArray[np.float64], n: int, first: int) -> npt.NDArray[n
     return np.asarray(chosen, dtype=np.int64)
 
 
-def _world(voxel_map: Any, idx: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
-    origin = np.asarray(voxel_map.origin_m, dtype=float)
-    return origin + idx * float(voxel_map.resolution_m)
-
-
 def _vecs(points: npt.NDArray[np.float64]) -> list[Vec3]:
     return [(round(float(p[0]), 2), round(float(p[1]), 2), round(float(p[2]), 2)) for p in points]
 
 
-def pick_task_points(voxel_map: Any, n: int, *, seed: int, clearance_m: float = 1.5) -> list[Vec3]:
+def pick_task_points(
+    voxel_map: VoxelMap, n: int, *, seed: int = 0, clearance_m: float = 1.5
+) -> list[Vec3]:
     """``n`` inspection points spread over the largest free region, each ``clearance_m`` from rock.
+
+    Clearance is measured from voxel centre to voxel centre, as the risk field measures it. The
+    first point is drawn with ``seed``; each next one is the qualifying voxel farthest from the
+    points chosen so far, so the points cover the region evenly.
 
     Raises
     ------
     MapError
-        If fewer than ``n`` voxels qualify.
+        If ``n`` < 1, or fewer than ``n`` voxels qualify.
     """
+    if n < 1:
+        raise MapError(f"the number of points must be at least 1, got {n}")
     state = np.asarray(voxel_map.state)
     ok = largest_free_component(state) & (_clearance(voxel_map) >= clearance_m)
     idx = np.argwhere(ok)
     if len(idx) < n:
-        raise MapError(f"only {len(idx)} voxels have {clearance_m} m of clearance; need {n}")
-    pts = _world(voxel_map, idx)
+        raise MapError(
+            f"only {len(idx)} voxels of the largest free region are {clearance_m:g} m or more "
+            f"from rock; need {n} (ask for fewer points or less clearance)"
+        )
+    pts = voxel_map.index_to_world(idx)
     first = int(np.random.default_rng(seed).integers(len(pts)))
     return _vecs(pts[spread(pts, n, first)])
 
 
 def pick_starts(
-    voxel_map: Any,
+    voxel_map: VoxelMap,
     n: int,
     *,
     near_m: Vec3,
@@ -95,7 +94,7 @@ def pick_starts(
     res = float(voxel_map.resolution_m)
     free = largest_free_component(state)
     floor = free.copy()
-    floor[:, :, 1:] &= state[:, :, :-1] == _OCCUPIED
+    floor[:, :, 1:] &= state[:, :, :-1] == OCCUPIED
     floor[:, :, 0] = False
     # Headroom: every voxel up to headroom_m above is free too (a cumulative AND along z).
     up = max(1, int(np.ceil(headroom_m / res)))
@@ -108,7 +107,7 @@ def pick_starts(
     idx = np.argwhere(floor & lifted)
     if len(idx) < n:
         raise MapError(f"only {len(idx)} take-off points found; need {n}")
-    pts = _world(voxel_map, idx)
+    pts = voxel_map.index_to_world(idx)
     order = np.argsort(np.linalg.norm(pts - np.asarray(near_m, dtype=float), axis=1), kind="stable")
     chosen: list[npt.NDArray[np.float64]] = []
     for i in order:

@@ -10,7 +10,7 @@ import pytest
 
 from missionctl.errors import MapError
 from missionctl.maps import FREE, OCCUPIED, VoxelMap
-from missionctl.mission.scenarios import largest_free_component, pick_starts, pick_task_points
+from missionctl.maps.placement import largest_free_component, pick_starts, pick_task_points
 
 
 def _two_rooms() -> VoxelMap:

@@ -1,0 +1,129 @@
+"""Every start and task point of a mission against its map, one located line per bad point.
+
+``validate`` (on the parts of a document that passed the schema), ``plan`` (as warnings) and
+``run`` (as an error, before anything flies) print the same line for the same point::
+
+    mission.yaml:23:18: tasks[2].location_m: (9.00, 4.00, 2.00) is inside rock, 1.2 m from ...
+
+The cause comes from :mod:`missionctl.maps.diagnosis`; the ``FILE:LINE:COLUMN`` from the mission
+file's marks.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from missionctl.errors import Location, MapError
+from missionctl.maps.diagnosis import diagnose_points
+from missionctl.maps.voxelmap import VoxelMap
+from missionctl.spec.loader import locate_fields
+from missionctl.spec.mission import VOXEL_SUFFIXES, build_map_spec, is_file, resolve
+from missionctl.spec.model import MapSpec, Mission, Task, Vec3
+from missionctl.spec.yamlio import Document, FieldPath, format_path
+
+__all__ = ["MapPointCheck", "NamedPoint", "mission_points", "point_lines"]
+
+
+@dataclass(frozen=True)
+class NamedPoint:
+    """A point a mission uses: where it is written (``field``), or a label if it is not."""
+
+    point_m: Vec3
+    field: FieldPath | None = None
+    label: str = ""
+
+    @property
+    def name(self) -> str:
+        return format_path(self.field) if self.field is not None else self.label
+
+
+def mission_points(mission: Mission, added: Sequence[Task] = ()) -> list[NamedPoint]:
+    """Every agent's start and every task's location, then the tasks ``added`` during the run."""
+    points = [NamedPoint(a.start_m, ("agents", i, "start_m")) for i, a in enumerate(mission.agents)]
+    points += [
+        NamedPoint(t.location_m, ("tasks", i, "location_m")) for i, t in enumerate(mission.tasks)
+    ]
+    points += [NamedPoint(t.location_m, label=f"added task '{t.id}'") for t in added]
+    return points
+
+
+def _document_points(doc: Document) -> list[NamedPoint]:
+    """The starts and task locations of the parts of a mission document that passed the schema."""
+    points: list[NamedPoint] = []
+    for section, key in (("agents", "start_m"), ("tasks", "location_m")):
+        for i, item in doc.items(section):
+            x, y, z = (float(v) for v in item[key])
+            points.append(NamedPoint((x, y, z), (section, i, key)))
+    return points
+
+
+def point_lines(
+    voxel_map: VoxelMap, points: Sequence[NamedPoint], source: Path | None = None
+) -> list[str]:
+    """``[FILE:LINE:COLUMN: ]FIELD: cause`` for each point that cannot be used, in order.
+
+    ``source`` is the mission file the fields are written in; without it (or if it cannot be
+    read any more) the lines start with the field.
+    """
+    problems = diagnose_points(voxel_map, [p.point_m for p in points])
+    bad = [(p, problem) for p, problem in zip(points, problems, strict=True) if problem]
+    fields = [p.field for p, _ in bad if p.field is not None]
+    located = locate_fields(source, fields) if source is not None and fields else None
+    where = iter(located or [])
+    lines = []
+    for p, problem in bad:
+        loc = next(where, None) if p.field is not None and located else None
+        prefix = f"{loc.prefix()}: " if loc is not None else ""
+        lines.append(f"{prefix}{p.name}: {problem}")
+    return lines
+
+
+@dataclass
+class MapPointCheck:
+    """``validate``'s check of a mission's points against its map (a :data:`MissionCheck`).
+
+    Maps are loaded once per run, however many missions share one (the three cave scenarios
+    share a generator). A map that can only be had by voxelizing a mesh is not built: that takes
+    minutes, so the mission is noted as not checked.
+    """
+
+    notes: list[str] = field(default_factory=list)
+    _maps: dict[MapSpec, VoxelMap] = field(default_factory=dict, repr=False)
+
+    def __call__(self, doc: Document) -> list[tuple[Location, str]]:
+        m = doc.section("map")
+        if not isinstance(m, dict) or ("file" in m) == ("generator" in m):
+            return []  # failed the schema, or already reported by check_mission
+        where: FieldPath = ("map", "file") if "file" in m else ("map", "generator")
+        if "file" in m:
+            target = resolve(doc, m["file"])
+            if not is_file(target):
+                return []  # reported by check_mission
+            if target.suffix.lower() not in VOXEL_SUFFIXES:
+                self.notes.append(
+                    f"{doc.location(where).prefix()}: points not checked: map.file "
+                    f"'{m['file']}' is a mesh or point cloud, which validate does not voxelize"
+                )
+                return []
+        spec = build_map_spec(doc)
+        try:
+            voxel_map = self._load(spec)
+        except MapError as exc:
+            return [(doc.location(where), f"{format_path(where)}: {exc}")]
+        points = _document_points(doc)
+        problems = diagnose_points(voxel_map, [p.point_m for p in points])
+        return [
+            (doc.location(p.field), f"{p.name}: {problem}")
+            for p, problem in zip(points, problems, strict=True)
+            if problem is not None and p.field is not None
+        ]
+
+    def _load(self, spec: MapSpec) -> VoxelMap:
+        from missionctl.maps.loading import load_map
+
+        key = MapSpec(file=spec.file, generator=spec.generator, resolution_m=spec.resolution_m)
+        if key not in self._maps:
+            self._maps[key] = load_map(key)
+        return self._maps[key]
