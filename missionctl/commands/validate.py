@@ -30,11 +30,24 @@ def validate(
         ValidateFormat,
         typer.Option("--format", "-f", help="text, json (a list of problems) or github."),
     ] = ValidateFormat.text,
+    as_json: Annotated[bool, typer.Option("--json", help="Same as --format json.")] = False,
+    no_map: Annotated[
+        bool,
+        typer.Option(
+            "--no-map",
+            help="Do not check the agents' starts and the task points against the mission's map.",
+        ),
+    ] = False,
 ) -> None:
-    """Check documents against their schemas and cross-references. Exit 1 if any is invalid."""
-    from missionctl.spec import validate_paths
+    """Check documents against their schemas and cross-references, and missions' points against
+    their maps. Exit 1 if any is invalid."""
+    from missionctl.maps.pointcheck import validate_with_map
 
-    report = validate_paths(paths)
+    if as_json:
+        output_format = ValidateFormat.json
+    report = validate_with_map(paths, check_map=not no_map)
+    for note in report.notes:
+        stderr(f"note: {note}")
     if output_format is ValidateFormat.json:
         emit_json(
             [

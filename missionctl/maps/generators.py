@@ -16,6 +16,7 @@ every seed.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from functools import partial
 
@@ -23,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from missionctl.errors import MapError
+from missionctl.maps.octomap import MAX_VOXELS
 from missionctl.maps.voxelmap import FREE, OCCUPIED, VoxelMap
 
 __all__ = [
@@ -53,7 +55,15 @@ def _grid_shape(
     for axis, (v, top) in enumerate(zip(size, MAX_SIZE_M, strict=True)):
         if not 0 < v <= top:
             raise MapError(f"generator size_m[{axis}] = {v:g} m is out of range (0, {top:g}] m")
-    return tuple(max(1, round(v / res)) for v in size)
+    shape = tuple(max(1, round(v / res)) for v in size)
+    n = math.prod(shape)
+    # Checked before any array is made: a tiny resolution would take all memory, not fail.
+    if n > MAX_VOXELS:
+        raise MapError(
+            f"generator resolution_m = {res:g} m gives {n:,} voxels (limit {MAX_VOXELS:,}); "
+            "use a coarser resolution"
+        )
+    return shape
 
 
 def tunnel_skeleton(size_m: Sequence[float]) -> list[Segment]:

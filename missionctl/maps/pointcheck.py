@@ -12,18 +12,24 @@ file's marks.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from missionctl.errors import Location, MapError
 from missionctl.maps.diagnosis import diagnose_points
 from missionctl.maps.voxelmap import VoxelMap
-from missionctl.spec.loader import locate_fields
+from missionctl.spec.loader import ValidationReport, locate_fields, validate_paths
 from missionctl.spec.mission import VOXEL_SUFFIXES, build_map_spec, is_file, resolve
 from missionctl.spec.model import MapSpec, Mission, Task, Vec3
 from missionctl.spec.yamlio import Document, FieldPath, format_path
 
-__all__ = ["MapPointCheck", "NamedPoint", "mission_points", "point_lines"]
+__all__ = [
+    "MapPointCheck",
+    "NamedPoint",
+    "mission_points",
+    "point_lines",
+    "validate_with_map",
+]
 
 
 @dataclass(frozen=True)
@@ -127,3 +133,14 @@ class MapPointCheck:
         if key not in self._maps:
             self._maps[key] = load_map(key)
         return self._maps[key]
+
+
+def validate_with_map(paths: Sequence[Path], *, check_map: bool = True) -> ValidationReport:
+    """:func:`missionctl.spec.validate_paths`, plus every mission's points against its map.
+
+    With ``check_map`` false it is ``validate_paths`` alone. What could not be checked is in the
+    report's ``notes``.
+    """
+    check = MapPointCheck()
+    report = validate_paths(paths, mission_checks=[check] if check_map else [])
+    return replace(report, notes=(*report.notes, *check.notes))

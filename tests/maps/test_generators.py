@@ -69,3 +69,9 @@ def test_size_limits(make) -> None:  # type: ignore[no-untyped-def]
         make(seed=1, size_m=(1, 2))
     with pytest.raises(MapError, match=r"^generator resolution_m must be > 0, got -1$"):
         make(seed=1, size_m=(10, 10, 10), resolution_m=-1)
+    with pytest.raises(
+        MapError,
+        match=r"^generator resolution_m = 0.01 m gives 500,000,000 voxels "
+        r"\(limit 200,000,000\); use a coarser resolution$",
+    ):
+        make(seed=1, size_m=(10, 10, 5), resolution_m=0.01)

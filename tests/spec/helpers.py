@@ -26,9 +26,14 @@ tasks:
 """
 
 
-def validate(*paths: Path | str, fmt: str = "text") -> tuple[int, str]:
-    """Exit code and stdout of ``missionctl validate``."""
-    result = CliRunner().invoke(app, ["validate", "--format", fmt, *map(str, paths)])
+def validate(*paths: Path | str, fmt: str = "text", check_map: bool = False) -> tuple[int, str]:
+    """Exit code and stdout of ``missionctl validate``.
+
+    The documents' own checks by default (``--no-map``): the points of :data:`MISSION` are not
+    meant to be free in its map; tests/maps/test_pointcheck.py checks points against maps.
+    """
+    flags = [] if check_map else ["--no-map"]
+    result = CliRunner().invoke(app, ["validate", "--format", fmt, *flags, *map(str, paths)])
     if result.exception is not None and not isinstance(result.exception, SystemExit):
         raise result.exception
     return result.exit_code, result.stdout

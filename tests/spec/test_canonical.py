@@ -10,7 +10,7 @@ from tests.spec.helpers import validate
 
 
 def test_examples_and_libraries_validate() -> None:
-    code, out = validate(EXAMPLES, LIBRARIES)
+    code, out = validate(EXAMPLES, LIBRARIES, check_map=True)
     assert (code, out) == (0, "")
 
 

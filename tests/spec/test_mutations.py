@@ -73,7 +73,7 @@ def test_mutations_never_crash(text: str) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "doc.yaml"
         path.write_text(text, encoding="utf-8")
-        code, out = validate(path)
+        code, out = validate(path, check_map=True)  # the map check must not crash either
     assert code in (0, 1)
     if code == 1:
         lines = out.splitlines()

@@ -1,0 +1,130 @@
+"""``validate`` checks every start and task point against the mission's map."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from missionctl.maps import loading
+from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY, CliRun
+from tests.maps.test_diagnosis import ROOM
+
+LIB = REFERENCE_LIBRARY.as_posix()
+
+
+def field_demo(tmp_path: Path, *edits: tuple[str, str], name: str = "mission.yaml") -> Path:
+    """The field demo, with its library path made absolute and ``edits`` applied."""
+    text = FIELD_DEMO.read_text().replace("../../capability_libraries/px4_quadrotor.yaml", LIB)
+    for old, new in edits:
+        assert old in text
+        text = text.replace(old, new)
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_a_task_in_rock_is_an_error_with_its_line_and_the_nearest_free_point(
+    cli: CliRun, tmp_path: Path
+) -> None:
+    path = field_demo(
+        tmp_path,
+        ("location_m: [30.0, 30.0, 2.0]", "location_m: [100.0, 5.0, 2.0]"),
+        ("start_m: [4.0, 28.0, 1.0]", "start_m: [4.0, 28.0, -1.0]"),
+    )
+    code, out, err = cli("validate", str(path))
+    assert (code, err) == (1, "2 problems in 1 file checked\n")
+    assert out.splitlines() == [
+        f"{path}:25:14: agents[2].start_m: (4.00, 28.00, -1.00) is outside the map (bounds "
+        "(-0.25, -0.25, -0.25) to (119.75, 59.75, 7.75)), 2.0 m from free space; "
+        "nearest free point (4.00, 28.00, 1.00)",
+        f"{path}:29:26: tasks[0].location_m: (100.00, 5.00, 2.00) is inside rock, 18.6 m from "
+        "free space; nearest free point (82.00, 9.50, 2.00)",
+    ]
+    assert cli("validate", "--no-map", str(path)) == (0, "", "1 file valid\n")
+
+
+def test_npz_map_rock_behind_a_surface_and_unknown_space(cli: CliRun, tmp_path: Path) -> None:
+    ROOM.save(tmp_path / "room.npz")
+    path = tmp_path / "m.yaml"
+    path.write_text(
+        f"""kind: Mission
+name: room
+map: {{file: room.npz}}
+agents:
+  - {{name: a, start_m: [5.0, 4.5, 1.5], library: {LIB}, speed_mps: 1}}
+tasks:
+  - {{id: T1, location_m: [2.0, 2.0, 4.0]}}
+  - {{id: T2, location_m: [2.0, 2.0, 2.0]}}
+"""
+    )
+    code, out, _ = cli("validate", "--json", str(path))
+    assert code == 1
+    assert [(p["line"], p["column"], p["path"], p["message"]) for p in json.loads(out)] == [
+        (
+            5,
+            24,
+            "agents[0].start_m",
+            "agents[0].start_m: (5.00, 4.50, 1.50) is inside rock, 1.0 m from free space; "
+            "nearest free point (5.00, 3.50, 1.50)",
+        ),
+        (
+            7,
+            26,
+            "tasks[0].location_m",
+            "tasks[0].location_m: (2.00, 2.00, 4.00) is in unknown space, 1.0 m from free "
+            "space; nearest free point (2.00, 2.00, 3.00)",
+        ),
+    ]
+
+
+def test_a_map_that_cannot_be_read_is_located_at_map_file(cli: CliRun, tmp_path: Path) -> None:
+    (tmp_path / "bad.npz").write_text("not a zip")
+    path = field_demo(
+        tmp_path,
+        (
+            "generator: {type: tunnels, seed: 7, size_m: [120, 60, 8], resolution_m: 0.5}",
+            "file: bad.npz",
+        ),
+    )
+    code, out, _ = cli("validate", str(path))
+    assert code == 1
+    assert out == (
+        f"{path}:9:9: map.file: {tmp_path / 'bad.npz'}: cannot read voxel map: not an .npz "
+        "(zip) archive\n"
+    )
+
+
+def test_a_mesh_map_is_noted_as_not_checked(cli: CliRun, tmp_path: Path) -> None:
+    (tmp_path / "mine.stl").write_text("solid x\nendsolid x\n")
+    path = field_demo(
+        tmp_path,
+        (
+            "generator: {type: tunnels, seed: 7, size_m: [120, 60, 8], resolution_m: 0.5}",
+            "file: mine.stl\n  resolution_m: 0.5",
+        ),
+    )
+    assert cli("validate", str(path)) == (
+        0,
+        "",
+        f"note: {path}:9:9: points not checked: map.file 'mine.stl' is a mesh or point cloud, "
+        "which validate does not voxelize\n1 file valid\n",
+    )
+
+
+def test_missions_that_share_a_map_load_it_once(
+    cli: CliRun, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    calls: list[object] = []
+    real = loading.load_map
+
+    def counting(spec, *args, **kwargs):  # type: ignore[no-untyped-def]
+        calls.append(spec)
+        return real(spec, *args, **kwargs)
+
+    monkeypatch.setattr(loading, "load_map", counting)
+    for name in ("a.yaml", "b.yaml", "c.yaml"):
+        field_demo(tmp_path, name=name)
+    assert cli("validate", str(tmp_path)) == (0, "", "3 files valid\n")
+    assert len(calls) == 1
