@@ -57,75 +57,59 @@ def emulate(
     ] = False,
 ) -> None:
     """Run PX4-like vehicles on UDP (system id i+1, sending to HOST:BASE_PORT+i) until Ctrl-C."""
-    import signal
-    import threading
+    from missionctl.emulator import load_faults, serve_until_stopped, start_fleet, start_for_mission
+    from missionctl.mavlink import signing_key_from_env
 
-    from missionctl.emulator import load_faults, start_fleet
-    from missionctl.emulator.fleet import link_port
-    from missionctl.vehicles.px4 import signing_key_from_env
-
-    mission = None
-    if mission_path is not None:
-        from missionctl.spec import load_mission
-
-        mission = load_mission(mission_path)
-    n = vehicles if vehicles is not None else (len(mission.agents) if mission else 1)
-    spawns = [(2.0 * i, 0.0, 0.0) for i in range(n)]
-    ports = [base_port + i for i in range(n)]
-    if mission is not None:
-        for i, agent in enumerate(mission.agents[:n]):
-            spawns[i] = agent.start_m
-            if agent.link and agent.link.startswith(("udpin:", "udp:")):
-                ports[i] = link_port(agent.link)[1]
     world = None
     if map_path is not None:
         from missionctl.maps import load_map
         from missionctl.spec.model import MapSpec
 
         world = load_map(MapSpec(file=map_path))
-    elif mission is not None:
-        from missionctl.maps import load_map
-
-        world = load_map(mission.map)
     plan = load_faults(faults_path) if faults_path is not None else None
+    n = vehicles or 1
+    own_ports = [vehicle_base_port + i if vehicle_base_port else 0 for i in range(n)]
     try:
-        fleet = start_fleet(
-            n,
-            map=world,
-            faults=plan,
-            time_scale=time_scale,
-            spawns_enu_m=spawns,
-            gcs_ports=ports,
-            vehicle_ports=[vehicle_base_port + i if vehicle_base_port else 0 for i in range(n)],
-            host=host,
-            seed=seed,
-            signing_key=signing_key_from_env(),
-        )
+        if mission_path is not None:
+            from missionctl.mission import load_mission_map
+            from missionctl.spec import load_mission
+
+            mission = load_mission(mission_path)
+            n = min(vehicles or len(mission.agents), len(mission.agents))
+            fleet = start_for_mission(
+                mission,
+                map=world if world is not None else load_mission_map(mission),
+                faults=plan,
+                time_scale=time_scale,
+                seed=seed,
+                signing_key=signing_key_from_env(mission.signing_key_env),
+                count=n,
+                vehicle_ports=[vehicle_base_port + i for i in range(n)]
+                if vehicle_base_port
+                else None,
+                on_error=stderr,
+            )
+        else:
+            fleet = start_fleet(
+                n,
+                map=world,
+                faults=plan,
+                time_scale=time_scale,
+                gcs_ports=[base_port + i for i in range(n)],
+                vehicle_ports=own_ports,
+                host=host,
+                seed=seed,
+                signing_key=signing_key_from_env(),
+                on_error=stderr,
+            )
     except OSError as exc:
         raise MissionctlError(f"cannot bind the emulator's UDP ports: {exc}") from None
-    endpoints = [
-        {
-            "system_id": s.system_id,
-            "listens": f"{s.bound_address[0]}:{s.bound_address[1]}",
-            "sends_to": f"{s.gcs_address[0]}:{s.gcs_address[1]}",
-            "dispatcher_url": url,
-            "spawn_enu_m": list(spawns[i]),
-        }
-        for i, (s, url) in enumerate(zip(fleet.servers, fleet.urls, strict=True))
-    ]
+    endpoints = fleet.endpoints()
     if as_json:
         emit_json({"vehicles": endpoints, "time_scale": time_scale})
         sys.stdout.flush()
     for e in endpoints:
         stderr(f"PX4 emulator: system {e['system_id']} on {e['listens']} -> {e['sends_to']}")
     stderr("running; Ctrl-C to stop")
-    stop = threading.Event()
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    try:
-        while not stop.wait(0.5):
-            pass
-    except KeyboardInterrupt:
-        pass
-    finally:
-        fleet.stop()
+    serve_until_stopped(fleet)
     stderr("stopped")

@@ -132,10 +132,14 @@ def run(
         live.start()
     try:
         if px4:
-            from missionctl.vehicles.px4 import px4_session
+            from missionctl.px4_session import px4_session
 
             with px4_session(
-                mission, emulate=emulate, voxel_map=grid, time_scale=time_scale if emulate else 1.0
+                mission,
+                emulate=emulate,
+                voxel_map=grid,
+                time_scale=time_scale if emulate else 1.0,
+                on_emulator_error=stderr,
             ) as session:
                 result = fly(
                     session.mission,

@@ -7,20 +7,25 @@ stand-alone server. pymavlink is imported only when a server starts.
 from __future__ import annotations
 
 from missionctl.emulator.faults import FaultPlan, VehicleFaults, load_faults, parse_faults
-from missionctl.emulator.fleet import EmulatorFleet, free_udp_ports, start_fleet, start_for_mission
-from missionctl.emulator.modes import Mode
+from missionctl.emulator.fleet import (
+    EmulatorFleet,
+    free_udp_ports,
+    serve_until_stopped,
+    start_fleet,
+    start_for_mission,
+)
 from missionctl.emulator.vehicle import Px4Params, VehicleModel
 
 __all__ = [
     "EmulatorFleet",
     "FaultPlan",
-    "Mode",
     "Px4Params",
     "VehicleFaults",
     "VehicleModel",
     "free_udp_ports",
     "load_faults",
     "parse_faults",
+    "serve_until_stopped",
     "start_fleet",
     "start_for_mission",
 ]

@@ -28,8 +28,8 @@ from typing import Any
 
 import yaml
 
-from missionctl.emulator.modes import Mode
 from missionctl.errors import MissionError
+from missionctl.mavlink import Px4Mode
 
 __all__ = ["FaultPlan", "VehicleFaults", "load_faults", "parse_faults"]
 
@@ -56,7 +56,7 @@ class VehicleFaults:
     reboot_at_s: float | None = None
     mode_change_at_s: float | None = None
     mode_change_after_takeoff_s: float | None = None
-    mode_change_to: Mode = Mode.POSCTL
+    mode_change_to: Px4Mode = Px4Mode.POSCTL
 
     def link_down(self, now_s: float) -> bool:
         """True while a scripted link loss (or a stopped heartbeat) silences the vehicle."""
@@ -128,9 +128,9 @@ def _mode_change(value: object, where: str) -> dict[str, Any]:
         raise MissionError(f"{where}: expected {{at_s: S or after_takeoff_s: S, to: MODE}}")
     to = value.get("to", "POSCTL")
     try:
-        mode = Mode[str(to)]
+        mode = Px4Mode[str(to)]
     except KeyError:
-        names = ", ".join(m.name for m in Mode)
+        names = ", ".join(m.name for m in Px4Mode)
         raise MissionError(f"{where}.to: unknown PX4 mode '{to}' (known: {names})") from None
     out: dict[str, Any] = {"mode_change_to": mode}
     for key, name in (

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import signal
 import socket
-from collections.abc import Sequence
+import threading
+from collections.abc import Callable, Sequence
 from types import TracebackType
 from typing import Protocol
 
@@ -11,15 +13,14 @@ from missionctl.emulator.faults import FaultPlan
 from missionctl.emulator.server import VehicleServer
 from missionctl.emulator.vehicle import Px4Params
 from missionctl.errors import MissionError
+from missionctl.mavlink import LocalFrame, ScaledClock, parse_link
 from missionctl.spec.model import Mission, Vec3
-from missionctl.vehicles.px4.clock import ScaledClock
-from missionctl.vehicles.px4.frames import LocalFrame
 
 __all__ = [
     "EmulatorFleet",
     "FreeSpace",
     "free_udp_ports",
-    "link_port",
+    "serve_until_stopped",
     "start_fleet",
     "start_for_mission",
 ]
@@ -79,6 +80,23 @@ class EmulatorFleet:
         """The dispatcher URL of each vehicle: ``udpin:HOST:GCS_PORT``."""
         return [f"udpin:{self.host}:{s.gcs_address[1]}" for s in self.servers]
 
+    def endpoints(self) -> list[dict[str, object]]:
+        """Each vehicle's system id, listen and send addresses, dispatcher URL and spawn point."""
+        return [
+            {
+                "system_id": s.system_id,
+                "listens": f"{s.bound_address[0]}:{s.bound_address[1]}",
+                "sends_to": f"{s.gcs_address[0]}:{s.gcs_address[1]}",
+                "dispatcher_url": url,
+                "spawn_enu_m": list(s.spawn_enu_m),
+            }
+            for s, url in zip(self.servers, self.urls, strict=True)
+        ]
+
+    def errors(self) -> list[str]:
+        """Every vehicle's errors so far (a message it could not handle, a crash), oldest first."""
+        return [e for s in self.servers for e in s.errors]
+
     def vehicle(self, index: int) -> VehicleServer:
         """The server of instance ``index`` (system id ``index + 1``)."""
         return self.servers[index]
@@ -114,6 +132,7 @@ def start_fleet(
     seed: int = 0,
     signing_key: bytes | None = None,
     system_ids: Sequence[int] | None = None,
+    on_error: Callable[[str], None] | None = None,
 ) -> EmulatorFleet:
     """Start ``n`` emulated PX4 vehicles, instance i with system id ``system_ids[i]`` or i + 1.
 
@@ -145,6 +164,8 @@ def start_fleet(
                     seed=plan.seed + seed,
                     obstacle=obstacle,
                     signing_key=signing_key,
+                    spawn_enu_m=spawn,
+                    on_error=on_error,
                 )
             )
     except OSError:
@@ -156,15 +177,6 @@ def start_fleet(
     return EmulatorFleet(servers, clock, host)
 
 
-def link_port(url: str) -> tuple[str, int]:
-    """(host, port) of a ``udpin:HOST:PORT`` / ``udp:HOST:PORT`` link URL; raises ValueError."""
-    scheme, _, rest = url.partition(":")
-    host, _, port = rest.rpartition(":")
-    if scheme not in ("udpin", "udp") or not host or not port.isdigit():
-        raise ValueError(url)
-    return host, int(port)
-
-
 def start_for_mission(
     mission: Mission,
     *,
@@ -174,33 +186,59 @@ def start_for_mission(
     clock: ScaledClock | None = None,
     seed: int = 0,
     signing_key: bytes | None = None,
+    count: int | None = None,
+    vehicle_ports: Sequence[int] | None = None,
+    on_error: Callable[[str], None] | None = None,
 ) -> EmulatorFleet:
-    """One emulated PX4 per agent, for a rehearsal of ``mission`` (``run --px4 --emulate``).
+    """One emulated PX4 per agent (the first ``count``), for a rehearsal of ``mission``.
 
-    Vehicle i (the agent's ``system_id``, default i + 1, as
-    :func:`missionctl.vehicles.px4.connect_fleet` assumes) starts
-    at the agent's ``start_m`` and sends to the port of the agent's ``link:`` on 127.0.0.1 (a
-    ``udpin:0.0.0.0:P`` link listens there too).
+    This is what ``run --px4 --emulate`` and ``emulate --mission`` start. Vehicle i has the
+    agent's ``system_id`` (default i + 1, as :func:`missionctl.vehicles.px4.connect_fleet`
+    assumes), starts at the agent's ``start_m`` and sends to the agent's ``udpin:HOST:PORT``
+    link (``0.0.0.0`` is reached on 127.0.0.1). ``vehicle_ports`` are the ports the vehicles
+    listen on (default: any free one). ``on_error(text)`` hears each vehicle error at once.
     """
+    agents = mission.agents if count is None else mission.agents[:count]
     ports: list[int] = []
-    for agent in mission.agents:
-        try:
-            _, port = link_port(agent.link or "")
-        except ValueError:
+    hosts: set[str] = set()
+    for agent in agents:
+        where = f"agents.{agent.name}.link"
+        link = parse_link(agent.link, where) if agent.link else None
+        if link is None or not link.is_udp_listen:
             raise MissionError(
-                f"agents.{agent.name}.link: the emulator needs a 'udpin:HOST:PORT' link, "
-                f"not {agent.link!r}"
-            ) from None
-        ports.append(port)
+                f"{where}: the emulator needs a 'udpin:HOST:PORT' link, not {agent.link!r}"
+            )
+        ports.append(link.port)
+        hosts.add("127.0.0.1" if link.host in ("0.0.0.0", "localhost") else link.host)
+    if len(hosts) > 1:
+        # One emulator process sends from one address; a dispatcher elsewhere is a real fleet.
+        raise MissionError(f"the emulator sends to one host, and the links name {sorted(hosts)}")
     return start_fleet(
-        len(mission.agents),
+        len(agents),
         map=map,
         faults=faults,
         time_scale=time_scale,
         clock=clock,
-        spawns_enu_m=[a.start_m for a in mission.agents],
+        spawns_enu_m=[a.start_m for a in agents],
         gcs_ports=ports,
+        vehicle_ports=vehicle_ports,
+        host=hosts.pop() if hosts else "127.0.0.1",
         seed=seed,
         signing_key=signing_key,
-        system_ids=[a.system_id or i + 1 for i, a in enumerate(mission.agents)],
+        system_ids=[a.system_id or i + 1 for i, a in enumerate(agents)],
+        on_error=on_error,
     )
+
+
+def serve_until_stopped(fleet: EmulatorFleet) -> None:
+    """Serve until SIGINT (KeyboardInterrupt) or SIGTERM, then stop the fleet."""
+    stop = threading.Event()
+    previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    try:
+        while not stop.wait(0.5):
+            pass
+    except KeyboardInterrupt:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        fleet.stop()

@@ -8,8 +8,10 @@ pymavlink's ``udpin`` does, so both sides work with no further configuration.
 
 from __future__ import annotations
 
+import collections
 import heapq
 import itertools
+import logging
 import math
 import select
 import socket
@@ -21,18 +23,35 @@ from typing import Any
 import numpy as np
 
 from missionctl.emulator.faults import VehicleFaults
-from missionctl.emulator.modes import MAV_CMD, MAV_RESULT, LandedState, custom_mode_word
 from missionctl.emulator.vehicle import Px4Params, VehicleModel
-from missionctl.vehicles.px4.clock import ScaledClock
-from missionctl.vehicles.px4.mavlink import PX4_AUTOPILOT, common
+from missionctl.mavlink import (
+    LandedState,
+    MavAutopilot,
+    MavCmd,
+    MavModeFlag,
+    MavResult,
+    MavState,
+    MavType,
+    MsgId,
+    ScaledClock,
+    custom_mode_word,
+)
+from missionctl.mavlink.codec import common
 
 __all__ = ["VehicleServer"]
 
-_MSG_LPN, _MSG_ESS, _MSG_HOME = 32, 245, 242
-_MAV_TYPE_QUADROTOR = 2
-_BASE_CUSTOM, _BASE_ARMED = 1, 128
-_STATE_STANDBY, _STATE_ACTIVE, _STATE_CRITICAL = 3, 4, 5
+log = logging.getLogger("missionctl.emulator")
+#: Errors kept per vehicle (the newest; a flood of bad messages must not grow memory).
+_ERRORS_KEPT = 100
+
+_MSG_LPN, _MSG_ESS, _MSG_HOME = (
+    MsgId.LOCAL_POSITION_NED,
+    MsgId.EXTENDED_SYS_STATE,
+    MsgId.HOME_POSITION,
+)
+_BASE_CUSTOM, _BASE_ARMED = MavModeFlag.CUSTOM_MODE_ENABLED, MavModeFlag.SAFETY_ARMED
 _REBOOT_SILENCE_S = 3.0
+_DEFAULT_RATES_HZ: dict[int, float] = {_MSG_LPN: 30.0, _MSG_ESS: 5.0, _MSG_HOME: 0.5}
 
 
 class _Sink:
@@ -60,8 +79,13 @@ class VehicleServer:
         seed: int = 0,
         obstacle: Callable[[tuple[float, float, float]], bool] | None = None,
         signing_key: bytes | None = None,
+        spawn_enu_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        on_error: Callable[[str], None] | None = None,
     ) -> None:
+        self.on_error = on_error
+        """Called at once (on the vehicle's thread) with each error; default: logged."""
         self.system_id = system_id
+        self.spawn_enu_m = spawn_enu_m
         self.gcs_address = gcs_address
         self.clock = clock
         self.params = params or Px4Params()
@@ -81,7 +105,12 @@ class VehicleServer:
         self._seq = itertools.count()
         self.model = self._new_model(self.clock.now_s())
         self._started_s = self.clock.now_s()
-        self._rates_hz = {"heartbeat": 1.0, _MSG_LPN: 30.0, _MSG_ESS: 5.0, _MSG_HOME: 0.5}
+        self._rates_hz: dict[object, float] = {
+            "heartbeat": 1.0,
+            _MSG_LPN: 30.0,
+            _MSG_ESS: 5.0,
+            _MSG_HOME: 0.5,
+        }
         self._next_send: dict[Any, float] = {}
         self._acks_dropped: dict[int, int] = {}
         self._rejected = 0
@@ -93,7 +122,9 @@ class VehicleServer:
         self.packets_in = self.packets_out = 0
         self.error: str | None = None
         """Why the emulator thread stopped on an exception, if it did."""
-        #: (MAV_CMD, confirmation) of every command addressed to this vehicle, in order.
+        self.errors: collections.deque[str] = collections.deque(maxlen=_ERRORS_KEPT)
+        """Every error so far: messages it could not handle (it goes on) and a crash (it stops)."""
+        #: (MavCmd, confirmation) of every command addressed to this vehicle, in order.
         self.commands_seen: list[tuple[int, int]] = []
         self._thread = threading.Thread(
             target=self._run, name=f"px4-emulator-{system_id}", daemon=True
@@ -163,6 +194,7 @@ class VehicleServer:
                 # Like a crashed autopilot: silent from now on (the dispatcher sees a link
                 # loss), with the reason kept for whoever asks, not a traceback on stderr.
                 self.error = f"{self._thread.name}: {exc!r}"
+                self._report(f"{self.error} (the vehicle stopped)")
 
     def _loop(self) -> None:
         while not self._stop.is_set():
@@ -214,8 +246,34 @@ class VehicleServer:
                     pass  # nobody listening yet: UDP to a closed port is simply lost
             else:
                 self.packets_in += 1
-                for msg in self._mav.parse_buffer(data) or []:
-                    self._handle(msg, now_s)
+                self._take(data, now_s)
+
+    def _take(self, data: bytes, now_s: float) -> None:
+        """Parse and handle one datagram. Whatever is in it, the vehicle goes on flying."""
+        try:
+            msgs = self._mav.parse_buffer(data) or []
+        except Exception as exc:  # robust parsing should not raise; if it does, drop the datagram
+            self._message_error(f"{len(data)}-byte datagram", exc)
+            return
+        for msg in msgs:
+            try:
+                self._handle(msg, now_s)
+            except Exception as exc:
+                # A message the emulator cannot handle is PX4's "unsupported", never a crash.
+                self._message_error(repr(msg), exc)
+
+    def _message_error(self, what: str, exc: Exception) -> None:
+        self._report(f"{self._thread.name}: {exc!r} handling {what[:300]} (it goes on)")
+
+    def _report(self, text: str) -> None:
+        self.errors.append(text)
+        if self.on_error is None:
+            log.error("PX4 emulator: %s", text)
+            return
+        try:
+            self.on_error(text)
+        except Exception:  # whoever listens must not take the vehicle down
+            log.exception("PX4 emulator: on_error failed")
 
     def _scripted_faults(self, now_s: float) -> None:
         f, m = self.faults, self.model
@@ -260,11 +318,13 @@ class VehicleServer:
         if self._due("heartbeat", now_s) and not hb_stopped:
             base = _BASE_CUSTOM | (_BASE_ARMED if m.armed else 0)
             status = (
-                _STATE_CRITICAL if m.failsafe else (_STATE_ACTIVE if m.armed else _STATE_STANDBY)
+                MavState.CRITICAL
+                if m.failsafe
+                else (MavState.ACTIVE if m.armed else MavState.STANDBY)
             )
             self._send(
                 mav.heartbeat_encode(
-                    _MAV_TYPE_QUADROTOR, PX4_AUTOPILOT, base, custom_mode_word(m.mode), status
+                    MavType.QUADROTOR, MavAutopilot.PX4, base, custom_mode_word(m.mode), status
                 ),
                 now_s,
             )
@@ -322,17 +382,18 @@ class VehicleServer:
             msg.param6,
             msg.param7,
         )
+        result: int
         if f.reject_first > self._rejected and (
             not f.reject_commands or msg.command in f.reject_commands
         ):
             self._rejected += 1
-            result = MAV_RESULT.TEMPORARILY_REJECTED
+            result = MavResult.TEMPORARILY_REJECTED
             m.say(2, "Command temporarily rejected")
-        elif msg.command == MAV_CMD.SET_MESSAGE_INTERVAL:
+        elif msg.command == MavCmd.SET_MESSAGE_INTERVAL:
             result = self._set_interval(int(params[0]), params[1])
-        elif msg.command == MAV_CMD.PREFLIGHT_REBOOT_SHUTDOWN:
+        elif msg.command == MavCmd.PREFLIGHT_REBOOT_SHUTDOWN:
             reboot = int(params[0]) == 1 and not m.armed
-            result = MAV_RESULT.ACCEPTED if reboot else MAV_RESULT.DENIED
+            result = MavResult.ACCEPTED if reboot else MavResult.DENIED
         else:
             result = m.handle_command(msg.command, params, now_s)
         ack = self._mav.command_ack_encode(
@@ -345,20 +406,16 @@ class VehicleServer:
             self._send(ack, now_s)
             if f.ack_duplicate:
                 self._send(ack, now_s)
-        if msg.command == MAV_CMD.PREFLIGHT_REBOOT_SHUTDOWN and result == MAV_RESULT.ACCEPTED:
+        if msg.command == MavCmd.PREFLIGHT_REBOOT_SHUTDOWN and result == MavResult.ACCEPTED:
             self.reboot()
 
     def _set_interval(self, msg_id: int, interval_us: float) -> int:
         if msg_id not in (_MSG_LPN, _MSG_ESS, _MSG_HOME):
-            return MAV_RESULT.DENIED
+            return MavResult.DENIED
         self._rates_hz[msg_id] = (
             0.0
             if interval_us < 0
-            else (
-                {_MSG_LPN: 30.0, _MSG_ESS: 5.0, _MSG_HOME: 0.5}[msg_id]
-                if interval_us == 0
-                else 1e6 / interval_us
-            )
+            else (_DEFAULT_RATES_HZ[msg_id] if interval_us == 0 else 1e6 / interval_us)
         )
         self._next_send.pop(msg_id, None)
-        return MAV_RESULT.ACCEPTED
+        return MavResult.ACCEPTED

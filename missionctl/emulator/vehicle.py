@@ -21,22 +21,22 @@ from typing import Literal
 
 import numpy as np
 
-from missionctl.emulator.modes import MAV_CMD, MAV_RESULT, LandedState, Mode
+from missionctl.mavlink import (
+    FORCE_DISARM_MAGIC,
+    LandedState,
+    MavCmd,
+    MavFrame,
+    MavResult,
+    MavSeverity,
+    MsgId,
+    Ned,
+    PositionTargetMask,
+    Px4Mode,
+)
 
 __all__ = ["Px4Params", "Statustext", "VehicleModel"]
 
-Ned = tuple[float, float, float]
-
-_FRAME_LOCAL_NED = 1
-_FRAME_BODY_NED = 8
-_IGNORE_POSITION = 0b111
-_IGNORE_VELOCITY = 0b111 << 3
-_IGNORE_YAW = 1 << 10
-_FORCE_DISARM = 21196
-_MSG_HOME_POSITION = 242
-
-# MAV_SEVERITY
-_CRITICAL, _WARNING, _INFO = 2, 4, 6
+_CRITICAL, _WARNING, _INFO = MavSeverity.CRITICAL, MavSeverity.WARNING, MavSeverity.INFO
 
 
 @dataclass(frozen=True)
@@ -112,7 +112,7 @@ class VehicleModel:
         """PX4's ``_have_taken_off_since_arming``: the land detector left "landed" since arming."""
         self.landed_state = LandedState.ON_GROUND
         self.landed_at_s: float | None = None
-        self.mode = Mode.AUTO_LOITER
+        self.mode = Px4Mode.AUTO_LOITER
         self.home: tuple[float, float, float, float] | None = None
         self.setpoint_pos: Ned | None = None
         self.setpoint_vel: Ned | None = None
@@ -148,40 +148,40 @@ class VehicleModel:
         return target_system == self.system_id and target_component in (0, 1)
 
     def handle_command(self, command: int, params: tuple[float, ...], now_s: float) -> int:
-        """Apply a COMMAND_LONG addressed to this vehicle; return the MAV_RESULT to ACK."""
+        """Apply a COMMAND_LONG addressed to this vehicle; return the MavResult to ACK."""
         p1, p2, p3 = params[0], params[1], params[2]
-        if command == MAV_CMD.COMPONENT_ARM_DISARM:
+        if command == MavCmd.COMPONENT_ARM_DISARM:
             if p1 >= 0.5:
                 return self._arm(now_s)
-            return self._disarm(now_s, forced=int(p2) == _FORCE_DISARM)
-        if command == MAV_CMD.DO_SET_MODE:
+            return self._disarm(now_s, forced=int(p2) == FORCE_DISARM_MAGIC)
+        if command == MavCmd.DO_SET_MODE:
             return self._set_mode(int(p1), p2, p3, now_s)
-        if command == MAV_CMD.NAV_LAND:
+        if command == MavCmd.NAV_LAND:
             if not self.lpos_valid(now_s):
                 return self._reject("Land denied: no local position")
-            self._enter(Mode.AUTO_LAND)
-            return MAV_RESULT.ACCEPTED
-        if command == MAV_CMD.NAV_RETURN_TO_LAUNCH:
+            self._enter(Px4Mode.AUTO_LAND)
+            return MavResult.ACCEPTED
+        if command == MavCmd.NAV_RETURN_TO_LAUNCH:
             if self.home is None:
                 return self._reject("Return denied: no home position")
-            self._enter(Mode.AUTO_RTL)
-            return MAV_RESULT.ACCEPTED
-        if command == MAV_CMD.DO_SET_HOME:
+            self._enter(Px4Mode.AUTO_RTL)
+            return MavResult.ACCEPTED
+        if command == MavCmd.DO_SET_HOME:
             if p1 < 0.5:
-                return MAV_RESULT.DENIED  # a global home needs GPS, which a mine has not
+                return MavResult.DENIED  # a global home needs GPS, which a mine has not
             if not self.lpos_valid(now_s):
                 return self._reject("Set home denied: no local position")
             self.home = (*self.pos, self.yaw)  # type: ignore[assignment]
             self.wants_home_sent = True
-            return MAV_RESULT.ACCEPTED
-        if command == MAV_CMD.REQUEST_MESSAGE:
-            if int(p1) == _MSG_HOME_POSITION:
+            return MavResult.ACCEPTED
+        if command == MavCmd.REQUEST_MESSAGE:
+            if int(p1) == MsgId.HOME_POSITION:
                 if self.home is None:
-                    return MAV_RESULT.FAILED
+                    return MavResult.FAILED
                 self.wants_home_sent = True
-                return MAV_RESULT.ACCEPTED
-            return MAV_RESULT.DENIED
-        return MAV_RESULT.UNSUPPORTED
+                return MavResult.ACCEPTED
+            return MavResult.DENIED
+        return MavResult.UNSUPPORTED
 
     def handle_setpoint(
         self,
@@ -200,13 +200,13 @@ class VehicleModel:
         """
         if target_system not in (0, self.system_id):
             return False
-        if frame not in (_FRAME_LOCAL_NED, _FRAME_BODY_NED):
+        if frame not in (MavFrame.LOCAL_NED, MavFrame.BODY_NED):
             return False
-        use_pos = not type_mask & _IGNORE_POSITION
-        use_vel = not type_mask & _IGNORE_VELOCITY
+        use_pos = not type_mask & PositionTargetMask.POSITION
+        use_vel = not type_mask & PositionTargetMask.VELOCITY
         if not (use_pos or use_vel):
             return False
-        if frame == _FRAME_BODY_NED:
+        if frame == MavFrame.BODY_NED:
             # Body frame: rotated by the current heading; positions are offsets from here.
             c, s = math.cos(self.yaw), math.sin(self.yaw)
             position = (
@@ -221,11 +221,11 @@ class VehicleModel:
             )
         self.setpoint_pos = position if use_pos else None
         self.setpoint_vel = velocity if (use_vel and not use_pos) else None
-        self.setpoint_yaw = None if type_mask & _IGNORE_YAW else yaw
+        self.setpoint_yaw = None if type_mask & PositionTargetMask.YAW_IGNORE else yaw
         self.last_setpoint_s = now_s
         return True
 
-    def inject_mode(self, mode: Mode, reason: str = "") -> None:
+    def inject_mode(self, mode: Px4Mode, reason: str = "") -> None:
         """A mode change nobody asked for (an RC switch, a failsafe of another cause)."""
         self._enter(mode)
         if reason:
@@ -237,14 +237,14 @@ class VehicleModel:
     # -- commander ------------------------------------------------------------------------------
     def _reject(self, text: str) -> int:
         self.say(_CRITICAL, text)
-        return MAV_RESULT.TEMPORARILY_REJECTED
+        return MavResult.TEMPORARILY_REJECTED
 
     def _arm(self, now_s: float) -> int:
         if self.armed:
-            return MAV_RESULT.ACCEPTED
+            return MavResult.ACCEPTED
         if not self.lpos_valid(now_s):
             return self._reject("Arming denied: no local position")
-        if self.mode is Mode.OFFBOARD and not self.offboard_signal_ok(now_s):
+        if self.mode is Px4Mode.OFFBOARD and not self.offboard_signal_ok(now_s):
             return self._reject("Arming denied: no offboard signal")
         self.armed, self.armed_at_s, self.took_off, self.airborne = True, now_s, False, False
         self.landed_at_s = None
@@ -254,15 +254,15 @@ class VehicleModel:
             self.wants_home_sent = True
         self.hold_pos = tuple(self.pos)  # type: ignore[assignment]
         self.say(_INFO, "Armed by external command")
-        return MAV_RESULT.ACCEPTED
+        return MavResult.ACCEPTED
 
     def _disarm(self, now_s: float, *, forced: bool) -> int:
         if not self.armed:
-            return MAV_RESULT.ACCEPTED
+            return MavResult.ACCEPTED
         if self.landed_state != LandedState.ON_GROUND and not forced:
             return self._reject("Disarming denied: not landed")
         self._do_disarm("Disarmed by external command")
-        return MAV_RESULT.ACCEPTED
+        return MavResult.ACCEPTED
 
     def _do_disarm(self, text: str) -> None:
         self.armed = False
@@ -272,23 +272,23 @@ class VehicleModel:
 
     def _set_mode(self, base_mode: int, p2: float, p3: float, now_s: float) -> int:
         if not base_mode & 1:  # MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-            return MAV_RESULT.ACCEPTED
+            return MavResult.ACCEPTED
         # PX4 casts the floats to uint8: a packed mode word (6 << 16) becomes main mode 0, which
         # matches no mode, and the command is ACCEPTED with nothing changed.
         main, sub = int(p2) & 0xFF, int(p3) & 0xFF
-        wanted = next((m for m in Mode if m.main == main and (main != 4 or m.sub == sub)), None)
+        wanted = Px4Mode.from_pair(main, sub)
         if wanted is None:
-            return MAV_RESULT.ACCEPTED
-        if wanted is Mode.OFFBOARD and not self.offboard_signal_ok(now_s):
+            return MavResult.ACCEPTED
+        if wanted is Px4Mode.OFFBOARD and not self.offboard_signal_ok(now_s):
             return self._reject("Switching to Offboard is currently not available")
-        if wanted is not Mode.MANUAL and not self.lpos_valid(now_s):
+        if wanted is not Px4Mode.MANUAL and not self.lpos_valid(now_s):
             return self._reject(f"Switching to {wanted.name} denied: no local position")
         if wanted is not self.mode:
             self._enter(wanted)
         self.failsafe = None
-        return MAV_RESULT.ACCEPTED
+        return MavResult.ACCEPTED
 
-    def _enter(self, mode: Mode) -> None:
+    def _enter(self, mode: Px4Mode) -> None:
         self.mode = mode
         self.hold_pos = tuple(self.pos)  # type: ignore[assignment]
         self.rtl_phase = "return"
@@ -298,25 +298,25 @@ class VehicleModel:
         if self.failsafe is not None:
             if self.offboard_signal_ok(now_s) and now_s < self.failsafe.action_at_s:
                 self.failsafe = None
-                self.mode = Mode.OFFBOARD
+                self.mode = Px4Mode.OFFBOARD
                 self.say(_INFO, "Offboard signal regained")
             elif now_s >= self.failsafe.action_at_s:
                 self.failsafe = None
                 action = {
-                    "position": Mode.AUTO_RTL,
-                    "return": Mode.AUTO_RTL,
-                    "land": Mode.AUTO_LAND,
-                    "hold": Mode.AUTO_LOITER,
+                    "position": Px4Mode.AUTO_RTL,
+                    "return": Px4Mode.AUTO_RTL,
+                    "land": Px4Mode.AUTO_LAND,
+                    "hold": Px4Mode.AUTO_LOITER,
                 }[p.com_obl_rc_act]
                 self._enter(action)
                 self.say(_CRITICAL, f"Failsafe: offboard lost, {action.name}")
             return
-        if self.mode is not Mode.OFFBOARD or self.offboard_signal_ok(now_s):
+        if self.mode is not Px4Mode.OFFBOARD or self.offboard_signal_ok(now_s):
             return
         if not self.armed:
-            self._enter(Mode.AUTO_LOITER)
+            self._enter(Px4Mode.AUTO_LOITER)
             return
-        self._enter(Mode.AUTO_LOITER)
+        self._enter(Px4Mode.AUTO_LOITER)
         self.failsafe = _Failsafe(now_s, now_s + p.com_fail_act_t_s)
         self.say(_CRITICAL, "Failsafe: offboard signal lost, holding")
 
@@ -329,11 +329,11 @@ class VehicleModel:
 
     def _targets(self) -> tuple[Ned | None, Ned | None, bool]:
         """(position target, velocity target, landing) for the current mode."""
-        if self.mode is Mode.OFFBOARD:
+        if self.mode is Px4Mode.OFFBOARD:
             return self.setpoint_pos, self.setpoint_vel, False
-        if self.mode is Mode.AUTO_LAND:
+        if self.mode is Px4Mode.AUTO_LAND:
             return self.hold_pos, None, True
-        if self.mode is Mode.AUTO_RTL and self.home is not None:
+        if self.mode is Px4Mode.AUTO_RTL and self.home is not None:
             home = (self.home[0], self.home[1], self.hold_pos[2])
             if self.rtl_phase == "return" and math.dist(self.pos[:2], home[:2]) < 0.3:
                 self.rtl_phase = "land"
@@ -373,7 +373,7 @@ class VehicleModel:
             if n > limit:
                 dv = [d * limit / n for d in dv]
             self.vel = [v + d for v, d in zip(self.vel, dv, strict=True)]
-            if self.setpoint_yaw is not None and self.mode is Mode.OFFBOARD:
+            if self.setpoint_yaw is not None and self.mode is Px4Mode.OFFBOARD:
                 err = math.remainder(self.setpoint_yaw - self.yaw, math.tau)
                 step = p.yaw_rate_max_rps * p.dt_s
                 self.yaw = math.remainder(self.yaw + max(-step, min(step, err)), math.tau)

@@ -52,7 +52,8 @@ def _constraints(prop: dict[str, Any]) -> str:
     if "minimum" in prop:
         parts.append(f"≥ {prop['minimum']}")
     if "pattern" in prop:
-        parts.append(f"matches `{prop['pattern']}`")
+        # A titled pattern names its form in words; the regular expression is for machines.
+        parts.append(prop["title"] if "title" in prop else f"matches `{prop['pattern']}`")
     return ", ".join(parts)
 
 

@@ -144,6 +144,8 @@ def _message(error: ValidationError, doc: Document) -> tuple[FieldPath, str, boo
     if v == "minLength":
         return path, f"{where}: must not be empty", False
     if v == "pattern":
+        if "title" in schema:  # a form named in words, which says more than its regex
+            return path, f"{where}: {_quote(value)} is not {schema['title']}", False
         return path, f"{where}: {_describe(value)} does not match {error.validator_value}", False
     if v == "uniqueItems":
         return path, f"{where}: items must be unique", False

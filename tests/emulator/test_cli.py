@@ -3,16 +3,20 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 from typer.testing import CliRunner
 
 from missionctl.cli import app
 from missionctl.emulator import free_udp_ports
-from missionctl.vehicles.px4 import Px4Vehicle, ScaledClock
+from missionctl.mavlink import ScaledClock, signing_key_from_text
+from missionctl.vehicles.px4 import Px4Vehicle
+from tests.conftest import FIELD_DEMO, LIBRARIES
 
 
 def test_emulate_serves_until_interrupted() -> None:
@@ -62,3 +66,58 @@ def test_emulate_has_help_for_every_option() -> None:
     assert result.exit_code == 0
     for option in ("--vehicles", "--map", "--faults", "--mission", "--time-scale", "--json"):
         assert option in result.output
+
+
+def test_emulate_mission_takes_system_ids_and_the_missions_signing_key(tmp_path: Path) -> None:
+    # emulate --mission goes through start_for_mission: the agents' system_id and the key in
+    # the variable that mavlink.signing_key_env names (its own copy ignored both).
+    ports = free_udp_ports(3)
+    text = FIELD_DEMO.read_text().replace("../../capability_libraries/", f"{LIBRARIES}/")
+    for i, port in enumerate(ports):
+        text = text.replace(f"link: udpin:0.0.0.0:{14540 + i}", f"link: udpin:127.0.0.1:{port}")
+    text = text.replace(
+        f"link: udpin:127.0.0.1:{ports[1]}", f"link: udpin:127.0.0.1:{ports[1]}\n    system_id: 7"
+    )
+    text += "mavlink: {signing_key_env: TEST_EMULATE_KEY}\n"
+    mission = tmp_path / "mission.yaml"
+    mission.write_text(text)
+    env = {**os.environ, "TEST_EMULATE_KEY": "a mine's passphrase"}
+    env.pop("MISSIONCTL_MAVLINK_KEY", None)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "missionctl", "emulate", "--mission", str(mission),
+         "--vehicle-base-port", "0", "--time-scale", "4", "--json"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+    )  # fmt: skip
+    vehicle = None
+    try:
+        doc = _endpoints(proc)
+        assert [v["system_id"] for v in doc["vehicles"]] == [1, 7, 3]
+        assert [v["sends_to"] for v in doc["vehicles"]] == [f"127.0.0.1:{p}" for p in ports]
+        assert doc["vehicles"][1]["spawn_enu_m"] == [4.0, 32.0, 1.0]
+        vehicle = Px4Vehicle(
+            "uav2",
+            url=f"udpin:127.0.0.1:{ports[1]}",
+            system_id=7,
+            origin_enu_m=(4.0, 32.0, 1.0),
+            clock=ScaledClock(4.0),
+            signing_key=signing_key_from_text("a mine's passphrase"),
+        )
+        vehicle.wait_ready(20.0)  # signed heartbeats from system 7: only then is it ready
+    finally:
+        if vehicle is not None:
+            vehicle.close()
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0, err
+
+
+def _endpoints(proc: subprocess.Popen[str]) -> dict[str, Any]:
+    """The JSON document ``emulate --json`` prints before it serves."""
+    assert proc.stdout is not None
+    lines: list[str] = []
+    while not lines or lines[-1] != "}\n":
+        line = proc.stdout.readline()
+        assert line, f"emulate exited: {proc.communicate(timeout=10)[1]}"
+        lines.append(line)
+    doc: dict[str, Any] = json.loads("".join(lines))
+    return doc

@@ -6,8 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from missionctl.emulator import Mode, load_faults, parse_faults
+from missionctl.emulator import load_faults, parse_faults
 from missionctl.errors import MissionError
+from missionctl.mavlink import Px4Mode
 
 
 def test_all_applies_to_every_vehicle_and_vehicles_override(tmp_path: Path) -> None:
@@ -31,7 +32,7 @@ def test_all_applies_to_every_vehicle_and_vehicles_override(tmp_path: Path) -> N
     assert two.reject_commands == (176,)
     assert two.link_down(31.0) and not two.link_down(29.0)
     assert two.mode_change_after_takeoff_s == 15.0
-    assert two.mode_change_to is Mode.AUTO_LOITER
+    assert two.mode_change_to is Px4Mode.AUTO_LOITER
 
 
 def test_json_fault_file(tmp_path: Path) -> None:

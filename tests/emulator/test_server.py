@@ -8,11 +8,16 @@ from typing import Any
 
 import pytest
 
-from missionctl.emulator import Mode, free_udp_ports, start_fleet
-from missionctl.emulator.modes import MAV_CMD, MAV_RESULT, custom_mode_word
-from missionctl.vehicles.px4 import ScaledClock
-from missionctl.vehicles.px4.clock import REHEARSAL_MAX_STEP_S
-from missionctl.vehicles.px4.mavlink import mavutil
+from missionctl.emulator import free_udp_ports, start_fleet
+from missionctl.mavlink import (
+    REHEARSAL_MAX_STEP_S,
+    MavCmd,
+    MavResult,
+    Px4Mode,
+    ScaledClock,
+    custom_mode_word,
+)
+from missionctl.mavlink.codec import mavutil
 
 SCALE = 5.0
 #: Rates are measured slower: like PX4, the emulator skips a message that is more than a period
@@ -63,7 +68,7 @@ def test_messages_and_rates(wire: tuple[Any, ScaledClock]) -> None:
     assert (hb.get_srcSystem(), hb.get_srcComponent()) == (1, 1)
     assert (hb.type, hb.autopilot) == (2, 12)  # quadrotor, PX4
     assert hb.base_mode & 1 and not hb.base_mode & 128  # custom mode, disarmed
-    assert hb.custom_mode == custom_mode_word(Mode.AUTO_LOITER)
+    assert hb.custom_mode == custom_mode_word(Px4Mode.AUTO_LOITER)
     ess = next(m for m in msgs if m.get_type() == "EXTENDED_SYS_STATE")
     assert ess.landed_state == 1  # on ground
 
@@ -73,10 +78,10 @@ def test_ack_is_addressed_to_the_sender_and_rejections_explain(
 ) -> None:
     conn, clock = wire
     collect(conn, clock, 2.5)
-    conn.mav.command_long_send(1, 1, MAV_CMD.DO_SET_MODE, 0, 1, 6, 0, 0, 0, 0, 0)
+    conn.mav.command_long_send(1, 1, MavCmd.DO_SET_MODE, 0, 1, 6, 0, 0, 0, 0, 0)
     msgs = collect(conn, clock, 1.0)
     ack = next(m for m in msgs if m.get_type() == "COMMAND_ACK")
-    assert (ack.command, ack.result) == (MAV_CMD.DO_SET_MODE, MAV_RESULT.TEMPORARILY_REJECTED)
+    assert (ack.command, ack.result) == (MavCmd.DO_SET_MODE, MavResult.TEMPORARILY_REJECTED)
     assert (ack.target_system, ack.target_component) == (255, 0)
     texts = [m.text for m in msgs if m.get_type() == "STATUSTEXT"]
     assert "Switching to Offboard is currently not available" in texts
@@ -86,7 +91,7 @@ def test_ack_is_addressed_to_the_sender_and_rejections_explain(
 def test_set_message_interval_changes_a_rate(wire: tuple[Any, ScaledClock]) -> None:
     conn, clock = wire
     collect(conn, clock, 2.5)
-    conn.mav.command_long_send(1, 1, MAV_CMD.SET_MESSAGE_INTERVAL, 0, 32, 1e5, 0, 0, 0, 0, 0)
+    conn.mav.command_long_send(1, 1, MavCmd.SET_MESSAGE_INTERVAL, 0, 32, 1e5, 0, 0, 0, 0, 0)
     collect(conn, clock, 0.5)
     count = collections.Counter(m.get_type() for m in collect(conn, clock, 4.0))
     assert 30 <= count["LOCAL_POSITION_NED"] <= 50  # 10 Hz now

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from missionctl.emulator import Mode, Px4Params, VehicleModel
-from missionctl.emulator.modes import MAV_CMD, MAV_RESULT, LandedState, custom_mode_word
+from missionctl.emulator import Px4Params, VehicleModel
+from missionctl.mavlink import LandedState, MavCmd, MavResult, Px4Mode, custom_mode_word
 
 LOCAL_NED, BODY_NED, LOCAL_ENU = 1, 8, 4
 POSITION_YAW = 2552
@@ -44,26 +44,26 @@ def stream(m: VehicleModel, ned: tuple[float, float, float], t0: float, t1: floa
 
 
 def offboard(m: VehicleModel, t: float) -> int:
-    return m.handle_command(MAV_CMD.DO_SET_MODE, (1, 6, 0, 0, 0, 0, 0), t)
+    return m.handle_command(MavCmd.DO_SET_MODE, (1, 6, 0, 0, 0, 0, 0), t)
 
 
 def arm(m: VehicleModel, t: float) -> int:
-    return m.handle_command(MAV_CMD.COMPONENT_ARM_DISARM, (1, 0, 0, 0, 0, 0, 0), t)
+    return m.handle_command(MavCmd.COMPONENT_ARM_DISARM, (1, 0, 0, 0, 0, 0, 0), t)
 
 
 def test_custom_mode_word_is_sub_main_packed() -> None:
-    assert custom_mode_word(Mode.OFFBOARD) == 6 << 16
-    assert custom_mode_word(Mode.AUTO_LOITER) == (3 << 24) | (4 << 16)
+    assert custom_mode_word(Px4Mode.OFFBOARD) == 6 << 16
+    assert custom_mode_word(Px4Mode.AUTO_LOITER) == (3 << 24) | (4 << 16)
 
 
 def test_arming_is_refused_without_local_position() -> None:
     m = VehicleModel(system_id=1)
     m.step(1.0)
-    assert arm(m, 1.0) == MAV_RESULT.TEMPORARILY_REJECTED
+    assert arm(m, 1.0) == MavResult.TEMPORARILY_REJECTED
     assert not m.armed
     assert m.outbox[-1].text == "Arming denied: no local position"
     m.step(2.5)
-    assert arm(m, 2.5) == MAV_RESULT.ACCEPTED
+    assert arm(m, 2.5) == MavResult.ACCEPTED
     assert m.armed
 
 
@@ -82,8 +82,8 @@ def test_a_climb_that_starts_before_the_preflight_disarm_is_never_disarmed() -> 
     # a vehicle still low in its climb when COM_DISARM_PRFLT runs out is flying, not disarmed.
     m = booted()
     stream(m, (0.0, 0.0, 0.0), 2.0, 2.5)
-    assert offboard(m, 2.5) == MAV_RESULT.ACCEPTED
-    assert arm(m, 2.5) == MAV_RESULT.ACCEPTED
+    assert offboard(m, 2.5) == MavResult.ACCEPTED
+    assert arm(m, 2.5) == MavResult.ACCEPTED
     stream(m, (0.0, 0.0, 0.0), 2.5, 12.3)  # on the ground for 9.8 s
     assert m.armed and m.landed_state == LandedState.ON_GROUND
     stream(m, (0.0, 0.0, -2.0), 12.3, 12.6)
@@ -96,8 +96,8 @@ def test_a_climb_that_starts_before_the_preflight_disarm_is_never_disarmed() -> 
 def test_a_hop_that_lands_again_is_disarmed_as_a_landing() -> None:
     m = booted()
     stream(m, (0.0, 0.0, 0.0), 2.0, 2.5)
-    assert offboard(m, 2.5) == MAV_RESULT.ACCEPTED
-    assert arm(m, 2.5) == MAV_RESULT.ACCEPTED
+    assert offboard(m, 2.5) == MavResult.ACCEPTED
+    assert arm(m, 2.5) == MavResult.ACCEPTED
     stream(m, (0.0, 0.0, -0.3), 2.5, 5.0)  # below the 0.5 m of the takeoff phase
     assert m.landed_state == LandedState.TAKEOFF
     stream(m, (0.0, 0.0, 0.0), 5.0, 9.0)
@@ -111,8 +111,8 @@ def test_a_hop_that_lands_again_is_disarmed_as_a_landing() -> None:
 def fly_up(m: VehicleModel, height_m: float = 2.0) -> float:
     """Stream, switch to OFFBOARD, arm and climb; return the time when steady in the air."""
     stream(m, (0.0, 0.0, 0.0), 2.0, 3.0)
-    assert offboard(m, 3.0) == MAV_RESULT.ACCEPTED
-    assert arm(m, 3.0) == MAV_RESULT.ACCEPTED
+    assert offboard(m, 3.0) == MavResult.ACCEPTED
+    assert arm(m, 3.0) == MavResult.ACCEPTED
     stream(m, (0.0, 0.0, -height_m), 3.0, 9.0)
     assert m.landed_state == LandedState.IN_AIR
     return 9.0
@@ -134,27 +134,27 @@ def test_auto_disarm_2_s_after_landing() -> None:
 
 def test_offboard_before_a_stream_is_temporarily_rejected() -> None:
     m = booted()
-    assert offboard(m, 2.0) == MAV_RESULT.TEMPORARILY_REJECTED
-    assert m.mode is Mode.AUTO_LOITER
+    assert offboard(m, 2.0) == MavResult.TEMPORARILY_REJECTED
+    assert m.mode is Px4Mode.AUTO_LOITER
     assert m.outbox[-1].text == "Switching to Offboard is currently not available"
     setpoint(m, (0.0, 0.0, 0.0), 2.5)
-    assert offboard(m, 3.4) == MAV_RESULT.ACCEPTED  # proof of life 0.9 s old
-    assert m.mode is Mode.OFFBOARD
+    assert offboard(m, 3.4) == MavResult.ACCEPTED  # proof of life 0.9 s old
+    assert m.mode is Px4Mode.OFFBOARD
 
 
 def test_proof_of_life_expires_after_1_s() -> None:
     m = booted()
     setpoint(m, (0.0, 0.0, 0.0), 2.0)
-    assert offboard(m, 3.01) == MAV_RESULT.TEMPORARILY_REJECTED
+    assert offboard(m, 3.01) == MavResult.TEMPORARILY_REJECTED
 
 
 def test_packed_mode_word_is_accepted_and_ignored() -> None:
     m = booted()
     stream(m, (0.0, 0.0, 0.0), 2.0, 3.0)
-    packed = float(custom_mode_word(Mode.OFFBOARD))
-    result = m.handle_command(MAV_CMD.DO_SET_MODE, (1, packed, 0, 0, 0, 0, 0), 3.0)
-    assert result == MAV_RESULT.ACCEPTED
-    assert m.mode is Mode.AUTO_LOITER
+    packed = float(custom_mode_word(Px4Mode.OFFBOARD))
+    result = m.handle_command(MavCmd.DO_SET_MODE, (1, packed, 0, 0, 0, 0, 0), 3.0)
+    assert result == MavResult.ACCEPTED
+    assert m.mode is Px4Mode.AUTO_LOITER
 
 
 @pytest.mark.parametrize(
@@ -184,13 +184,13 @@ def test_offboard_loss_holds_5_s_then_returns_to_launch() -> None:
     t = fly_up(m)
     # Stream stops at t. Lost after 1 s: hold; 5 s later: the default action, RTL.
     m.step(t + 0.9)
-    assert m.mode is Mode.OFFBOARD
+    assert m.mode is Px4Mode.OFFBOARD
     m.step(t + 1.1)
-    assert m.mode is Mode.AUTO_LOITER
+    assert m.mode is Px4Mode.AUTO_LOITER
     m.step(t + 5.9)
-    assert m.mode is Mode.AUTO_LOITER
+    assert m.mode is Px4Mode.AUTO_LOITER
     m.step(t + 6.3)
-    assert m.mode is Mode.AUTO_RTL
+    assert m.mode is Px4Mode.AUTO_RTL
     m.step(t + 30.0)
     assert m.landed_state == LandedState.ON_GROUND
     assert not m.armed
@@ -200,16 +200,16 @@ def test_offboard_loss_action_follows_com_obl_rc_act() -> None:
     m = booted(com_obl_rc_act="land")
     t = fly_up(m)
     m.step(t + 6.3)
-    assert m.mode is Mode.AUTO_LAND
+    assert m.mode is Px4Mode.AUTO_LAND
 
 
 def test_stream_back_during_the_hold_returns_to_offboard() -> None:
     m = booted()
     t = fly_up(m)
     m.step(t + 2.0)
-    assert m.mode is Mode.AUTO_LOITER
+    assert m.mode is Px4Mode.AUTO_LOITER
     stream(m, (0.0, 0.0, -2.0), t + 2.0, t + 2.2)
-    assert m.mode is Mode.OFFBOARD
+    assert m.mode is Px4Mode.OFFBOARD
 
 
 def test_motion_respects_speed_and_acceleration_limits() -> None:
@@ -251,8 +251,8 @@ def test_collision_stops_the_vehicle_and_is_reported() -> None:
 def test_nav_land_descends_and_disarms() -> None:
     m = booted()
     t = fly_up(m)
-    assert m.handle_command(MAV_CMD.NAV_LAND, (0,) * 7, t) == MAV_RESULT.ACCEPTED
-    assert m.mode is Mode.AUTO_LAND
+    assert m.handle_command(MavCmd.NAV_LAND, (0,) * 7, t) == MavResult.ACCEPTED
+    assert m.mode is Px4Mode.AUTO_LAND
     m.step(t + 10.0)
     assert m.landed_state == LandedState.ON_GROUND
     assert not m.armed

@@ -6,25 +6,6 @@ Importing this package does not import pymavlink; opening a link does. See docs/
 from __future__ import annotations
 
 from missionctl.vehicles.px4.backend import Px4Tuning, Px4Vehicle
-from missionctl.vehicles.px4.clock import ScaledClock
-from missionctl.vehicles.px4.fleet import (
-    SIGNING_KEY_ENV,
-    Px4Fleet,
-    connect_fleet,
-    signing_key_from_env,
-)
-from missionctl.vehicles.px4.frames import LocalFrame
-from missionctl.vehicles.px4.session import Px4Session, px4_session
+from missionctl.vehicles.px4.fleet import Px4Fleet, connect_fleet
 
-__all__ = [
-    "SIGNING_KEY_ENV",
-    "LocalFrame",
-    "Px4Fleet",
-    "Px4Session",
-    "Px4Tuning",
-    "Px4Vehicle",
-    "ScaledClock",
-    "connect_fleet",
-    "px4_session",
-    "signing_key_from_env",
-]
+__all__ = ["Px4Fleet", "Px4Tuning", "Px4Vehicle", "connect_fleet"]

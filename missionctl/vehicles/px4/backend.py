@@ -16,27 +16,26 @@ from dataclasses import dataclass, field
 
 from missionctl.bt.primitives import Outcome
 from missionctl.errors import DispatchError
+from missionctl.mavlink import (
+    LandedState,
+    LocalFrame,
+    MavCmd,
+    MavModeFlag,
+    Ned,
+    Px4Mode,
+    ScaledClock,
+    mode_name,
+)
 from missionctl.spec.model import Vec3
 from missionctl.vehicles.base import VehicleBackend
-from missionctl.vehicles.px4.clock import ScaledClock
 from missionctl.vehicles.px4.commands import CommandChannel, CommandState, PendingCommand
-from missionctl.vehicles.px4.frames import LocalFrame
 from missionctl.vehicles.px4.link import Px4Link
-from missionctl.vehicles.px4.modes import Mode, custom_mode_word, mode_name
 from missionctl.vehicles.px4.setpoints import SetpointStreamer
 
 __all__ = ["Px4Tuning", "Px4Vehicle"]
 
-_CMD_NAV_LAND = 21
-_CMD_DO_SET_MODE = 176
-_CMD_DO_SET_HOME = 179
-_CMD_ARM_DISARM = 400
-_ARMED_BIT = 128
-_CUSTOM_MODE_ENABLED = 1
-_ON_GROUND, _IN_AIR = 1, 2
-_OFFBOARD_WORD = custom_mode_word(Mode.OFFBOARD)
-
-Ned = tuple[float, float, float]
+_ARMED_BIT = MavModeFlag.SAFETY_ARMED
+_OFFBOARD_WORD = Px4Mode.OFFBOARD.word
 
 
 @dataclass(frozen=True)
@@ -137,7 +136,7 @@ class Px4Vehicle(VehicleBackend):
                 return "LOCAL_POSITION_NED is not flowing (no local position estimate)"
             if st.home_ned_m is None:
                 return "no HOME_POSITION yet"
-            if st.landed_state != _ON_GROUND:
+            if st.landed_state != LandedState.ON_GROUND:
                 return "EXTENDED_SYS_STATE does not say on ground"
         return None
 
@@ -181,11 +180,11 @@ class Px4Vehicle(VehicleBackend):
 
     def is_flying(self) -> bool:
         with self.link.lock:
-            return self.link.state.landed_state == _IN_AIR
+            return self.link.state.landed_state == LandedState.IN_AIR
 
     def is_landed(self) -> bool:
         with self.link.lock:
-            return self.link.state.landed_state == _ON_GROUND
+            return self.link.state.landed_state == LandedState.ON_GROUND
 
     def fault(self) -> str | None:
         # Check now, not only on the monitor thread's next turn, so a caller that just saw the
@@ -206,7 +205,7 @@ class Px4Vehicle(VehicleBackend):
         if op.cmd is None:
             if self.ready() is not None:
                 return self._time_out(op, "set_home", self.tuning.confirm_timeout_s * 3)
-            op.cmd = self.commands.send(_CMD_DO_SET_HOME, 1.0)
+            op.cmd = self.commands.send(MavCmd.DO_SET_HOME, 1.0)
         if (failed := self._settle(op, "DO_SET_HOME")) is not None:
             return failed
         if op.cmd.state is CommandState.ACCEPTED:
@@ -225,7 +224,7 @@ class Px4Vehicle(VehicleBackend):
             return Outcome.FAILURE
         op = self._op("arm", None)
         if self.is_armed():
-            self.commands.forget(_CMD_ARM_DISARM)
+            self.commands.forget(MavCmd.COMPONENT_ARM_DISARM)
             return self._finish(op, Outcome.SUCCESS, keep=False)
         if op.cmd is None:
             ned = self._ned()
@@ -233,7 +232,7 @@ class Px4Vehicle(VehicleBackend):
                 # After an auto-disarm the stream may still point at an old climb, which an
                 # armed PX4 in OFFBOARD would fly to at once.
                 self.streamer.hold(ned)
-            op.cmd = self.commands.send(_CMD_ARM_DISARM, 1.0)
+            op.cmd = self.commands.send(MavCmd.COMPONENT_ARM_DISARM, 1.0)
         if (failed := self._settle(op, "ARM")) is not None:
             return failed
         if op.cmd.state is CommandState.ACCEPTED:
@@ -247,7 +246,7 @@ class Px4Vehicle(VehicleBackend):
         if self.in_offboard():
             with self._lock:
                 self._offboard = "held"
-            self.commands.forget(_CMD_DO_SET_MODE)
+            self.commands.forget(MavCmd.DO_SET_MODE)
             return self._finish(op, Outcome.SUCCESS, keep=False)
         if op.cmd is None:
             if not self.is_flying():
@@ -263,7 +262,10 @@ class Px4Vehicle(VehicleBackend):
                 if self._offboard == "off":
                     self._offboard = "requested"
             op.cmd = self.commands.send(
-                _CMD_DO_SET_MODE, _CUSTOM_MODE_ENABLED, Mode.OFFBOARD.main, Mode.OFFBOARD.sub
+                MavCmd.DO_SET_MODE,
+                MavModeFlag.CUSTOM_MODE_ENABLED,
+                Px4Mode.OFFBOARD.main,
+                Px4Mode.OFFBOARD.sub,
             )
         if (failed := self._settle(op, "DO_SET_MODE OFFBOARD")) is not None:
             with self._lock:
@@ -345,7 +347,7 @@ class Px4Vehicle(VehicleBackend):
                 self._offboard = "off"
             self.streamer.freeze()
             nan = math.nan  # NaN: land here, keep the heading
-            op.cmd = self.commands.send(_CMD_NAV_LAND, 0.0, 0.0, 0.0, nan, nan, nan, nan)
+            op.cmd = self.commands.send(MavCmd.NAV_LAND, 0.0, 0.0, 0.0, nan, nan, nan, nan)
         if op.cmd.state in (CommandState.REFUSED, CommandState.NO_ACK):
             with self._lock:
                 self._offboard = "held" if self.in_offboard() else "off"
@@ -504,5 +506,5 @@ class Px4Vehicle(VehicleBackend):
                 f"PX4 left OFFBOARD unasked (now {mode_name(word)}: failsafe or RC override); "
                 "not switching back"
             )
-        elif flying and not base & _ARMED_BIT and landed != _ON_GROUND:
+        elif flying and not base & _ARMED_BIT and landed != LandedState.ON_GROUND:
             self._set_fault("PX4 disarmed in the air")

@@ -12,21 +12,10 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any
 
+from missionctl.mavlink import MavComponent, MavResult
 from missionctl.vehicles.px4.link import Px4Link
 
 __all__ = ["CommandChannel", "CommandState", "PendingCommand"]
-
-_MAV_RESULT_ACCEPTED = 0
-_MAV_RESULT_IN_PROGRESS = 5
-_RESULT_NAMES = {
-    0: "ACCEPTED",
-    1: "TEMPORARILY_REJECTED",
-    2: "DENIED",
-    3: "UNSUPPORTED",
-    4: "FAILED",
-    5: "IN_PROGRESS",
-    6: "CANCELLED",
-}
 
 
 class CommandState(Enum):
@@ -55,7 +44,12 @@ class PendingCommand:
 
     @property
     def result_name(self) -> str:
-        return "none" if self.result is None else _RESULT_NAMES.get(self.result, str(self.result))
+        if self.result is None:
+            return "none"
+        try:
+            return MavResult(self.result).name
+        except ValueError:
+            return str(self.result)
 
 
 class CommandChannel:
@@ -87,7 +81,12 @@ class CommandChannel:
     def _transmit(self, cmd: PendingCommand) -> None:
         # target_component 1: the autopilot. PX4 ignores a command for another system (or 0).
         self.link.send(
-            "command_long", self.link.system_id, 1, cmd.command, cmd.confirmation, *cmd.params
+            "command_long",
+            self.link.system_id,
+            MavComponent.AUTOPILOT1,
+            cmd.command,
+            cmd.confirmation,
+            *cmd.params,
         )
 
     def _on_message(self, msg: Any, now_s: float) -> None:
@@ -101,10 +100,10 @@ class CommandChannel:
             if cmd is None or cmd.state is not CommandState.PENDING:
                 return  # a duplicate or late ACK
             cmd.result, cmd.acked_s = msg.result, now_s
-            if msg.result == _MAV_RESULT_IN_PROGRESS:
+            if msg.result == MavResult.IN_PROGRESS:
                 cmd.sent_s = now_s  # still alive: restart the timeout, do not resend
                 return
-            accepted = msg.result == _MAV_RESULT_ACCEPTED
+            accepted = msg.result == MavResult.ACCEPTED
             cmd.state = CommandState.ACCEPTED if accepted else CommandState.REFUSED
 
     def _service(self, now_s: float) -> None:

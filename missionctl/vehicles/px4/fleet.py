@@ -2,20 +2,15 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping, Sequence
 from types import TracebackType
 
 from missionctl.errors import DispatchError, MissionError
+from missionctl.mavlink import ScaledClock, signing_key_from_env
 from missionctl.spec.model import Mission
 from missionctl.vehicles.px4.backend import Px4Tuning, Px4Vehicle
-from missionctl.vehicles.px4.clock import ScaledClock
-from missionctl.vehicles.px4.mavlink import signing_key_from_text
 
-__all__ = ["SIGNING_KEY_ENV", "Px4Fleet", "connect_fleet", "signing_key_from_env"]
-
-#: Environment variable with the MAVLink 2 signing secret (64 hex digits or a passphrase).
-SIGNING_KEY_ENV = "MISSIONCTL_MAVLINK_KEY"
+__all__ = ["Px4Fleet", "connect_fleet"]
 
 
 class Px4Fleet(dict[str, Px4Vehicle]):
@@ -35,12 +30,6 @@ class Px4Fleet(dict[str, Px4Vehicle]):
         tb: TracebackType | None,
     ) -> None:
         self.close()
-
-
-def signing_key_from_env(variable: str = SIGNING_KEY_ENV) -> bytes | None:
-    """The signing key from the environment variable (``$MISSIONCTL_MAVLINK_KEY``), or None."""
-    secret = os.environ.get(variable, "")
-    return signing_key_from_text(secret) if secret.strip() else None
 
 
 def connect_fleet(

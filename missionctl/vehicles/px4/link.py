@@ -24,17 +24,20 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from missionctl.errors import DispatchError
-from missionctl.vehicles.px4.clock import ScaledClock
-from missionctl.vehicles.px4.mavlink import PX4_AUTOPILOT, mavutil
+from missionctl.errors import DispatchError, MissionError
+from missionctl.mavlink import (
+    LandedState,
+    MavAutopilot,
+    MavComponent,
+    MavState,
+    MavType,
+    ScaledClock,
+    parse_link,
+)
+from missionctl.mavlink.codec import mavutil
 
 __all__ = ["LinkState", "LocalPosition", "Px4Link", "check_port_free"]
 
-_MAV_TYPE_GCS = 6
-_MAV_AUTOPILOT_INVALID = 8
-_MAV_STATE_ACTIVE = 4
-_MAV_COMP_ID_AUTOPILOT1 = 1
-_MAV_COMP_ID_MISSIONPLANNER = 190
 #: Messages taken from the connection per turn of the lock, so a flood cannot starve the senders.
 _READ_BATCH = 32
 
@@ -61,7 +64,7 @@ class LinkState:
     positions_received: int = 0
     home_ned_m: tuple[float, float, float] | None = None
     home_received_s: float | None = None
-    landed_state: int | None = None
+    landed_state: LandedState | int | None = None
     rebooted: bool = False
     other_systems: frozenset[int] = frozenset()
 
@@ -73,17 +76,19 @@ def check_port_free(url: str) -> None:
     steal each other's datagrams: two missions (or a mission and a GCS) on one port fly
     neither. A trial bind without the option tells.
     """
-    scheme, _, rest = url.partition(":")
-    host, _, port = rest.rpartition(":")
-    if scheme != "udpin" or not port.isdigit():
+    try:
+        link = parse_link(url)
+    except MissionError:
+        return  # not ours to judge here: opening the link says what is wrong
+    if not link.is_udp_listen:
         return
     probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
-        probe.bind((host or "0.0.0.0", int(port)))
+        probe.bind((link.host, link.port))
     except OSError as exc:
         if exc.errno == errno.EADDRINUSE:
             raise DispatchError(
-                f"cannot listen on {url!r}: UDP port {port} is already in use by another "
+                f"cannot listen on {url!r}: UDP port {link.port} is already in use by another "
                 "process (another missionctl run, MAVSDK or a GCS?)"
             ) from None
     finally:
@@ -104,7 +109,7 @@ class Px4Link:
         clock: ScaledClock,
         signing_key: bytes | None = None,
         source_system: int = 255,
-        source_component: int = _MAV_COMP_ID_MISSIONPLANNER,
+        source_component: int = MavComponent.MISSIONPLANNER,
     ) -> None:
         self.url = url
         self.system_id = system_id
@@ -119,13 +124,18 @@ class Px4Link:
         self._stop = threading.Event()
         self._listeners: list[Callable[[Any, float], None]] = []
         self._services: list[Callable[[float], None]] = []
+        try:
+            device, options = parse_link(url).pymavlink_args()
+        except MissionError as exc:
+            raise DispatchError(str(exc)) from None
         check_port_free(url)
         try:
             self._conn = mavutil().mavlink_connection(
-                url,
+                device,
                 source_system=source_system,
                 source_component=source_component,
                 dialect="common",
+                **options,
             )
         except (OSError, ValueError) as exc:
             raise DispatchError(f"cannot open MAVLink link {url!r}: {exc}") from None
@@ -228,11 +238,11 @@ class Px4Link:
             return
         now = self.clock.now_s()
         if msg.get_srcSystem() != self.system_id:
-            if msg.get_type() == "HEARTBEAT" and msg.autopilot == PX4_AUTOPILOT:
+            if msg.get_type() == "HEARTBEAT" and msg.autopilot == MavAutopilot.PX4:
                 with self.lock:
                     self.state.other_systems |= {msg.get_srcSystem()}
             return
-        if msg.get_srcComponent() != _MAV_COMP_ID_AUTOPILOT1:
+        if msg.get_srcComponent() != MavComponent.AUTOPILOT1:
             return
         self._update(msg, now)
         for fn in list(self._listeners):
@@ -247,7 +257,7 @@ class Px4Link:
         with self.lock:
             st = self.state
             if kind == "HEARTBEAT":
-                if msg.autopilot != PX4_AUTOPILOT:
+                if msg.autopilot != MavAutopilot.PX4:
                     return
                 st.heartbeat_s = now_s
                 st.base_mode, st.custom_mode = msg.base_mode, msg.custom_mode
@@ -275,9 +285,7 @@ class Px4Link:
             now = self.clock.now_s()
             if now >= next_heartbeat:
                 next_heartbeat = now + 1.0
-                self.send(
-                    "heartbeat", _MAV_TYPE_GCS, _MAV_AUTOPILOT_INVALID, 0, 0, _MAV_STATE_ACTIVE
-                )
+                self.send("heartbeat", MavType.GCS, MavAutopilot.INVALID, 0, 0, MavState.ACTIVE)
             for fn in list(self._services):
                 try:
                     fn(now)

@@ -13,15 +13,10 @@ import math
 import threading
 from dataclasses import dataclass
 
+from missionctl.mavlink import MavComponent, MavFrame, Ned, PositionTargetMask
 from missionctl.vehicles.px4.link import Px4Link
 
-__all__ = ["TYPE_MASK_POSITION_YAW", "Line", "SetpointStreamer"]
-
-#: Use x, y, z and yaw; ignore velocity, acceleration and yaw rate (bits 3-8 and 11).
-TYPE_MASK_POSITION_YAW = 2552
-_MAV_FRAME_LOCAL_NED = 1
-
-Ned = tuple[float, float, float]
+__all__ = ["Line", "SetpointStreamer"]
 
 
 @dataclass(frozen=True)
@@ -125,9 +120,9 @@ class SetpointStreamer:
             "set_position_target_local_ned",
             int((now - t0_s) * 1000) & 0xFFFFFFFF,
             self.link.system_id,
-            1,
-            _MAV_FRAME_LOCAL_NED,
-            TYPE_MASK_POSITION_YAW,
+            MavComponent.AUTOPILOT1,
+            MavFrame.LOCAL_NED,
+            PositionTargetMask.POSITION_YAW_ONLY,
             point[0], point[1], point[2],
             0.0, 0.0, 0.0,
             0.0, 0.0, 0.0,

@@ -10,8 +10,8 @@ import pytest
 from missionctl.bt.primitives import Outcome
 from missionctl.emulator import EmulatorFleet, FaultPlan, start_fleet
 from missionctl.emulator.fleet import free_udp_ports
-from missionctl.vehicles.px4 import Px4Vehicle, ScaledClock
-from missionctl.vehicles.px4.clock import REHEARSAL_MAX_STEP_S
+from missionctl.mavlink import REHEARSAL_MAX_STEP_S, ScaledClock
+from missionctl.vehicles.px4 import Px4Vehicle
 
 #: Emulator and dispatcher share this speed-up: 1 s of PX4 time is 0.2 s of wall time. Their
 #: clock is a rehearsal's, elastic: a stall of the whole test process (a busy 2-core machine) is
@@ -101,7 +101,7 @@ class NaiveClient:
     """What a first attempt at PX4 offboard often looks like: raw pymavlink, no PX4 rules."""
 
     def __init__(self, port: int, clock: ScaledClock) -> None:
-        from missionctl.vehicles.px4.mavlink import mavutil
+        from missionctl.mavlink.codec import mavutil
 
         self.clock = clock
         self.conn = mavutil().mavlink_connection(

@@ -9,9 +9,9 @@ from collections.abc import Callable
 import pytest
 
 from missionctl.bt.primitives import Outcome
-from missionctl.emulator import FaultPlan, Mode, VehicleFaults
-from missionctl.emulator.modes import MAV_CMD
+from missionctl.emulator import FaultPlan, VehicleFaults
 from missionctl.errors import DispatchError
+from missionctl.mavlink import MavCmd, Px4Mode
 from tests.vehicles.px4.rig import Rig
 
 
@@ -31,7 +31,7 @@ def test_lost_acks_are_retried_with_confirmation_incremented(make_rig: Callable[
     v = rig.vehicle
     # DO_SET_HOME is only done once ACCEPTED: the first two ACKs are lost, the third arrives.
     assert rig.drive(v.set_home) is Outcome.SUCCESS
-    sent = [c for cmd, c in rig.server.commands_seen if cmd == MAV_CMD.DO_SET_HOME]
+    sent = [c for cmd, c in rig.server.commands_seen if cmd == MavCmd.DO_SET_HOME]
     assert sent == [0, 1, 2]
     # Arming is confirmed by the heartbeat's armed bit even when its ACK is lost.
     assert rig.drive(v.arm) is Outcome.SUCCESS
@@ -45,12 +45,12 @@ def test_duplicated_acks_are_harmless(make_rig: Callable[..., Rig]) -> None:
 
 def test_temporarily_rejected_is_a_refusal(make_rig: Callable[..., Rig]) -> None:
     rig = make_rig(
-        FaultPlan(all=VehicleFaults(reject_first=1, reject_commands=(MAV_CMD.DO_SET_MODE,)))
+        FaultPlan(all=VehicleFaults(reject_first=1, reject_commands=(MavCmd.DO_SET_MODE,)))
     )
     v = rig.vehicle
     assert rig.drive(v.set_offboard) is Outcome.FAILURE
     assert v.last_note("set_offboard").startswith("DO_SET_MODE OFFBOARD: TEMPORARILY_REJECTED")
-    modes = [c for cmd, c in rig.server.commands_seen if cmd == MAV_CMD.DO_SET_MODE]
+    modes = [c for cmd, c in rig.server.commands_seen if cmd == MavCmd.DO_SET_MODE]
     assert modes == [0]  # refused, not retried
     assert rig.drive(v.set_offboard) is Outcome.SUCCESS  # the tree may try again
 
@@ -61,7 +61,7 @@ def test_an_unrequested_mode_change_mid_task_is_a_fault(make_rig: Callable[..., 
     rig.fly_up(1.5)
     assert v.goto((20.0, 20.0, 2.5)) is Outcome.RUNNING
     rig.clock.sleep(1.0)
-    rig.server.call(lambda m: m.inject_mode(Mode.POSCTL))  # the pilot flips the RC switch
+    rig.server.call(lambda m: m.inject_mode(Px4Mode.POSCTL))  # the pilot flips the RC switch
     assert rig.drive(lambda: v.goto((20.0, 20.0, 2.5)), limit_s=5.0) is Outcome.FAILURE
     reason = v.fault()
     assert reason == (
@@ -72,12 +72,12 @@ def test_an_unrequested_mode_change_mid_task_is_a_fault(make_rig: Callable[..., 
     assert v.set_offboard() is Outcome.FAILURE
     rig.clock.sleep(2.0)
     assert len(rig.server.commands_seen) == seen  # no DO_SET_MODE was sent
-    assert rig.model(lambda m: m.mode) is Mode.POSCTL
+    assert rig.model(lambda m: m.mode) is Px4Mode.POSCTL
     assert rig.drive(v.land) is Outcome.SUCCESS  # an explicit land still works
 
 
 def test_a_scripted_mode_change_after_takeoff(make_rig: Callable[..., Rig]) -> None:
-    faults = VehicleFaults(mode_change_after_takeoff_s=2.0, mode_change_to=Mode.AUTO_LOITER)
+    faults = VehicleFaults(mode_change_after_takeoff_s=2.0, mode_change_to=Px4Mode.AUTO_LOITER)
     rig = make_rig(FaultPlan(all=faults))
     rig.fly_up(1.5)
     rig.clock.sleep(3.0)
@@ -94,7 +94,7 @@ def test_link_loss_is_a_fault_and_px4_fails_safe(make_rig: Callable[..., Rig]) -
     rig.clock.sleep(4.0)
     assert str(v.fault()).startswith("uav1 (system 1): link lost: no HEARTBEAT for ")
     # PX4 lost the setpoints too: after 1 s it holds (and after 5 s more it returns home).
-    assert rig.model(lambda m: m.mode) in (Mode.AUTO_LOITER, Mode.AUTO_RTL)
+    assert rig.model(lambda m: m.mode) in (Px4Mode.AUTO_LOITER, Px4Mode.AUTO_RTL)
     assert v.goto((12.0, 20.0, 2.5)) is Outcome.FAILURE
 
 
@@ -133,7 +133,7 @@ def test_a_wrong_signing_key_hears_nothing(make_rig: Callable[..., Rig]) -> None
     rig = make_rig(signing_key=bytes(range(32)), client_key=bytes(32), connect=False)
     with pytest.raises(DispatchError, match=r"no HEARTBEAT from a PX4 with system id 1$"):
         rig.vehicle.wait_ready(2.0)
-    rig.vehicle.commands.send(MAV_CMD.DO_SET_HOME, 1.0)
+    rig.vehicle.commands.send(MavCmd.DO_SET_HOME, 1.0)
     rig.clock.sleep(1.0)
     assert rig.server.commands_seen == []  # our badly signed command was dropped too
 
@@ -167,6 +167,6 @@ def test_leaving_offboard_is_noticed_when_set_offboard_is_not_polled(
     assert rig.drive(v.arm) is Outcome.SUCCESS
     rig.drive(lambda: Outcome.SUCCESS if v.in_offboard() else v.set_offboard())
     assert rig.drive(lambda: v.takeoff(1.0)) is Outcome.SUCCESS
-    rig.server.call(lambda m: m.inject_mode(Mode.AUTO_RTL))
+    rig.server.call(lambda m: m.inject_mode(Px4Mode.AUTO_RTL))
     rig.clock.sleep(1.5)
     assert "PX4 left OFFBOARD unasked (now AUTO_RTL" in str(v.fault())

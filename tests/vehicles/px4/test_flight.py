@@ -8,8 +8,8 @@ from collections.abc import Callable
 import pytest
 
 from missionctl.bt.primitives import Outcome
-from missionctl.emulator import Mode
 from missionctl.errors import DispatchError
+from missionctl.mavlink import Px4Mode, ScaledClock
 from tests.vehicles.px4.rig import ORIGIN, Rig
 
 
@@ -37,7 +37,7 @@ def test_set_home_arm_offboard_takeoff_goto_hold_land(make_rig: Callable[..., Ri
     assert rig.drive(v.land) is Outcome.SUCCESS
     assert v.is_landed() and not v.is_armed()
     assert math.dist(v.position_m()[:2], (11.0, 21.0)) < 0.3
-    assert rig.model(lambda m: m.mode) is Mode.AUTO_LAND
+    assert rig.model(lambda m: m.mode) is Px4Mode.AUTO_LAND
     assert v.fault() is None
 
 
@@ -65,7 +65,7 @@ def test_wait_ready_names_the_missing_system_id(make_rig: Callable[..., Rig]) ->
 def test_a_port_in_use_is_refused_with_its_name() -> None:
     import socket
 
-    from missionctl.vehicles.px4 import Px4Vehicle, ScaledClock
+    from missionctl.vehicles.px4 import Px4Vehicle
 
     holder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as pymavlink binds

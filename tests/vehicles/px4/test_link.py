@@ -12,9 +12,9 @@ from typing import Any
 import pytest
 
 from missionctl.emulator.fleet import free_udp_ports
-from missionctl.vehicles.px4 import ScaledClock
+from missionctl.mavlink import MavAutopilot, ScaledClock
+from missionctl.mavlink.codec import common
 from missionctl.vehicles.px4.link import Px4Link
-from missionctl.vehicles.px4.mavlink import PX4_AUTOPILOT, common
 from tests.vehicles.px4.rig import Rig
 
 _CLIENTS = 300
@@ -33,7 +33,7 @@ class _Sink:
 
 def _px4_heartbeat() -> bytes:
     mav = common().MAVLink(_Sink(), srcSystem=1, srcComponent=1)
-    mav.send(mav.heartbeat_encode(2, PX4_AUTOPILOT, 1, 0, 3))
+    mav.send(mav.heartbeat_encode(2, MavAutopilot.PX4, 1, 0, 3))
     return bytes(mav.file.data)
 
 
@@ -167,8 +167,8 @@ def test_a_rehearsal_on_ports_in_use_is_refused_before_its_emulators_send() -> N
     import dataclasses
 
     from missionctl.errors import DispatchError
+    from missionctl.px4_session import px4_session
     from missionctl.spec import load_mission
-    from missionctl.vehicles.px4 import px4_session
     from tests.conftest import FIELD_DEMO
 
     holder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)

@@ -8,9 +8,9 @@ import math
 
 from missionctl.maps import load_map
 from missionctl.mission import run_mission
+from missionctl.px4_session import px4_session
 from missionctl.report import report_json
 from missionctl.spec import load_mission
-from missionctl.vehicles.px4 import px4_session
 from tests.conftest import FIELD_DEMO
 from tests.vehicles.px4.rig import TIME_SCALE
 

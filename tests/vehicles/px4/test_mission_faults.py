@@ -15,12 +15,13 @@ import json
 import pytest
 
 import missionctl.mission.agent as agent_module
-from missionctl.emulator import FaultPlan, Mode, VehicleFaults
+from missionctl.emulator import FaultPlan, VehicleFaults
 from missionctl.maps import load_map
+from missionctl.mavlink import Px4Mode
 from missionctl.mission import run_mission
+from missionctl.px4_session import px4_session
 from missionctl.report import report_json
 from missionctl.spec import load_mission
-from missionctl.vehicles.px4 import px4_session
 from tests.conftest import FIELD_DEMO
 from tests.vehicles.px4.rig import TIME_SCALE
 
@@ -53,7 +54,7 @@ def fly(policy: str, faults: FaultPlan) -> dict[str, object]:
 
 
 def test_unrequested_mode_change_mid_task_is_reported_and_the_task_reassigned() -> None:
-    change = VehicleFaults(mode_change_after_takeoff_s=12.0, mode_change_to=Mode.POSCTL)
+    change = VehicleFaults(mode_change_after_takeoff_s=12.0, mode_change_to=Px4Mode.POSCTL)
     doc = fly("reassign", FaultPlan(vehicles={1: change}))
     events = doc["events"]
     assert isinstance(events, list)

@@ -7,10 +7,9 @@ import dataclasses
 import pytest
 
 from missionctl.emulator.fleet import free_udp_ports, start_for_mission
+from missionctl.mavlink import signing_key_from_env, signing_key_from_text
 from missionctl.spec import Mission, load_mission
 from missionctl.vehicles.px4 import connect_fleet
-from missionctl.vehicles.px4.fleet import signing_key_from_env
-from missionctl.vehicles.px4.mavlink import signing_key_from_text
 from tests.conftest import FIELD_DEMO
 
 

@@ -11,10 +11,10 @@ import hashlib
 import os
 from types import ModuleType
 
-__all__ = ["PX4_AUTOPILOT", "common", "mavutil", "signing_key_from_text"]
+__all__ = ["SIGNING_KEY_ENV", "common", "mavutil", "signing_key_from_env", "signing_key_from_text"]
 
-#: MAV_AUTOPILOT_PX4
-PX4_AUTOPILOT = 12
+#: Environment variable with the MAVLink 2 signing secret (64 hex digits or a passphrase).
+SIGNING_KEY_ENV = "MISSIONCTL_MAVLINK_KEY"
 
 
 def common() -> ModuleType:
@@ -45,3 +45,9 @@ def signing_key_from_text(secret: str) -> bytes:
         except ValueError:
             pass
     return hashlib.sha256(text.encode("utf-8")).digest()
+
+
+def signing_key_from_env(variable: str = SIGNING_KEY_ENV) -> bytes | None:
+    """The signing key from the environment variable (``$MISSIONCTL_MAVLINK_KEY``), or None."""
+    secret = os.environ.get(variable, "")
+    return signing_key_from_text(secret) if secret.strip() else None

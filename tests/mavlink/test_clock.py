@@ -8,7 +8,7 @@ import threading
 
 import pytest
 
-from missionctl.vehicles.px4 import ScaledClock
+from missionctl.mavlink import ScaledClock
 
 
 class Wall:

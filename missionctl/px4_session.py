@@ -1,6 +1,8 @@
 """``px4_session``: everything ``missionctl run --px4 [--emulate]`` needs, in one context manager.
 
-It yields the vehicles (agent name -> :class:`Px4Vehicle`), the clock the mission loop must use,
+It combines the dispatcher (:mod:`missionctl.vehicles.px4`) and the emulator
+(:mod:`missionctl.emulator`), which never import each other, so it sits above both. It yields
+the vehicles (agent name -> :class:`Px4Vehicle`), the clock the mission loop must use,
 and the loop step; with ``emulate=True`` it first starts one emulated PX4 per agent in-process on
 loopback. On exit every link and emulator is closed::
 
@@ -11,15 +13,15 @@ loopback. On exit every link and emulator is closed::
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from typing import Any
 
+from missionctl.mavlink import REHEARSAL_MAX_STEP_S, ScaledClock, signing_key_from_env
 from missionctl.spec.model import Mission
 from missionctl.vehicles.px4.backend import Px4Tuning
-from missionctl.vehicles.px4.clock import REHEARSAL_MAX_STEP_S, ScaledClock
-from missionctl.vehicles.px4.fleet import Px4Fleet, connect_fleet, signing_key_from_env
+from missionctl.vehicles.px4.fleet import Px4Fleet, connect_fleet
 from missionctl.vehicles.px4.link import check_port_free
 
 __all__ = ["Px4Session", "px4_session"]
@@ -52,6 +54,7 @@ def px4_session(
     tuning: Px4Tuning | None = None,
     ready_timeout_s: float = 30.0,
     step_s: float = 0.2,
+    on_emulator_error: Callable[[str], None] | None = None,
 ) -> Iterator[Px4Session]:
     """Connect to the mission's PX4s (starting emulated ones first if ``emulate``).
 
@@ -72,6 +75,9 @@ def px4_session(
         MAVLink 2 signing key; default ``$MISSIONCTL_MAVLINK_KEY``, none if unset.
     step_s:
         Mission-time step of the loop.
+    on_emulator_error:
+        When emulating, called at once with each error of an emulated vehicle (a message it
+        could not handle, a crash); default: logged.
 
     Raises
     ------
@@ -107,7 +113,12 @@ def px4_session(
                         check_port_free(agent.link)
             emulators = stack.enter_context(
                 start_for_mission(
-                    mission, map=voxel_map, faults=faults, clock=clock, signing_key=key
+                    mission,
+                    map=voxel_map,
+                    faults=faults,
+                    clock=clock,
+                    signing_key=key,
+                    on_error=on_emulator_error,
                 )
             )
         vehicles = stack.enter_context(

@@ -1,4 +1,4 @@
-"""A wall clock that can run faster than real time, shared by the PX4 dispatcher and emulator.
+"""The MAVLink side's clock: wall time that can run faster, shared by the dispatcher and emulator.
 
 Every PX4 timer (the 1 s offboard proof of life, the 10 s auto-disarm, the 1 Hz heartbeat) is
 expressed in this clock's seconds. Tests give the emulator and the dispatcher the *same*

@@ -1,4 +1,4 @@
-"""ENU world <-> a vehicle's local NED frame: the only place in missionctl that knows NED.
+"""ENU world <-> a vehicle's local NED frame: the only code in missionctl that converts.
 
 PX4 starts its local NED frame where the estimator initialised, so each vehicle has its own
 origin: its spawn point (home) in the ENU world map. Axes swap and z flips:
@@ -12,7 +12,10 @@ from dataclasses import dataclass
 
 from missionctl.spec.model import Vec3
 
-__all__ = ["LocalFrame"]
+__all__ = ["LocalFrame", "Ned"]
+
+#: A point or vector in a vehicle's local NED frame (north, east, down) [m or m/s].
+Ned = tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -28,21 +31,21 @@ class LocalFrame:
 
     origin_enu_m: Vec3 = (0.0, 0.0, 0.0)
 
-    def to_ned(self, world_enu_m: Vec3) -> Vec3:
+    def to_ned(self, world_enu_m: Vec3) -> Ned:
         """World ENU point -> local NED point."""
         e = world_enu_m[0] - self.origin_enu_m[0]
         n = world_enu_m[1] - self.origin_enu_m[1]
         u = world_enu_m[2] - self.origin_enu_m[2]
         return (n, e, -u)
 
-    def to_enu(self, local_ned_m: Vec3) -> Vec3:
+    def to_enu(self, local_ned_m: Ned) -> Vec3:
         """Local NED point -> world ENU point."""
         n, e, d = local_ned_m
         o = self.origin_enu_m
         return (o[0] + e, o[1] + n, o[2] - d)
 
     @staticmethod
-    def velocity_to_enu(ned_mps: Vec3) -> Vec3:
+    def velocity_to_enu(ned_mps: Ned) -> Vec3:
         """A NED velocity (no origin) in ENU."""
         return (ned_mps[1], ned_mps[0], -ned_mps[2])
 
