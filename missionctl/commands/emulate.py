@@ -68,7 +68,6 @@ def emulate(
         world = load_map(MapSpec(file=map_path))
     plan = load_faults(faults_path) if faults_path is not None else None
     n = vehicles or 1
-    own_ports = [vehicle_base_port + i if vehicle_base_port else 0 for i in range(n)]
     try:
         if mission_path is not None:
             from missionctl.mission import load_mission_map
@@ -76,6 +75,7 @@ def emulate(
 
             mission = load_mission(mission_path)
             n = min(vehicles or len(mission.agents), len(mission.agents))
+            own = [vehicle_base_port + i for i in range(n)] if vehicle_base_port else None
             fleet = start_for_mission(
                 mission,
                 map=world if world is not None else load_mission_map(mission),
@@ -84,9 +84,7 @@ def emulate(
                 seed=seed,
                 signing_key=signing_key_from_env(mission.signing_key_env),
                 count=n,
-                vehicle_ports=[vehicle_base_port + i for i in range(n)]
-                if vehicle_base_port
-                else None,
+                vehicle_ports=own,
                 on_error=stderr,
             )
         else:
@@ -96,7 +94,7 @@ def emulate(
                 faults=plan,
                 time_scale=time_scale,
                 gcs_ports=[base_port + i for i in range(n)],
-                vehicle_ports=own_ports,
+                vehicle_ports=[vehicle_base_port + i if vehicle_base_port else 0 for i in range(n)],
                 host=host,
                 seed=seed,
                 signing_key=signing_key_from_env(),
