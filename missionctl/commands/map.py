@@ -27,6 +27,14 @@ class UpAxis(StrEnum):
     y = "y"
 
 
+class EnclosureChoice(StrEnum):
+    """The free-space rules; a test keeps them equal to ``missionctl.spec.model.ENCLOSURES``."""
+
+    auto = "auto"
+    closed = "closed"
+    open_top = "open-top"
+
+
 def _parse_point(text: str, option: str) -> tuple[float, float, float]:
     parts = text.replace(" ", "").split(",")
     try:
@@ -93,10 +101,30 @@ def map_import(
         typer.Option(
             "--free-seed",
             help="A point x,y,z in open space to flood-fill free space from (repeatable; "
-            "default: the largest enclosed open region).",
+            "default: the largest open region the free-space rule allows).",
             metavar="X,Y,Z",
         ),
     ] = None,
+    enclosure: Annotated[
+        EnclosureChoice,
+        typer.Option(
+            "--enclosure",
+            help="Free-space rule: closed (free space sees rock in all six axis directions: "
+            "scans with a roof), open-top (rock below within --open-top-height-m and walls on "
+            "both sides: scans without a roof, open drift ends) or auto (closed, else open-top; "
+            "it says which it used).",
+        ),
+    ] = EnclosureChoice.auto,
+    open_top_height_m: Annotated[
+        float,
+        typer.Option(
+            "--open-top-height-m",
+            min=0.0,
+            min_open=True,
+            help="Open-top rule: free space reaches this high above the floor [m]; also the "
+            "map's default flight ceiling.",
+        ),
+    ] = 3.0,
     gap_voxels: Annotated[
         int,
         typer.Option(
@@ -110,6 +138,7 @@ def map_import(
     """Voxelize a mesh, point cloud, OctoMap or Gazebo world into a .npz voxel map."""
     from missionctl.maps.importers import import_map
     from missionctl.report.progress import DelayedProgress
+    from missionctl.spec.model import FreeSpaceSpec
 
     seeds = [_parse_point(p, "--free-seed") for p in free_seed or []]
     if output.suffix.lower() != ".npz":  # refused before a long import, not after it
@@ -121,7 +150,11 @@ def map_import(
             resolution_m=resolution_m,
             up="y" if up is UpAxis.y else "z",
             free_seeds_m=seeds,
-            gap_voxels=gap_voxels,
+            free_space=FreeSpaceSpec(
+                enclosure=enclosure.value,
+                open_top_height_m=open_top_height_m,
+                gap_voxels=gap_voxels,
+            ),
             report=progress,
         )
     finally:
@@ -129,8 +162,14 @@ def map_import(
     vm.save(output)
     info = vm.info()
     stderr(f"wrote {output}")
+    labelling = vm.labelling
+    if labelling is not None:
+        stderr(f"free space: {labelling.note}")
+        for warning in labelling.warnings:
+            stderr(f"warning: {warning}")
     if as_json:
-        emit_json({"output": str(output), **info})
+        extra = {} if labelling is None else {"labelling": labelling.to_json()}
+        emit_json({"output": str(output), **info, **extra})
     else:
         _print_map_info(info)
 

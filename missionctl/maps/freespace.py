@@ -1,35 +1,78 @@
-"""Free-space labelling: flood fill from seed points, bounded by the occupied surface voxels.
+"""Free-space rules: which open voxels of a scan may be labelled free, before the fill from seeds.
 
-Scanned and Gazebo meshes are open: they have holes and entrances, and a plain flood fill from a
-point inside leaks out of any opening into the whole bounding box. Two things stop the leak:
+Scanned and Gazebo meshes are open: they have holes and entrances, often no roof, and a plain
+flood fill from a point inside leaks out of any opening into the whole bounding box. Three
+things stop the leak (docs/planning.md, "Free space"):
 
-1. **Close small gaps.** A morphological closing of the occupied voxels (``gap_voxels``
-   dilations, then as many erosions) shuts holes up to ``2 * gap_voxels`` voxels wide without
-   moving the walls, so narrow drifts stay open. Closing also fills concave edges and corners
-   inside; the fill grows back into those (only into voxels the closing added, so it plugs a
-   hole but never passes it).
-2. **Stay enclosed.** The fill is limited to voxels that see rock along all six axis directions
-   (+x, -x, +y, -y, +z, -z) by default. Open air outside the mine, or beyond an entrance, fails
-   that test, so an open entrance ends the fill instead of leaking out of it. The price: the
-   stretch of a straight drift that looks out of its open portal is left unknown. With
-   ``enclosed_directions=5`` it is kept, at the risk of leaking along a mesh's outer surface.
+1. **Close small gaps** (:func:`close_gaps`). A morphological closing of the occupied voxels
+   (``gap_voxels`` dilations, then as many erosions) shuts holes up to ``2 * gap_voxels`` voxels
+   wide without moving the walls, so narrow drifts stay open.
+2. **A rule for the space the fill may enter**:
 
-Everything the fill does not reach, and is not occupied, is UNKNOWN.
+   - ``closed`` (:func:`closed_space`): the voxel sees rock along all six axis directions
+     (+x, -x, +y, -y, +z, -z). Open air outside the mine, or beyond an entrance, fails, so an
+     open entrance ends the fill. A scan without a roof fails everywhere.
+   - ``open-top`` (:func:`open_top_space`): the voxel has rock below it within a height limit
+     (the floor), and rock on both sides along one of the four horizontal lines through it
+     (x, y, and the two diagonals: the walls). Air above the walls or outside them has no floor
+     within the limit or no walls on both sides; a drift open at its ends keeps its walls on
+     both sides, so its free space runs to the end of its floor, and the middle of a crossing
+     of two drifts sees wall corners along a diagonal.
+3. **Grow from seeds** (:mod:`missionctl.maps.labelling`): only the connected regions of that
+   space that hold a seed (or the largest one) become free.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 import numpy.typing as npt
 
-from missionctl.errors import MapError
-from missionctl.maps.voxelmap import FREE, OCCUPIED, UNKNOWN, VoxelMap, format_point
-
-__all__ = ["enclosed", "label_free_space"]
+__all__ = ["close_gaps", "closed_space", "enclosed", "floor_within", "open_top_space"]
 
 BoolGrid = npt.NDArray[np.bool_]
+
+
+def close_gaps(occupied: BoolGrid, gap_voxels: int) -> BoolGrid:
+    """The occupied voxels after a closing that shuts holes up to ``2 * gap_voxels`` wide.
+
+    A closing (dilate, then erode) fills holes but, unlike a plain dilation, leaves the walls
+    where they are, so narrow drifts stay open. The full 3x3x3 cube, not the 6-neighbour cross:
+    a cross-shaped closing cannot shut even a one-voxel hole in a one-voxel-thin surface.
+    """
+    if gap_voxels <= 0:
+        return occupied
+    from scipy import ndimage
+
+    structure = np.ones((3, 3, 3), dtype=bool)
+    pad = gap_voxels + 1
+    shut = ndimage.binary_closing(np.pad(occupied, pad), structure, iterations=gap_voxels)
+    inner = tuple(slice(pad, -pad) for _ in range(3))
+    return occupied | shut[inner]
+
+
+def _seen(occupied: BoolGrid, axis: int) -> tuple[BoolGrid, BoolGrid]:
+    """Whether rock lies somewhere along the +axis and along the -axis ray of every voxel."""
+    plus = np.flip(np.logical_or.accumulate(np.flip(occupied, axis=axis), axis=axis), axis=axis)
+    minus = np.logical_or.accumulate(occupied, axis=axis)
+    return plus, minus
+
+
+def _seen_diagonal(occupied: BoolGrid, dy: int) -> tuple[BoolGrid, BoolGrid]:
+    """:func:`_seen` along the horizontal diagonal (1, dy, 0), dy = +1 or -1.
+
+    numpy has no accumulate along a diagonal, so it runs one x-slice at a time (a loop over
+    the grid's x extent, each step vectorized over a whole y-z slice).
+    """
+    nx = occupied.shape[0]
+    plus = occupied.copy()
+    minus = occupied.copy()
+    src, dst = (slice(1, None), slice(None, -1)) if dy > 0 else (slice(None, -1), slice(1, None))
+    # minus: rock seen towards (-1, -dy); plus: towards (+1, +dy).
+    for i in range(1, nx):
+        minus[i, src] |= minus[i - 1, dst]
+    for i in range(nx - 2, -1, -1):
+        plus[i, dst] |= plus[i + 1, src]
+    return plus, minus
 
 
 def enclosed(occupied: BoolGrid, min_directions: int = 6) -> BoolGrid:
@@ -40,104 +83,39 @@ def enclosed(occupied: BoolGrid, min_directions: int = 6) -> BoolGrid:
     """
     seen = np.zeros(occupied.shape, dtype=np.uint8)
     for axis in range(3):
-        seen += np.logical_or.accumulate(occupied, axis=axis)
-        seen += np.flip(
-            np.logical_or.accumulate(np.flip(occupied, axis=axis), axis=axis), axis=axis
-        )
+        for ray in _seen(occupied, axis):
+            seen += ray
     return seen >= min_directions
 
 
-def _seed_voxel(
-    space: BoolGrid, occupied: BoolGrid, vm: VoxelMap, seed: Sequence[float], reach: int
-) -> tuple[int, int, int]:
-    """The voxel of the fill space a seed starts from (the nearest within ``reach`` voxels)."""
-    ijk = vm.world_to_index(seed)
-    if not vm.index_in_bounds(ijk):
-        raise MapError(
-            f"free-space seed {format_point(seed)} is outside the map (bounds "
-            f"{format_point(vm.bounds_min_m)} to {format_point(vm.bounds_max_m)})"
-        )
-    i, j, k = (int(v) for v in ijk)
-    if occupied[i, j, k]:
-        raise MapError(
-            f"free-space seed {format_point(seed)} is inside rock (occupied voxel [{i}, {j}, {k}])"
-        )
-    lo = np.maximum(ijk - reach, 0)
-    hi = np.minimum(ijk + reach + 1, space.shape)
-    window = space[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
-    hits = np.argwhere(window)
-    if len(hits) == 0:
-        raise MapError(
-            f"free-space seed {format_point(seed)} is not enclosed by the map's surfaces "
-            "(it is outside the mine, or in a gap narrower than the gap closing)"
-        )
-    best = hits[np.argmin(np.linalg.norm(hits + lo - ijk, axis=1))] + lo
-    return int(best[0]), int(best[1]), int(best[2])
+def closed_space(closed: BoolGrid, min_directions: int = 6) -> BoolGrid:
+    """Open voxels the closed rule lets the fill enter (see the module docstring)."""
+    return ~closed & enclosed(closed, min_directions)
 
 
-def label_free_space(
-    occupied: BoolGrid,
-    *,
-    origin_m: npt.ArrayLike,
-    resolution_m: float,
-    seeds_m: Sequence[Sequence[float]] = (),
-    gap_voxels: int = 1,
-    enclosed_directions: int = 6,
-) -> VoxelMap:
-    """A :class:`VoxelMap` whose free space is the fill from the seeds (see module docstring).
+def floor_within(occupied: BoolGrid, height_voxels: int) -> BoolGrid:
+    """Voxels with an occupied voxel at most ``height_voxels`` below them in their column.
 
-    Parameters
-    ----------
-    occupied : bool ndarray (nx, ny, nz)
-        Surface (or solid) voxels.
-    origin_m, resolution_m
-        The grid's placement, as in :class:`VoxelMap`.
-    seeds_m : sequence of (x, y, z)
-        Points in open space. With none, the largest enclosed open region is taken.
-    gap_voxels : int
-        Closing radius before the fill, in voxels: shuts holes up to twice that wide.
-    enclosed_directions : int
-        Of the six axis rays from a voxel, how many must meet rock for the fill to enter it.
-
-    Raises
-    ------
-    MapError
-        If a seed is outside the map, inside rock, or not in enclosed open space.
+    One shifted OR per voxel of height, on booleans: no per-column search, and no grid of
+    integers as large as the map.
     """
-    from scipy import ndimage
+    out = np.zeros(occupied.shape, dtype=bool)
+    nz = occupied.shape[2]
+    for drop in range(1, min(height_voxels, nz - 1) + 1):
+        out[:, :, drop:] |= occupied[:, :, :-drop]
+    return out
 
-    vm = VoxelMap(
-        np.where(occupied, OCCUPIED, UNKNOWN), origin_m=origin_m, resolution_m=resolution_m
-    )
-    closed = occupied
-    if gap_voxels > 0:
-        # A closing (dilate, then erode) fills holes up to 2 * gap_voxels wide but, unlike a plain
-        # dilation, leaves the walls where they are, so narrow drifts stay open.
-        # The full 3x3x3 cube, not the 6-neighbour cross: a cross-shaped closing cannot shut
-        # even a one-voxel hole in a one-voxel-thin surface.
-        structure = np.ones((3, 3, 3), dtype=bool)
-        padded = np.pad(occupied, gap_voxels + 1)
-        shut = ndimage.binary_closing(padded, structure, iterations=gap_voxels)
-        inner = tuple(slice(gap_voxels + 1, -(gap_voxels + 1)) for _ in range(3))
-        closed = occupied | shut[inner]
-    space = ~closed & enclosed(closed, enclosed_directions)
-    labels, n = ndimage.label(space)
-    if seeds_m:
-        chosen = {int(labels[_seed_voxel(space, occupied, vm, s, gap_voxels + 1)]) for s in seeds_m}
-    elif n:
-        sizes = np.bincount(labels.reshape(-1))
-        sizes[0] = 0
-        chosen = {int(np.argmax(sizes))}
-    else:
-        chosen = set()
-    fill = np.isin(labels, sorted(chosen)) if chosen else np.zeros(occupied.shape, dtype=bool)
-    if gap_voxels > 0 and fill.any():
-        # Closing also fills concave corners and edges inside the mine; give those back to the
-        # fill, growing only into voxels the closing added (3 * gap_voxels steps reach a corner
-        # of three walls; a closed hole is plugged, never passed).
-        added = closed & ~occupied
-        fill = ndimage.binary_dilation(fill, iterations=3 * gap_voxels, mask=added | fill)
-    state = np.full(occupied.shape, UNKNOWN, dtype=np.uint8)
-    state[fill] = FREE
-    state[occupied] = OCCUPIED
-    return VoxelMap(state, origin_m=origin_m, resolution_m=resolution_m)
+
+def open_top_space(closed: BoolGrid, height_voxels: int) -> BoolGrid:
+    """Open voxels the open-top rule lets the fill enter (see the module docstring).
+
+    ``height_voxels``: how many voxels above the floor voxel the free space may reach.
+    """
+    space = ~closed & floor_within(closed, height_voxels)
+    walls = np.zeros(closed.shape, dtype=bool)
+    for plus, minus in (_seen(closed, 0), _seen(closed, 1)):
+        walls |= plus & minus
+    for dy in (1, -1):
+        plus, minus = _seen_diagonal(closed, dy)
+        walls |= plus & minus
+    return space & walls

@@ -25,7 +25,7 @@ import numpy.typing as npt
 
 from missionctl.errors import MapError
 from missionctl.maps.octomap import MAX_VOXELS
-from missionctl.maps.voxelmap import FREE, OCCUPIED, VoxelMap
+from missionctl.maps.voxelmap import FREE, OCCUPIED, Labelling, VoxelMap
 
 __all__ = [
     "DEFAULT_CAVE_SIZE_M",
@@ -40,6 +40,7 @@ DEFAULT_CAVE_SIZE_M = (100.0, 100.0, 30.0)
 #: Largest extent a generator accepts, in metres (x, y, z).
 MAX_SIZE_M = (400.0, 400.0, 30.0)
 FLOOR_Z_M = 0.5
+_GENERATED = Labelling("generator", "free space: generated with the map")
 
 Segment = tuple[tuple[float, float], tuple[float, float]]
 
@@ -179,7 +180,9 @@ def generate_tunnels(
         & (zs[None, None, :] < np.minimum(ceiling, top)[:, :, None])
     )
     state = np.where(free, np.uint8(FREE), np.uint8(OCCUPIED))
-    return VoxelMap(state, origin_m=(0.0, 0.0, 0.0), resolution_m=resolution_m)
+    return VoxelMap(
+        state, origin_m=(0.0, 0.0, 0.0), resolution_m=resolution_m, labelling=_GENERATED
+    )
 
 
 def _box_slices(
@@ -289,4 +292,6 @@ def generate_cave(
         sizes[0] = 0
         free = labels == int(np.argmax(sizes))
     state = np.where(free, np.uint8(FREE), np.uint8(OCCUPIED))
-    return VoxelMap(state, origin_m=(0.0, 0.0, 0.0), resolution_m=resolution_m)
+    return VoxelMap(
+        state, origin_m=(0.0, 0.0, 0.0), resolution_m=resolution_m, labelling=_GENERATED
+    )

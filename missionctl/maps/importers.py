@@ -8,15 +8,16 @@ and occupied leaves. ``.npz`` files are read as they are.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
 
 from missionctl.errors import MapError
-from missionctl.maps.freespace import label_free_space
+from missionctl.maps.labelling import label_free_space
 from missionctl.maps.octomap import MAX_VOXELS, octomap_to_map, read_octomap
+from missionctl.maps.progress import Report, noop
 from missionctl.maps.surface import (
     MESH_SUFFIXES,
     POINT_SUFFIXES,
@@ -24,16 +25,13 @@ from missionctl.maps.surface import (
     occupied_from_points,
     read_mesh,
     read_points,
-    sample_triangles,
+    voxelize_triangles,
     y_up_to_z_up,
 )
 from missionctl.maps.voxelmap import VoxelMap
-from missionctl.spec.model import Vec3
+from missionctl.spec.model import FreeSpaceSpec, Vec3
 
 __all__ = ["SUPPORTED_SUFFIXES", "Report", "import_map"]
-
-#: Called with a stage description and the fraction of it done, for progress bars.
-Report = Callable[[str, float], None]
 
 WORLD_SUFFIXES = {".sdf", ".world"}
 OCTOMAP_SUFFIXES = {".bt", ".ot"}
@@ -42,17 +40,14 @@ SUPPORTED_SUFFIXES = sorted(
 )
 
 
-def _noop(stage: str, fraction: float) -> None:
-    """Progress goes nowhere unless the caller asks for it."""
-
-
 def import_map(
     path: str | Path,
     *,
     resolution_m: float | None = None,
     up: Literal["z", "y"] = "z",
     free_seeds_m: Sequence[Vec3] = (),
-    gap_voxels: int = 1,
+    seed_names: Sequence[str] = (),
+    free_space: FreeSpaceSpec | None = None,
     report: Report | None = None,
 ) -> VoxelMap:
     """Read or voxelize a map file.
@@ -70,19 +65,23 @@ def import_map(
         are placed by their SDF poses and ignore it.
     free_seeds_m : sequence of (x, y, z)
         Points in open space (a mission's agent starts) to flood-fill free space from; with none,
-        the largest enclosed open region is free.
-    gap_voxels : int
-        Holes in the surface up to twice this many voxels wide are closed before the fill.
+        the largest open region the free-space rule allows is free.
+    seed_names : sequence of str
+        How errors name each seed (``agent 'a1' start_m``); default "free-space seed".
+    free_space : FreeSpaceSpec, optional
+        The free-space rule (``enclosure``: ``auto``, ``closed`` or ``open-top``), the open-top
+        height above the floor and the gap closing; see :mod:`missionctl.maps.labelling`.
     report : callable(stage, fraction), optional
         Progress callback.
 
     Raises
     ------
     MapError
-        Unknown format, unreadable file, missing resolution, or a bad seed.
+        Unknown format, unreadable file, missing resolution, or a bad seed; the message starts
+        with the file's path.
     """
     path = Path(path)
-    note = report or _noop
+    note = report or noop
     suffix = path.suffix.lower()
     if not path.is_file():
         raise MapError(f"{path}: map file not found")
@@ -126,8 +125,9 @@ def import_map(
         raise MapError(f"{path}: no triangles or points found in the file")
     note(f"reading {path.name}", 1.0)
     used = vertices[np.unique(triangles)] if len(triangles) else vertices
+    spec = free_space or FreeSpaceSpec()
     origin, shape = grid_for_bounds(
-        used.min(axis=0), used.max(axis=0), resolution_m, gap_voxels + 2
+        used.min(axis=0), used.max(axis=0), resolution_m, spec.gap_voxels + 2
     )
     n_voxels = int(np.prod(shape))
     # Checked before sampling: a tiny resolution would otherwise spend minutes on samples.
@@ -136,16 +136,21 @@ def import_map(
             f"{path}: at {resolution_m:g} m the grid would have {n_voxels:,} voxels "
             f"(limit {MAX_VOXELS:,}); use a coarser resolution"
         )
-    points = sample_triangles(vertices, triangles, resolution_m / 4) if len(triangles) else vertices
-    note("voxelizing surfaces", 0.0)
-    occupied = occupied_from_points(points, origin, shape, resolution_m)
-    note("labelling free space", 0.5)
-    vm = label_free_space(
-        occupied,
-        origin_m=origin,
-        resolution_m=resolution_m,
-        seeds_m=free_seeds_m,
-        gap_voxels=gap_voxels,
-    )
-    note("labelling free space", 1.0)
-    return vm
+    if len(triangles):
+        occupied = voxelize_triangles(vertices, triangles, origin, shape, resolution_m, note)
+    else:
+        note(f"voxelizing {len(vertices):,} points", 0.0)
+        occupied = occupied_from_points(vertices, origin, shape, resolution_m)
+        note(f"voxelizing {len(vertices):,} points", 1.0)
+    try:
+        return label_free_space(
+            occupied,
+            origin_m=origin,
+            resolution_m=resolution_m,
+            seeds_m=free_seeds_m,
+            seed_names=seed_names,
+            free_space=spec,
+            report=note,
+        )
+    except MapError as exc:
+        raise MapError(f"{path}: {exc}") from exc

@@ -23,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from missionctl.errors import MapError
-from missionctl.maps.voxelmap import FREE, OCCUPIED, UNKNOWN, VoxelMap
+from missionctl.maps.voxelmap import FREE, OCCUPIED, UNKNOWN, Labelling, VoxelMap
 
 __all__ = ["MAX_VOXELS", "OctoLeaves", "octomap_to_map", "read_octomap"]
 
@@ -272,4 +272,5 @@ def octomap_to_map(leaves: OctoLeaves, resolution_m: float | None = None) -> Vox
     state = np.full(tuple(shape), UNKNOWN, dtype=np.uint8)
     state[free] = FREE
     state[occupied] = OCCUPIED
-    return VoxelMap(state, origin_m=origin, resolution_m=res)
+    labelling = Labelling("octomap", "free space: the OctoMap's own free leaves")
+    return VoxelMap(state, origin_m=origin, resolution_m=res, labelling=labelling)

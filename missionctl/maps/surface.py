@@ -1,11 +1,15 @@
 """Surfaces to occupied voxels: triangle meshes and point clouds, read through open3d.
 
-Triangles are voxelized by sampling each one on a barycentric grid finer than half a voxel, and
-binning the samples; points are binned directly. Both are vectorized over triangles and points.
+Triangles are voxelized by sampling each one along rows parallel to its longest edge, every
+quarter voxel, and binning the samples; points are binned directly. Both are vectorized over
+triangles and points, and triangles are binned in chunks so that memory does not grow with the
+mesh. The number of samples follows a triangle's area (not the square of its longest edge, as a
+barycentric grid would): a 100 m strip 10 cm wide gets about 800 x 2 samples, not 320,000.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -17,11 +21,14 @@ __all__ = [
     "MESH_SUFFIXES",
     "POINT_SUFFIXES",
     "grid_for_bounds",
+    "mark_points",
     "occupied_from_points",
     "read_mesh",
     "read_obj",
     "read_points",
-    "sample_triangles",
+    "sample_segments",
+    "triangle_segments",
+    "voxelize_triangles",
     "y_up_to_z_up",
 ]
 
@@ -93,38 +100,103 @@ def read_points(path: Path) -> FloatArray:
     return np.asarray(cloud.points, dtype=np.float64)
 
 
-def sample_triangles(
-    vertices: FloatArray, triangles: npt.NDArray[np.int64], spacing_m: float
-) -> FloatArray:
-    """Points on every triangle, no farther than ``spacing_m`` apart along its edges.
+#: Samples per chunk of :func:`voxelize_triangles`: about 100 B each while a chunk is binned.
+CHUNK_POINTS = 1_000_000
 
-    Triangles are grouped by how finely they must be divided, so each group is one vectorized
-    barycentric grid.
+
+def triangle_segments(
+    vertices: FloatArray, triangles: npt.NDArray[np.int64], spacing_m: float
+) -> tuple[FloatArray, FloatArray, npt.NDArray[np.int64]]:
+    """Segments that cover every triangle: rows parallel to its longest edge, and its edges.
+
+    A triangle of longest edge ``L`` and height ``h`` over it gets ``ceil(h / spacing_m) + 1``
+    rows (the first is the longest edge itself, the last the opposite corner) and its two other
+    edges. Each segment is later sampled every ``spacing_m`` or closer, so the samples number
+    about ``area / spacing_m**2`` plus the perimeter's share: a long, thin strip gets a few rows
+    of many points, not the square grid of its longest edge.
+
+    Returns
+    -------
+    starts, ends : ndarray (S, 3)
+        Segment end points [m].
+    steps : ndarray of int64 (S,)
+        How many pieces each segment is cut into (its samples are ``steps + 1`` points).
     """
-    if len(triangles) == 0:
-        return np.zeros((0, 3))
     a, b, c = (vertices[triangles[:, i]] for i in range(3))
-    longest = np.max(
-        np.stack(
-            [
-                np.linalg.norm(b - a, axis=1),
-                np.linalg.norm(c - b, axis=1),
-                np.linalg.norm(a - c, axis=1),
-            ]
-        ),
-        axis=0,
+    edges = np.stack(
+        [
+            np.linalg.norm(b - a, axis=1),
+            np.linalg.norm(c - b, axis=1),
+            np.linalg.norm(a - c, axis=1),
+        ],
+        axis=1,
     )
-    divisions = np.maximum(1, np.ceil(longest / spacing_m)).astype(np.int64)
-    out = []
-    for n in np.unique(divisions):
-        pick = divisions == n
-        i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
-        keep = i + j <= n
-        u = (i[keep] / n)[None, :, None]
-        v = (j[keep] / n)[None, :, None]
-        pa, pb, pc = a[pick][:, None, :], b[pick][:, None, :], c[pick][:, None, :]
-        out.append((pa + u * (pb - pa) + v * (pc - pa)).reshape(-1, 3))
-    return np.concatenate(out)
+    # Rotate each triangle's corners so that (a, b) is its longest edge.
+    longest = np.argmax(edges, axis=1)
+    corners = np.stack([a, b, c], axis=1)
+    order = (longest[:, None] + np.arange(3)[None, :]) % 3
+    corners = np.take_along_axis(corners, order[:, :, None], axis=1)
+    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+    base = np.linalg.norm(b - a, axis=1)
+    twice_area = np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    height = np.divide(twice_area, base, out=np.zeros_like(base), where=base > 0)
+    rows = np.maximum(1, np.ceil(height / spacing_m)).astype(np.int64)
+    tri = np.repeat(np.arange(len(a)), rows + 1)
+    first = np.repeat(np.cumsum(rows + 1) - (rows + 1), rows + 1)
+    t = ((np.arange(len(tri)) - first) / rows[tri])[:, None]
+    row_start = a[tri] + t * (c[tri] - a[tri])
+    row_end = b[tri] + t * (c[tri] - b[tri])
+    starts = np.concatenate([row_start, b, c])
+    ends = np.concatenate([row_end, c, a])
+    lengths = np.linalg.norm(ends - starts, axis=1)
+    steps = np.ceil(lengths / spacing_m).astype(np.int64)
+    return starts, ends, steps
+
+
+def sample_segments(
+    starts: FloatArray, ends: FloatArray, steps: npt.NDArray[np.int64]
+) -> FloatArray:
+    """``steps + 1`` evenly spaced points on each segment, both ends included (vectorized)."""
+    counts = steps + 1
+    seg = np.repeat(np.arange(len(steps)), counts)
+    first = np.repeat(np.cumsum(counts) - counts, counts)
+    u = (np.arange(len(seg)) - first) / np.maximum(steps, 1)[seg]
+    return starts[seg] + u[:, None] * (ends[seg] - starts[seg])
+
+
+def voxelize_triangles(
+    vertices: FloatArray,
+    triangles: npt.NDArray[np.int64],
+    origin_m: FloatArray,
+    shape: tuple[int, int, int],
+    resolution_m: float,
+    report: Callable[[str, float], None] | None = None,
+) -> npt.NDArray[np.bool_]:
+    """The voxels the triangles pass through, sampled every quarter voxel, chunk by chunk.
+
+    Samples are binned a chunk of about :data:`CHUNK_POINTS` at a time, so memory stays flat
+    however large the mesh, and ``report`` gets the real fraction of samples done.
+    """
+    occupied = np.zeros(shape, dtype=bool)
+    if len(triangles) == 0:
+        return occupied
+    starts, ends, steps = triangle_segments(vertices, triangles, resolution_m / 4)
+    counts = steps + 1
+    total = int(counts.sum())
+    cumulative = np.cumsum(counts)
+    stage = f"voxelizing {len(triangles):,} triangles"
+    done = 0
+    lo = 0
+    while lo < len(steps):
+        # The segments up to the next multiple of CHUNK_POINTS samples (at least one segment).
+        hi = max(lo + 1, int(np.searchsorted(cumulative, done + CHUNK_POINTS, side="right")))
+        points = sample_segments(starts[lo:hi], ends[lo:hi], steps[lo:hi])
+        mark_points(occupied, points, origin_m, resolution_m)
+        done = int(cumulative[hi - 1])
+        lo = hi
+        if report is not None:
+            report(stage, done / total)
+    return occupied
 
 
 def grid_for_bounds(
@@ -137,13 +209,20 @@ def grid_for_bounds(
     return first * resolution_m, (shape[0], shape[1], shape[2])
 
 
+def mark_points(
+    occupied: npt.NDArray[np.bool_], points: FloatArray, origin_m: FloatArray, resolution_m: float
+) -> None:
+    """Set every voxel of ``occupied`` that contains a point (points outside are dropped)."""
+    ijk = np.floor((points - origin_m) / resolution_m + 0.5).astype(np.int64)
+    inside = np.all((ijk >= 0) & (ijk < np.array(occupied.shape)), axis=1)
+    ijk = ijk[inside]
+    occupied[ijk[:, 0], ijk[:, 1], ijk[:, 2]] = True
+
+
 def occupied_from_points(
     points: FloatArray, origin_m: FloatArray, shape: tuple[int, int, int], resolution_m: float
 ) -> npt.NDArray[np.bool_]:
     """The boolean grid of voxels that contain at least one point (points outside are dropped)."""
     occupied = np.zeros(shape, dtype=bool)
-    ijk = np.floor((points - origin_m) / resolution_m + 0.5).astype(np.int64)
-    inside = np.all((ijk >= 0) & (ijk < np.array(shape)), axis=1)
-    ijk = ijk[inside]
-    occupied[ijk[:, 0], ijk[:, 1], ijk[:, 2]] = True
+    mark_points(occupied, points, origin_m, resolution_m)
     return occupied

@@ -2,14 +2,18 @@
 
 The centre of voxel ``(i, j, k)`` is ``origin_m + (i, j, k) * resolution_m`` (ENU metres, z up);
 voxel ``(i, j, k)`` covers the cube of side ``resolution_m`` around that centre. Index order is
-x, y, z. The ``.npz`` format is the one of the shared real maps: boolean arrays ``occupied`` and
-``free``, ``origin`` (m) and ``resolution`` (m); a voxel in neither array is unknown.
+x, y, z. The ``.npz`` format is the one of the real maps in ``tests/data``: boolean arrays
+``occupied`` and ``free``, ``origin`` (m) and ``resolution`` (m); a voxel in neither array is
+unknown. Maps written here add ``labelling``, a JSON string saying how the free space was
+labelled (readers that do not know the key ignore it).
 """
 
 from __future__ import annotations
 
+import json
 import zipfile
 import zlib
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +22,7 @@ import numpy.typing as npt
 
 from missionctl.errors import MapError
 
-__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "VoxelMap", "format_point"]
+__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "Labelling", "VoxelMap", "format_point"]
 
 #: State of a voxel that is known to be empty.
 FREE = 0
@@ -29,6 +33,45 @@ UNKNOWN = 2
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class Labelling:
+    """How a map's free space was labelled, and what the user should know about it.
+
+    Attributes
+    ----------
+    rule : str
+        ``closed`` or ``open-top`` (free-space rules of an imported scan, docs/planning.md),
+        ``octomap`` (the tree's own free leaves) or ``generator``.
+    note : str
+        One line for the user: the rule used and, under ``auto``, why.
+    open_top_height_m : float or None
+        The open-top rule's height above the floor [m]; the map's default flight ceiling.
+    warnings : tuple of str
+        Problems with the result (for example too little free space), each saying what to try.
+    """
+
+    rule: str
+    note: str = ""
+    open_top_height_m: float | None = None
+    warnings: tuple[str, ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        return {**asdict(self), "warnings": list(self.warnings)}
+
+    @classmethod
+    def from_json(cls, data: Any) -> Labelling:
+        """The labelling stored in a map file; raises ValueError or TypeError if malformed."""
+        if not isinstance(data, dict) or not isinstance(data.get("rule"), str):
+            raise ValueError("labelling is not an object with a 'rule'")
+        height = data.get("open_top_height_m")
+        return cls(
+            rule=data["rule"],
+            note=str(data.get("note", "")),
+            open_top_height_m=None if height is None else float(height),
+            warnings=tuple(str(w) for w in data.get("warnings", ())),
+        )
 
 
 def format_point(point: Any) -> str:
@@ -48,6 +91,8 @@ class VoxelMap:
         World position [m] of the centre of voxel (0, 0, 0).
     resolution_m : float
         Voxel edge length [m].
+    labelling : Labelling, optional
+        How the free space was labelled (set by the importers and generators).
 
     Examples
     --------
@@ -60,7 +105,12 @@ class VoxelMap:
     """
 
     def __init__(
-        self, state: npt.ArrayLike, *, origin_m: npt.ArrayLike, resolution_m: float
+        self,
+        state: npt.ArrayLike,
+        *,
+        origin_m: npt.ArrayLike,
+        resolution_m: float,
+        labelling: Labelling | None = None,
     ) -> None:
         grid = np.array(state, dtype=np.uint8, copy=True)
         if grid.ndim != 3:
@@ -83,6 +133,7 @@ class VoxelMap:
         self._state = grid
         self._origin = origin
         self._resolution = float(resolution_m)
+        self.labelling = labelling
         # Lazily built helpers (a KD-tree of free voxel centres); the map itself never changes.
         self._cache: dict[str, Any] = {}
 
@@ -211,14 +262,16 @@ class VoxelMap:
         # numpy would silently append ".npz" to any other name, and the map be written elsewhere.
         if path.suffix.lower() != ".npz":
             raise MapError(f"{path}: a voxel map is saved as .npz; name the file *.npz")
+        arrays: dict[str, Any] = {
+            "occupied": self._state == OCCUPIED,
+            "free": self._state == FREE,
+            "origin": self._origin,
+            "resolution": np.float64(self._resolution),
+        }
+        if self.labelling is not None:
+            arrays["labelling"] = np.array(json.dumps(self.labelling.to_json()))
         try:
-            np.savez_compressed(
-                path,
-                occupied=self._state == OCCUPIED,
-                free=self._state == FREE,
-                origin=self._origin,
-                resolution=np.float64(self._resolution),
-            )
+            np.savez_compressed(path, **arrays)
         except OSError as exc:
             raise MapError(f"{path}: cannot write voxel map: {exc.strerror or exc}") from exc
 
@@ -247,6 +300,11 @@ class VoxelMap:
                 free = np.asarray(data["free"], dtype=bool)
                 origin = np.asarray(data["origin"], dtype=float)
                 resolution = float(data["resolution"])
+                labelling = (
+                    Labelling.from_json(json.loads(str(data["labelling"])))
+                    if "labelling" in data
+                    else None
+                )
         except (OSError, ValueError, TypeError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
             # A member that is cut short or corrupt surfaces only when it is read.
             raise MapError(f"{path}: cannot read voxel map: {exc}") from exc
@@ -262,7 +320,7 @@ class VoxelMap:
         state[free] = FREE
         state[occupied] = OCCUPIED
         try:
-            return cls(state, origin_m=origin, resolution_m=resolution)
+            return cls(state, origin_m=origin, resolution_m=resolution, labelling=labelling)
         except MapError as exc:
             raise MapError(f"{path}: {exc}") from exc
 

@@ -15,6 +15,7 @@ from missionctl.spec.model import (
     CommsNode,
     DefaultBehaviour,
     Fault,
+    FreeSpaceSpec,
     GeneratorSpec,
     MapSpec,
     Mission,
@@ -189,6 +190,7 @@ def build_map_spec(doc: Document) -> MapSpec:
     """The typed ``map:`` section of a document whose map section passed all checks."""
     m = doc.data["map"]
     risk = m.get("risk", {})
+    free = m.get("free_space", {})
     gen = m.get("generator")
     return MapSpec(
         file=resolve(doc, m["file"]).resolve() if "file" in m else None,
@@ -206,6 +208,12 @@ def build_map_spec(doc: Document) -> MapSpec:
             unknown_cost=float(risk.get("unknown_cost", 10.0)),
             distance_cost=float(risk.get("distance_cost", 1.0)),
         ),
+        free_space=FreeSpaceSpec(
+            enclosure=free.get("enclosure", "auto"),
+            open_top_height_m=float(free.get("open_top_height_m", 3.0)),
+            gap_voxels=int(free.get("gap_voxels", 1)),
+        ),
+        ceiling_m=float(m["ceiling_m"]) if "ceiling_m" in m else None,
     )
 
 
@@ -225,6 +233,7 @@ def build_mission(doc: Document, libraries: dict[int, CapabilityLibrary]) -> Mis
             cost_scale=float(a.get("cost_scale", 1.0)),
             link=a.get("link"),
             system_id=int(a["system_id"]) if "system_id" in a else None,
+            ceiling_m=float(a["ceiling_m"]) if "ceiling_m" in a else None,
         )
         for i, a in enumerate(data["agents"])
     )

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Literal
 
 __all__ = [
+    "ENCLOSURES",
     "Action",
     "Agent",
     "AuctionSettings",
@@ -19,7 +20,9 @@ __all__ = [
     "CommsNode",
     "ConditionDecl",
     "DefaultBehaviour",
+    "Enclosure",
     "Fault",
+    "FreeSpaceSpec",
     "GeneratorSpec",
     "MapSpec",
     "Mission",
@@ -116,14 +119,42 @@ class GeneratorSpec:
     resolution_m: float = 0.5
 
 
+#: The free-space rules of an imported scan (docs/planning.md, "Free space"), the one list that
+#: the schema's enum, the CLI's choices and :data:`Enclosure` are checked against.
+ENCLOSURES: tuple[str, ...] = ("auto", "closed", "open-top")
+Enclosure = Literal["auto", "closed", "open-top"]
+
+
+@dataclass(frozen=True)
+class FreeSpaceSpec:
+    """How free space is labelled in a scan that gives only surfaces (mesh, cloud, SDF world).
+
+    ``closed``: free voxels see rock along all six axis directions (scans with a roof).
+    ``open-top``: free voxels have rock below within ``open_top_height_m`` and walls on both
+    sides along x or y (scans without a roof, drifts open at their ends). ``auto`` tries
+    ``closed`` and falls back to ``open-top`` when a seed is not enclosed or too little is free.
+    """
+
+    enclosure: Enclosure = "auto"
+    open_top_height_m: float = 3.0
+    gap_voxels: int = 1
+
+
 @dataclass(frozen=True)
 class MapSpec:
-    """Where the map comes from (exactly one of ``file`` and ``generator``) and its risk terms."""
+    """Where the map comes from (exactly one of ``file`` and ``generator``) and its risk terms.
+
+    ``ceiling_m`` is the flight ceiling: the highest an agent may fly above the floor below it
+    [m]. None means the map's own default: the open-top height when its free space was labelled
+    by the open-top rule, and no ceiling otherwise.
+    """
 
     file: Path | None = None
     generator: GeneratorSpec | None = None
     resolution_m: float | None = None
     risk: RiskParams = field(default_factory=RiskParams)
+    free_space: FreeSpaceSpec = field(default_factory=FreeSpaceSpec)
+    ceiling_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -140,6 +171,8 @@ class Agent:
     cost_scale: float = 1.0
     link: str | None = None
     system_id: int | None = None
+    #: This agent's flight ceiling above the floor [m]; None: the map's (``MapSpec.ceiling_m``).
+    ceiling_m: float | None = None
 
 
 @dataclass(frozen=True)

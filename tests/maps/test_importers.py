@@ -10,10 +10,11 @@ import pytest
 
 from missionctl.errors import MapError
 from missionctl.maps import FREE, OCCUPIED, VoxelMap, importers
-from missionctl.maps.freespace import label_free_space
 from missionctl.maps.importers import import_map
+from missionctl.maps.labelling import label_free_space
 from missionctl.maps.octomap import octomap_to_map, read_octomap
 from missionctl.maps.sdf import read_world
+from missionctl.spec.model import FreeSpaceSpec
 
 
 def free_iou(a: VoxelMap, b: VoxelMap) -> float:
@@ -171,21 +172,31 @@ def test_a_small_hole_does_not_leak(tmp_path: Path) -> None:
 def test_an_open_entrance_does_not_leak(tmp_path: Path) -> None:
     # A drift 20 m long, open at its +x end (the portal).
     path = box_obj(tmp_path / "drift.obj", (0, 0, 0), (20, 4, 3), open_face="+x")
-    occupied = import_map(path, resolution_m=0.5, free_seeds_m=()).state == OCCUPIED
-    vm = import_map(path, resolution_m=0.5)
+    closed = import_map(path, resolution_m=0.5, free_space=FreeSpaceSpec(enclosure="closed"))
     # Six-direction enclosure: the straight drift sees out of its portal, nothing is filled.
-    assert vm.counts()["free"] == 0
-    origin = vm.origin_m
+    assert closed.counts()["free"] == 0
+    assert closed.labelling is not None and closed.labelling.rule == "closed"
+    assert "only 0 voxels are free" in closed.labelling.warnings[0]
+    occupied = closed.state == OCCUPIED
     five = label_free_space(
         occupied,
-        origin_m=origin,
+        origin_m=closed.origin_m,
         resolution_m=0.5,
         seeds_m=[(5.0, 2.0, 1.5)],
+        free_space=FreeSpaceSpec(enclosure="closed"),
         enclosed_directions=5,
     )
-    world = five.index_to_world(np.argwhere(five.state == FREE))
-    assert world[:, 0].max() <= 20.0 and world[:, 1].min() > 0 and world[:, 2].max() < 3.0
-    assert len(world) >= 0.8 * 39 * 7 * 5
+    # auto falls back to the open-top rule: the floor ends at the portal, and so does the fill.
+    auto = import_map(path, resolution_m=0.5, free_seeds_m=[(5.0, 2.0, 1.5)])
+    assert auto.labelling is not None and auto.labelling.rule == "open-top"
+    assert auto.labelling.note == (
+        "open-top rule, free space up to 3 m above the floor (auto: free-space seed "
+        "(5.00, 2.00, 1.50) is not enclosed under the closed rule)"
+    )
+    for vm in (five, auto):
+        world = vm.index_to_world(np.argwhere(vm.state == FREE))
+        assert world[:, 0].max() <= 20.0 and world[:, 1].min() > 0 and world[:, 2].max() < 3.0
+        assert len(world) >= 0.8 * 39 * 7 * 5
 
 
 def test_y_up_mesh_is_rotated(tmp_path: Path) -> None:
@@ -232,25 +243,45 @@ def test_stl_and_ply_meshes_through_open3d(tmp_path: Path) -> None:
 # -- errors --------------------------------------------------------------------------------
 
 
-def test_seed_errors_name_the_point(tmp_path: Path) -> None:
+def test_seed_errors_name_the_file_and_the_point(tmp_path: Path) -> None:
     path = box_obj(tmp_path / "box.obj", (0, 0, 0), (6, 4, 3))
     with pytest.raises(MapError) as err:
         import_map(path, resolution_m=0.5, free_seeds_m=[(0.0, 2.0, 1.5)])
-    assert (
-        str(err.value)
-        == "free-space seed (0.00, 2.00, 1.50) is inside rock (occupied voxel [3, 7, 6])"
+    assert str(err.value) == (
+        f"{path}: free-space seed (0.00, 2.00, 1.50) is inside rock (occupied voxel [3, 7, 6])"
     )
     with pytest.raises(MapError) as err:
         import_map(path, resolution_m=0.5, free_seeds_m=[(30.0, 2.0, 1.5)])
     assert str(err.value) == (
-        "free-space seed (30.00, 2.00, 1.50) is outside the map (bounds "
+        f"{path}: free-space seed (30.00, 2.00, 1.50) is outside the map (bounds "
         "(-1.75, -1.75, -1.75) to (7.75, 5.75, 4.75))"
     )
     with pytest.raises(MapError) as err:
         import_map(path, resolution_m=0.5, free_seeds_m=[(-1.5, 2.0, 1.5)])
     assert str(err.value) == (
-        "free-space seed (-1.50, 2.00, 1.50) is not enclosed by the map's surfaces "
-        "(it is outside the mine, or in a gap narrower than the gap closing)"
+        f"{path}: free-space seed (-1.50, 2.00, 1.50) is not in open space under the closed or "
+        "the open-top rule (no floor within 3 m below it): it is outside the mine, or in a gap "
+        "narrower than the gap closing"
+    )
+    closed = FreeSpaceSpec(enclosure="closed")
+    with pytest.raises(MapError) as err:
+        import_map(path, resolution_m=0.5, free_seeds_m=[(-1.5, 2.0, 1.5)], free_space=closed)
+    assert str(err.value) == (
+        f"{path}: free-space seed (-1.50, 2.00, 1.50) is not enclosed by the map's surfaces under "
+        "the closed rule (it is outside the mine, in a gap narrower than the gap closing, or the "
+        "scan has no roof: try enclosure open-top)"
+    )
+    # A mission names its seeds after the agents whose starts they are.
+    with pytest.raises(MapError) as err:
+        import_map(
+            path,
+            resolution_m=0.5,
+            free_seeds_m=[(3.0, 2.0, 1.5), (3.0, 2.0, 9.0)],
+            seed_names=["agent 'a1' start_m", "agent 'a2' start_m"],
+        )
+    assert str(err.value) == (
+        f"{path}: agent 'a2' start_m (3.00, 2.00, 9.00) is outside the map (bounds "
+        "(-1.75, -1.75, -1.75) to (7.75, 5.75, 4.75))"
     )
 
 
@@ -296,7 +327,7 @@ def test_format_errors(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
         import_map(empty, resolution_m=0.5)
     # Refused from the bounds alone: sampling 12 triangles at 0.25 mm first took 34 s and GBs.
     with monkeypatch.context() as patch:
-        patch.setattr(importers, "sample_triangles", lambda *a: pytest.fail("sampled first"))
+        patch.setattr(importers, "voxelize_triangles", lambda *a: pytest.fail("sampled first"))
         with pytest.raises(MapError, match=r"grid would have .* voxels"):
             import_map(obj, resolution_m=0.001)
     for bad in (0.0, -0.5, math.inf, math.nan):
