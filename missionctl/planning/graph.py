@@ -1,7 +1,8 @@
 """The 26-neighbour voxel graph the planner searches, built once per map with numpy.
 
 Nodes are the traversable voxels: every FREE voxel, and every UNKNOWN voxel within
-``unknown_reach_m`` of a free voxel (see docs/planning.md for why the reach is bounded). The edge
+``unknown_reach_m`` of a free voxel (see docs/planning.md for why the reach is bounded), that
+lie under the flight ceiling (:mod:`missionctl.maps.ceiling`) when there is one. The edge
 between 26-neighbours ``a`` and ``b`` costs ``|a - b| * (c_d + (k(a) + k(b)) / 2)``, with
 ``|a - b|`` in metres and ``k`` the risk field of :func:`missionctl.maps.risk.risk_field`.
 A diagonal edge exists only if every voxel of the box it spans is traversable (no corner
@@ -17,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
+from missionctl.maps.ceiling import under_ceiling
 from missionctl.maps.risk import risk_field
 from missionctl.maps.voxelmap import FREE, UNKNOWN, VoxelMap
 from missionctl.spec.model import RiskParams
@@ -101,8 +103,18 @@ class VoxelGraph:
         return int(self.voxels.nbytes + self.coords.nbytes + self.rate.nbytes + sparse)
 
 
-def traversable_mask(voxel_map: VoxelMap, unknown_reach_m: float) -> npt.NDArray[np.bool_]:
-    """FREE voxels, plus UNKNOWN voxels within ``unknown_reach_m`` [m] of a free voxel."""
+def traversable_mask(
+    voxel_map: VoxelMap, unknown_reach_m: float, ceiling_m: float | None = None
+) -> npt.NDArray[np.bool_]:
+    """FREE voxels, plus UNKNOWN voxels within ``unknown_reach_m`` [m] of a free voxel, under
+    the flight ceiling ``ceiling_m`` [m above the floor] if one is given."""
+    mask = _reachable(voxel_map, unknown_reach_m)
+    if ceiling_m is not None:
+        mask &= under_ceiling(voxel_map, ceiling_m)
+    return mask
+
+
+def _reachable(voxel_map: VoxelMap, unknown_reach_m: float) -> npt.NDArray[np.bool_]:
     state = voxel_map.state
     mask = state == FREE
     unknown = state == UNKNOWN
@@ -118,7 +130,13 @@ def traversable_mask(voxel_map: VoxelMap, unknown_reach_m: float) -> npt.NDArray
     return mask | (unknown & (to_free <= unknown_reach_m))
 
 
-def build_graph(voxel_map: VoxelMap, risk: RiskParams, *, unknown_reach_m: float) -> VoxelGraph:
+def build_graph(
+    voxel_map: VoxelMap,
+    risk: RiskParams,
+    *,
+    unknown_reach_m: float,
+    ceiling_m: float | None = None,
+) -> VoxelGraph:
     """The planner's graph over a map, vectorized over the 26 neighbour offsets.
 
     The CSR matrix is assembled directly from an (n, 26) neighbour table, row by row, so no
@@ -128,7 +146,7 @@ def build_graph(voxel_map: VoxelMap, risk: RiskParams, *, unknown_reach_m: float
 
     shape = voxel_map.shape
     res = voxel_map.resolution_m
-    trav = traversable_mask(voxel_map, unknown_reach_m)
+    trav = traversable_mask(voxel_map, unknown_reach_m, ceiling_m)
     voxels = np.flatnonzero(trav).astype(np.int64)
     n = len(voxels)
     coords = np.stack(np.unravel_index(voxels, shape), axis=1).astype(np.int32)

@@ -9,6 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from missionctl.errors import MapError, NoPath
+from missionctl.maps.ceiling import above_ceiling, ceiling_words
 from missionctl.maps.voxelmap import OCCUPIED, UNKNOWN, VoxelMap, format_point
 from missionctl.planning.field import CostToGoField, compute_field
 from missionctl.planning.graph import VoxelGraph, build_graph
@@ -36,6 +37,12 @@ class Planner:
     max_cached_fields : int, optional
         Keep at most this many cost-to-go fields (least recently used are dropped); unbounded
         by default. A field takes about 12 bytes per traversable voxel.
+    ceiling_m : float, optional
+        Flight ceiling [m above the floor] (:mod:`missionctl.maps.ceiling`): no path, bid or
+        shortcut goes above it. None: no ceiling.
+    graph : VoxelGraph, optional
+        The graph, already built for exactly these map, risk, reach and ceiling (a cached one,
+        see :mod:`missionctl.planning.cache`); built here by default.
 
     Examples
     --------
@@ -52,13 +59,20 @@ class Planner:
         *,
         unknown_reach_m: float = DEFAULT_UNKNOWN_REACH_M,
         max_cached_fields: int | None = None,
+        ceiling_m: float | None = None,
+        graph: VoxelGraph | None = None,
     ) -> None:
         self.voxel_map = voxel_map
         self.risk = risk if risk is not None else RiskParams()
         self.unknown_reach_m = float(unknown_reach_m)
         self.max_cached_fields = max_cached_fields
-        self.graph: VoxelGraph = build_graph(
-            voxel_map, self.risk, unknown_reach_m=self.unknown_reach_m
+        self.ceiling_m = ceiling_m
+        self.graph: VoxelGraph = (
+            graph
+            if graph is not None
+            else build_graph(
+                voxel_map, self.risk, unknown_reach_m=self.unknown_reach_m, ceiling_m=ceiling_m
+            )
         )
         self._fields: OrderedDict[int, CostToGoField] = OrderedDict()
 
@@ -93,6 +107,8 @@ class Planner:
             )
         elif state == OCCUPIED:
             why = f"is inside rock (occupied voxel {vm.world_to_index(p).tolist()})"
+        elif above_ceiling(vm, p, self.ceiling_m)[0]:
+            why = f"is {ceiling_words(vm, p, self.ceiling_m)}"
         elif state == UNKNOWN:
             why = f"is in unknown space more than {self.unknown_reach_m:g} m from free space"
         else:  # pragma: no cover - every free voxel is a node

@@ -124,3 +124,34 @@ def test_a_goto_either_stays_out_of_rock_or_is_refused(x: float, y: float, z: fl
         v.advance(0.1)
         assert not points_blocked(grid, v.position_m())[0]
     assert v.position_m() == pytest.approx((x, y, z))
+
+
+def test_a_move_over_the_flight_ceiling_is_refused_like_rock() -> None:
+    grid = _box_map()  # floor voxel k = 0, its top at 0.25 m
+    v = SimVehicle(
+        "uav1",
+        start_m=(2.0, 2.0, 0.5),
+        grid=grid,
+        speed_mps=2.0,
+        vertical_speed_mps=0.5,
+        ceiling_m=2.0,
+    )
+    v.set_home(), v.arm(), v.set_offboard()
+    assert v.takeoff(1.5) is Outcome.RUNNING  # to z = 2.0: under the 2.25 m ceiling
+    for _ in range(40):
+        v.advance(0.1)
+    assert v.is_flying()
+    assert v.goto((6.0, 2.0, 2.2)) is Outcome.RUNNING  # level flight just under it
+    for _ in range(30):
+        v.advance(0.1)
+    with pytest.raises(MissionError) as err:
+        v.goto((8.0, 2.0, 3.0))
+    assert str(err.value) == (
+        "agent 'uav1' would fly above the flight ceiling (2 m above the floor; 2.04 m here) at "
+        "(6.22, 2.00, 2.29) flying from (6.00, 2.00, 2.20) to (8.00, 2.00, 3.00)"
+    )
+    # A climb above it is refused when it starts, too.
+    low = SimVehicle("uav2", start_m=(2.0, 2.0, 0.5), grid=grid, speed_mps=2.0, ceiling_m=1.0)
+    low.arm(), low.set_offboard()
+    with pytest.raises(MissionError, match=r"^agent 'uav2' would fly above the flight ceiling"):
+        low.takeoff(1.5)

@@ -9,6 +9,7 @@ raises :class:`~missionctl.errors.MissionError` instead of producing a plausible
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -16,7 +17,15 @@ from missionctl.bt.primitives import Outcome
 from missionctl.errors import MissionError
 from missionctl.spec.model import Vec3
 from missionctl.vehicles.base import VehicleBackend
-from missionctl.vehicles.sim.occupancy import OccupancyGrid, first_blocked, points_blocked
+from missionctl.vehicles.sim.occupancy import (
+    OccupancyGrid,
+    first_above_ceiling,
+    first_blocked,
+    points_blocked,
+)
+
+if TYPE_CHECKING:
+    from missionctl.maps import VoxelMap
 
 __all__ = ["SimVehicle"]
 
@@ -53,6 +62,10 @@ class SimVehicle(VehicleBackend):
         Horizontal/3D cruise speed of ``goto`` [m/s].
     vertical_speed_mps:
         Climb and descent speed of ``takeoff`` and ``land`` [m/s].
+    ceiling_m:
+        Flight ceiling [m above the floor] (:mod:`missionctl.maps.ceiling`; needs a
+        ``VoxelMap`` as ``grid``). A command that would cross it raises ``MissionError``, as
+        flying into rock does. None: no ceiling.
     """
 
     #: How close to a target counts as arrived [m] (the agent's "at" conditions use it).
@@ -66,9 +79,11 @@ class SimVehicle(VehicleBackend):
         grid: OccupancyGrid,
         speed_mps: float,
         vertical_speed_mps: float = 1.0,
+        ceiling_m: float | None = None,
     ) -> None:
         self.name = name
         self._grid = grid
+        self._ceiling_m = ceiling_m
         self._speed_mps = float(speed_mps)
         self._vspeed_mps = float(vertical_speed_mps)
         self._pos = np.asarray(start_m, dtype=float)
@@ -206,6 +221,18 @@ class SimVehicle(VehicleBackend):
                 )
             # Landing meets the floor before the take-off height: touch down on it.
             cmd.target_m = self._pos + (cmd.target_m - self._pos) * hit[1]
+        if cmd.kind != "land" and self._ceiling_m is not None:
+            # A ceiling is measured from the floor, which only a VoxelMap knows.
+            grid = cast("VoxelMap", self._grid)
+            over = first_above_ceiling(grid, self._pos, cmd.target_m, self._ceiling_m)
+            if over is not None:
+                from missionctl.maps.ceiling import ceiling_words
+
+                point = self._pos + (cmd.target_m - self._pos) * over
+                raise MissionError(
+                    f"agent '{self.name}' would fly {ceiling_words(grid, point, self._ceiling_m)} "
+                    f"at {_fmt(point)} flying from {_fmt(self._pos)} to {_fmt(cmd.target_m)}"
+                )
         self._cmd = cmd
 
     def _progress(self) -> Outcome:
