@@ -119,8 +119,6 @@ def map_import(
         float,
         typer.Option(
             "--open-top-height-m",
-            min=0.0,
-            min_open=True,
             help="Open-top rule: free space reaches this high above the floor [m]; also the "
             "map's default flight ceiling.",
         ),
@@ -141,6 +139,10 @@ def map_import(
     from missionctl.spec.model import FreeSpaceSpec
 
     seeds = [_parse_point(p, "--free-seed") for p in free_seed or []]
+    if not 0 < open_top_height_m < float("inf"):
+        raise typer.BadParameter(
+            f"{open_top_height_m:g} is not a height > 0", param_hint="--open-top-height-m"
+        )
     if output.suffix.lower() != ".npz":  # refused before a long import, not after it
         raise typer.BadParameter(f"'{output}' must be named *.npz", param_hint="--output")
     progress = DelayedProgress()

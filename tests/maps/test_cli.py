@@ -102,6 +102,45 @@ def test_import_writes_a_map_and_prints_its_info(tmp_path: Path) -> None:
     assert json.loads(again.stdout)["free"] == 11 * 7 * 5
 
 
+def test_an_open_top_scan_imports_with_the_default_settings(cli, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    from tests.maps.scans import drift_network, write_stl
+
+    scan = drift_network()
+    src = write_stl(tmp_path / "drifts.stl", scan.triangles)
+    out = tmp_path / "drifts.npz"
+    code, stdout, stderr = cli("map", "import", str(src), "-o", str(out), "-r", "0.5", "--json")
+    assert code == 0, stderr
+    doc = json.loads(stdout)
+    true_voxels = scan.open_area_m2() * 3.0 / 0.5**3
+    assert abs(doc["free"] - true_voxels) <= 0.15 * true_voxels
+    assert doc["labelling"] == {
+        "rule": "open-top",
+        "note": "open-top rule, free space up to 3 m above the floor (auto: the closed rule "
+        "labels only 0 voxels free)",
+        "open_top_height_m": 3.0,
+        "warnings": [],
+    }
+    assert f"free space: {doc['labelling']['note']}\n" in stderr
+    # The closed rule, asked for by name, finds nothing, and says so loudly.
+    code, stdout, stderr = cli(
+        "map", "import", str(src), "-o", str(out), "-r", "0.5", "--enclosure", "closed"
+    )
+    assert code == 0
+    assert "free: 0\n" in stdout
+    assert "warning: only 0 voxels are free (0 % of the scan's" in stderr
+    assert "try the open-top rule (enclosure open-top)" in stderr
+
+
+def test_the_enclosure_choices_are_the_models() -> None:
+    from missionctl.commands.map import EnclosureChoice
+    from missionctl.spec.model import ENCLOSURES
+    from missionctl.spec.schema import schema_for
+
+    assert tuple(e.value for e in EnclosureChoice) == ENCLOSURES
+    schema = schema_for("Mission")
+    assert tuple(schema["$defs"]["free_space"]["properties"]["enclosure"]["enum"]) == ENCLOSURES
+
+
 def test_errors_exit_1_with_the_message(cli, tmp_path: Path) -> None:
     missing = tmp_path / "missing.npz"
     result = run_cli("map", "info", str(missing))  # once through the real entry point
