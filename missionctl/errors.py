@@ -12,6 +12,7 @@ __all__ = [
     "AllocationError",
     "CyclicDependency",
     "DispatchError",
+    "InputFileError",
     "Location",
     "MapError",
     "MissionError",
@@ -61,6 +62,16 @@ class SpecError(MissionctlError):
     @classmethod
     def at(cls, location: Location, message: str) -> SpecError:
         return cls([(location, message)])
+
+
+class InputFileError(MissionctlError):
+    """An input path is not a readable regular file (missing, a folder, a pipe, a device), or
+    is larger than its limit. ``reason`` is the message without the path."""
+
+    def __init__(self, path: object, reason: str) -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(f"{path}: {reason}")
 
 
 class SynthesisError(MissionctlError):

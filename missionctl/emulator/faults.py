@@ -26,10 +26,10 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from missionctl.errors import MissionError
+from missionctl.errors import InputFileError, MissionError, SpecError
+from missionctl.files import input_problem, read_input
 from missionctl.mavlink import Px4Mode
+from missionctl.spec.yamlio import MAX_DOCUMENT_BYTES, load_yaml
 
 __all__ = ["FaultPlan", "VehicleFaults", "load_faults", "parse_faults"]
 
@@ -171,13 +171,31 @@ def parse_faults(data: object, source: str = "<faults>") -> FaultPlan:
 
 
 def load_faults(path: Path) -> FaultPlan:
-    """Read a YAML or JSON fault file."""
+    """Read a YAML or JSON fault file (a regular file, under the limits of any document)."""
+    path = Path(path)
+    problem = input_problem(path)
+    if problem is not None:
+        raise MissionError(f"{path}: cannot read fault file ({problem})")
+    if path.suffix != ".json":
+        try:
+            data = load_yaml(path)
+        except SpecError as exc:
+            raise MissionError(f"{exc} (in a fault file)") from None
+        return parse_faults(data, str(path))
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise MissionError(f"{path}: cannot read fault file ({exc.strerror})") from None
+        text = read_input(path, max_bytes=MAX_DOCUMENT_BYTES).decode("utf-8")
+    except InputFileError as exc:
+        raise MissionError(f"{path}: cannot read fault file ({exc.reason})") from None
+    except UnicodeDecodeError:
+        raise MissionError(f"{path}: cannot read fault file (not valid UTF-8)") from None
     try:
-        data = json.loads(text) if str(path).endswith(".json") else yaml.safe_load(text)
-    except (json.JSONDecodeError, yaml.YAMLError) as exc:
-        raise MissionError(f"{path}: not valid YAML/JSON: {exc}") from None
+        data = json.loads(text, parse_constant=_no_constant)
+    except (json.JSONDecodeError, ValueError, RecursionError) as exc:
+        reason = "nested too deeply" if isinstance(exc, RecursionError) else str(exc)
+        raise MissionError(f"{path}: not valid JSON: {reason}") from None
     return parse_faults(data, str(path))
+
+
+def _no_constant(name: str) -> object:
+    # json.loads takes NaN, Infinity and -Infinity, which are not JSON and are no fault value.
+    raise ValueError(f"{name} is not a number")

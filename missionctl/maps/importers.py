@@ -15,6 +15,7 @@ from typing import Literal
 import numpy as np
 
 from missionctl.errors import MapError
+from missionctl.files import require_input
 from missionctl.maps.labelling import label_free_space
 from missionctl.maps.octomap import MAX_VOXELS, octomap_to_map, read_octomap
 from missionctl.maps.progress import Report, noop
@@ -83,8 +84,7 @@ def import_map(
     path = Path(path)
     note = report or noop
     suffix = path.suffix.lower()
-    if not path.is_file():
-        raise MapError(f"{path}: map file not found")
+    require_input(path, error=MapError, missing="map file not found")
     if suffix not in SUPPORTED_SUFFIXES:
         raise MapError(
             f"{path}: unsupported map format '{path.suffix}'; "

@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from missionctl.errors import MapError
+from missionctl.files import require_input
 
 __all__ = ["FREE", "OCCUPIED", "UNKNOWN", "Labelling", "VoxelMap", "format_point"]
 
@@ -285,8 +286,7 @@ class VoxelMap:
             If the file is missing, not an ``.npz`` or lacks a key.
         """
         path = Path(path)
-        if not path.is_file():
-            raise MapError(f"{path}: map file not found")
+        require_input(path, error=MapError, missing="map file not found")
         # np.load takes anything that is not a zip for a pickle or a bare .npy, and its errors
         # then speak of those; an empty or truncated file is no zip archive at all.
         if not zipfile.is_zipfile(path):

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from missionctl.errors import Location
+from missionctl.files import input_problem
 from missionctl.spec.checks import duplicate_problems
 from missionctl.spec.model import (
     Agent,
@@ -51,12 +52,18 @@ def resolve(doc: Document, relative: str) -> Path:
 
 
 def is_file(path: Path) -> bool:
-    """Whether a path written in a document names a file (False, never an error, for any text)."""
-    # A path with a NUL byte (possible through a YAML escape) makes the OS call raise ValueError.
-    try:
-        return path.is_file()
-    except (OSError, ValueError):
-        return False
+    """Whether a path written in a document names a regular file (never an error, for any text)."""
+    return input_problem(path) is None
+
+
+def _file_problem(field: str, written: str, target: Path) -> str | None:
+    """Why the file a document names cannot be read, before anything opens it, or None."""
+    problem = input_problem(target)
+    if problem is None:
+        return None
+    if problem == "file not found":
+        return f"{field}: file not found: {written}"
+    return f"{field}: '{written}' {problem}"
 
 
 def check_mission(doc: Document) -> list[tuple[Location, str]]:
@@ -75,8 +82,9 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
             add(("map",), "map: give either 'file' or 'generator'")
         if "file" in m:
             target = resolve(doc, m["file"])
-            if not is_file(target):
-                add(("map", "file"), f"map.file: file not found: {m['file']}")
+            problem = _file_problem("map.file", m["file"], target)
+            if problem is not None:
+                add(("map", "file"), problem)
             elif target.suffix.lower() not in VOXEL_SUFFIXES and "resolution_m" not in m:
                 add(
                     ("map", "file"),
@@ -102,11 +110,11 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
                     f"(also agent '{system_ids[sysid]}')",
                 )
             system_ids[sysid] = agent["name"]
-        target = resolve(doc, agent["library"])
-        if not is_file(target):
-            add(
-                ("agents", i, "library"), f"agents[{i}].library: file not found: {agent['library']}"
-            )
+        problem = _file_problem(
+            f"agents[{i}].library", agent["library"], resolve(doc, agent["library"])
+        )
+        if problem is not None:
+            add(("agents", i, "library"), problem)
 
     for i, task in doc.items("tasks"):
         req = task.get("requires")

@@ -14,9 +14,19 @@ from typing import Any
 
 import yaml
 
-from missionctl.errors import Location, SpecError
+from missionctl.errors import InputFileError, Location, SpecError
+from missionctl.files import read_input
 
-__all__ = ["Document", "FieldPath", "format_path", "load_document"]
+__all__ = [
+    "MAX_DOCUMENT_BYTES",
+    "MAX_DOCUMENT_DEPTH",
+    "MAX_DOCUMENT_NODES",
+    "Document",
+    "FieldPath",
+    "format_path",
+    "load_document",
+    "load_yaml",
+]
 
 FieldPath = tuple[str | int, ...]
 
@@ -113,45 +123,142 @@ class Document:
         return not any(part[0] == key for part in self.failed)
 
 
+#: A document larger than this is refused before it is parsed (a 10,000-task mission is about
+#: 0.6 MiB; pure-Python YAML takes about 0.3 GB and many seconds per MiB).
+MAX_DOCUMENT_BYTES = 4 * 2**20
+#: Values (scalars, lists, mappings, keys) in a document, counting each alias as a copy of what
+#: it names: a 400-byte "billion laughs" of nested aliases would otherwise expand to gigabytes
+#: in the checks that walk the data.
+MAX_DOCUMENT_NODES = 1_000_000
+#: Nesting of a document, aliases expanded (the schemas need 6).
+MAX_DOCUMENT_DEPTH = 64
+
+
+class _Composer(yaml.SafeLoader):
+    """PyYAML's safe loader, counting values and depth as if every alias were a copy.
+
+    Anchors and aliases stay allowed (``<<: *defaults`` is how users share agent settings), but
+    each alias costs the size of what it names, so the whole document is refused, at the
+    alias, once the expanded size passes :data:`MAX_DOCUMENT_NODES`. An alias inside its own
+    anchor (``self: &s [*s]``), which would expand forever, is refused where it is written.
+    """
+
+    def __init__(self, text: str, shown: str) -> None:
+        super().__init__(text)
+        self._shown = shown
+        self._nodes = 0
+        self._depth = 0
+        # Expanded size of each anchored node, expanded height of every node (by id: the
+        # composed nodes live as long as the loader), and the anchors being composed.
+        self._sizes: dict[int, int] = {}
+        self._heights: dict[int, int] = {}
+        self._open: dict[str, int] = {}
+
+    def _error(self, mark: Any, message: str) -> SpecError:
+        return SpecError.at(Location(self._shown, mark.line + 1, mark.column + 1), message)
+
+    def _count(self, size: int, height: int, mark: Any) -> None:
+        self._nodes += size
+        if self._nodes > MAX_DOCUMENT_NODES:
+            raise self._error(
+                mark,
+                f"document too large: more than {MAX_DOCUMENT_NODES:,} values with its "
+                "aliases expanded",
+            )
+        if self._depth + height > MAX_DOCUMENT_DEPTH:
+            raise self._error(mark, f"invalid YAML: nested deeper than {MAX_DOCUMENT_DEPTH} levels")
+
+    def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            anchor = event.anchor
+            if anchor in self._open:
+                raise self._error(
+                    event.start_mark,
+                    f"alias '*{anchor}' is inside the value of its own anchor '&{anchor}' "
+                    f"(line {self._open[anchor]}), which would repeat forever",
+                )
+            node = super().compose_node(parent, index)  # PyYAML refuses an undefined alias
+            assert node is not None
+            self._count(self._sizes[id(node)], self._heights[id(node)], event.start_mark)
+            return node
+        anchor = getattr(event, "anchor", None)
+        outer = self._open.get(anchor) if anchor is not None else None
+        before = self._nodes
+        self._count(1, 1, event.start_mark)
+        if anchor is not None:
+            self._open[anchor] = event.start_mark.line + 1
+        self._depth += 1
+        try:
+            node = super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+        assert node is not None
+        children: list[yaml.Node] = []
+        if isinstance(node, yaml.MappingNode):
+            children = [part for pair in node.value for part in pair]
+        elif isinstance(node, yaml.SequenceNode):
+            children = node.value
+        self._heights[id(node)] = 1 + max((self._heights[id(c)] for c in children), default=0)
+        if anchor is not None:
+            del self._open[anchor]
+            if outer is not None:  # the same anchor name, redefined inside its own value
+                self._open[anchor] = outer
+            self._sizes[id(node)] = self._nodes - before
+        return node
+
+
 def _record(
-    node: yaml.Node,
-    path: FieldPath,
+    root: yaml.Node,
     values: dict[FieldPath, tuple[int, int]],
     keys: dict[FieldPath, tuple[int, int]],
     doc: Path,
 ) -> None:
-    values[path] = (node.start_mark.line + 1, node.start_mark.column + 1)
-    if isinstance(node, yaml.MappingNode):
-        seen: dict[str, int] = {}
-        for key_node, value_node in node.value:
-            key = str(key_node.value) if isinstance(key_node, yaml.ScalarNode) else repr(key_node)
-            line = key_node.start_mark.line + 1
-            if key in seen:
-                # PyYAML silently keeps the last of two equal keys; a user who typed a key twice
-                # almost certainly lost one of the values, so we refuse it.
-                where = Location(str(doc), line, key_node.start_mark.column + 1, format_path(path))
-                raise SpecError.at(
-                    where, f"duplicate key '{key}' (first defined at line {seen[key]})"
+    """Record the mark of every value and key by field path, in document order.
+
+    Iterative: an alias is walked as the copy it stands for, so the walk can be deeper than
+    the text (the composer has already bounded its size and depth).
+    """
+    stack: list[tuple[yaml.Node, FieldPath]] = [(root, ())]
+    while stack:
+        node, path = stack.pop()
+        values[path] = (node.start_mark.line + 1, node.start_mark.column + 1)
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[str, int] = {}
+            children: list[tuple[yaml.Node, FieldPath]] = []
+            for key_node, value_node in node.value:
+                key = (
+                    str(key_node.value) if isinstance(key_node, yaml.ScalarNode) else repr(key_node)
                 )
-            seen[key] = line
-            keys[(*path, key)] = (line, key_node.start_mark.column + 1)
-            _record(value_node, (*path, key), values, keys, doc)
-    elif isinstance(node, yaml.SequenceNode):
-        for index, item in enumerate(node.value):
-            _record(item, (*path, index), values, keys, doc)
+                line = key_node.start_mark.line + 1
+                if key in seen:
+                    # PyYAML silently keeps the last of two equal keys; a user who typed a key
+                    # twice almost certainly lost one of the values, so we refuse it.
+                    where = Location(
+                        str(doc), line, key_node.start_mark.column + 1, format_path(path)
+                    )
+                    raise SpecError.at(
+                        where, f"duplicate key '{key}' (first defined at line {seen[key]})"
+                    )
+                seen[key] = line
+                keys[(*path, key)] = (line, key_node.start_mark.column + 1)
+                children.append((value_node, (*path, key)))
+            stack.extend(reversed(children))
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend((item, (*path, i)) for i, item in reversed(list(enumerate(node.value))))
 
 
-def load_document(path: Path) -> Document:
-    """Load one YAML file, keeping marks. Every failure is a one-line :class:`SpecError`."""
+def _parse(path: Path) -> tuple[yaml.Node | None, Any]:
+    """The composed node graph and the data of the YAML file ``path``, under the limits above.
+
+    The file must be a regular file of at most :data:`MAX_DOCUMENT_BYTES`; pipes and devices
+    are refused before they are opened (see :mod:`missionctl.files`).
+    """
     shown = str(path)
     try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise SpecError.at(Location(shown, 1, 1), "file not found") from None
-    except IsADirectoryError:
-        raise SpecError.at(Location(shown, 1, 1), "is a directory, not a YAML file") from None
-    except OSError as exc:
-        raise SpecError.at(Location(shown, 1, 1), f"cannot read file: {exc.strerror}") from None
+        raw = read_input(path, max_bytes=MAX_DOCUMENT_BYTES)
+    except InputFileError as exc:
+        raise SpecError.at(Location(shown, 1, 1), exc.reason) from None
     if b"\x00" in raw:
         raise SpecError.at(Location(shown, 1, 1), "not a text file (binary content)")
     try:
@@ -159,11 +266,11 @@ def load_document(path: Path) -> Document:
     except UnicodeDecodeError as exc:
         line = raw[: exc.start].count(b"\n") + 1
         raise SpecError.at(Location(shown, line, 1), "not a text file (not valid UTF-8)") from None
-    loader: yaml.SafeLoader | None = None
+    loader: _Composer | None = None
     try:
-        loader = yaml.SafeLoader(text)
+        loader = _Composer(text, shown)
         node = loader.get_single_node()
-        data = loader.construct_document(node) if node is not None else None
+        return node, loader.construct_document(node) if node is not None else None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
@@ -182,13 +289,25 @@ def load_document(path: Path) -> Document:
     finally:
         if loader is not None:
             loader.dispose()
+
+
+def load_yaml(path: Path) -> Any:
+    """The data of a YAML file that is not a missionctl document (a fault file), read and
+    parsed under the same limits as documents. Raises :class:`SpecError`."""
+    return _parse(path)[1]
+
+
+def load_document(path: Path) -> Document:
+    """Load one YAML file, keeping marks. Every failure is a one-line :class:`SpecError`."""
+    shown = str(path)
+    node, data = _parse(path)
     if node is None:
         raise SpecError.at(
             Location(shown, 1, 1), "empty document; expected a mapping with a 'kind' field"
         )
     values: dict[FieldPath, tuple[int, int]] = {}
     keys: dict[FieldPath, tuple[int, int]] = {}
-    _record(node, (), values, keys, path)
+    _record(node, values, keys, path)
     if not isinstance(data, dict):
         kind = type(data).__name__ if data is not None else "null"
         names = {"list": "a list", "str": "a string", "int": "a number", "float": "a number"}

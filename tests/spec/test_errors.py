@@ -50,7 +50,19 @@ CASES: dict[str, tuple[str | bytes, list[str]]] = {
     ),
     "deeply_nested": (
         "a: " + "[" * 5000 + "]" * 5000 + "\n",
-        ["1:1: invalid YAML: nested too deeply"],
+        ["1:67: invalid YAML: nested deeper than 64 levels"],
+    ),
+    "self_alias": (
+        "kind: Mission\nself: &s [1, *s]\n",
+        [
+            "2:14: alias '*s' is inside the value of its own anchor '&s' (line 2), which would "
+            "repeat forever"
+        ],
+    ),
+    "alias_bomb": (
+        "kind: Mission\na: &a [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\n"
+        + "".join(f"{c}: &{c} [{', '.join([f'*{p}'] * 10)}]\n" for p, c in zip("abcde", "bcdef")),
+        ["7:36: document too large: more than 1,000,000 values with its aliases expanded"],
     ),
     "duplicate_key": (
         "kind: Mission\nname: a\nname: b\n",

@@ -1,0 +1,152 @@
+"""A generator of hostile inputs: each case is files in a folder and a ``missionctl`` command.
+
+Every case must end within its time, under the driver's 2 GB, with its exit code (0 or 1), one
+message naming the problem, and no traceback. The documents are built from the canonical
+mission and library, so that each is hostile in one way only.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY
+
+MISSION_TEXT = FIELD_DEMO.read_text().replace(
+    "../../capability_libraries/px4_quadrotor.yaml", REFERENCE_LIBRARY.as_posix()
+)
+LIBRARY_TEXT = REFERENCE_LIBRARY.read_text()
+
+
+@dataclass(frozen=True)
+class Case:
+    """``argv`` must exit ``exit`` within ``timeout_s``; with exit 1, one message holding
+    ``message``."""
+
+    argv: tuple[str, ...]
+    exit: int
+    message: str
+    timeout_s: float = 30.0
+
+
+def laughs(depth: int, width: int = 9) -> str:
+    """A "billion laughs": each anchor is a list of ``width`` aliases of the one before."""
+    lines = ['l0: &l0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    for i in range(1, depth):
+        lines.append(f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * width)}]")
+    return "\n".join(lines) + "\n"
+
+
+def yaml_documents() -> dict[str, tuple[str | bytes, str]]:
+    """Hostile document text -> the message it must give (exit 1)."""
+    agents_at = MISSION_TEXT.index("agents:")
+    return {
+        "billion_laughs": (
+            "kind: Mission\nname: m\n" + laughs(9).replace("l0:", "description: x\nl0:", 1),
+            "document too large: more than 1,000,000 values with its aliases expanded",
+        ),
+        # The bomb under a known field, so that a walk of the data would meet it.
+        "laughs_in_tasks": (
+            MISSION_TEXT[:agents_at].replace("description:", "x: &l0 [1, 1, 1, 1, 1, 1, 1, 1]\n#")
+            + "".join(f"x{i}: &l{i} [{', '.join([f'*l{i - 1}'] * 8)}]\n" for i in range(1, 9))
+            + MISSION_TEXT[agents_at:].replace("tasks:\n", "tasks: *l8\nignored:\n"),
+            "document too large",
+        ),
+        "merge_key_bomb": (
+            "kind: Mission\nname: m\n"
+            + "b0: &b0 {a0: 1, a1: 1, a2: 1, a3: 1, a4: 1, a5: 1, a6: 1, a7: 1}\n"
+            + "".join(
+                f"b{i}: &b{i} {{<<: *b{i - 1}, x{i}: [{', '.join([f'*b{i - 1}'] * 8)}]}}\n"
+                for i in range(1, 9)
+            ),
+            "document too large",
+        ),
+        "self_alias": ("kind: Mission\nself: &s [*s]\n", "alias '*s' is inside the value"),
+        "self_alias_mapping": ("kind: Mission\nm: &m {a: {b: *m}}\n", "alias '*m' is inside"),
+        "self_merge": ("kind: Mission\nm: &m {<<: *m}\n", "alias '*m' is inside"),
+        "deep_flow": ("a: " + "[" * 100_000 + "]" * 100_000 + "\n", "nested deeper than 64"),
+        "deep_block": (
+            "".join(f"{'  ' * i}k{i}:\n" for i in range(300)) + "  " * 300 + "v\n",
+            "nested deeper than 64",
+        ),
+        "too_large": (
+            "kind: Mission\n" + "#" * 79 + "\n" * 1 + ("# padding\n" * 430_000),
+            "file is larger than the limit of 4 MiB",
+        ),
+        "many_unknown_keys": (
+            MISSION_TEXT + "".join(f"junk_{i}: {i}\n" for i in range(2_000)),
+            "unknown field 'junk_0'",
+        ),
+        "not_utf8": (b"kind: Mission\nname: \xff\n", "not a text file (not valid UTF-8)"),
+        "binary": (b"\x7fELF\x00\x00\x00", "not a text file (binary content)"),
+    }
+
+
+def yaml_cases(folder: Path) -> dict[str, Case]:
+    """The hostile documents through ``validate``, and odd files through every reader."""
+    cases: dict[str, Case] = {}
+    for name, (text, message) in yaml_documents().items():
+        path = folder / f"{name}.yaml"
+        if isinstance(text, bytes):
+            path.write_bytes(text)
+        else:
+            path.write_text(text, encoding="utf-8")
+        cases[f"validate-{name}"] = Case(("validate", "--no-map", str(path)), 1, message)
+    # Everything that reads a file is given a pipe, a device and a folder, by name.
+    fifo = folder / "pipe.yaml"
+    os.mkfifo(fifo)
+    zero = folder / "zero.yaml"
+    zero.symlink_to("/dev/zero")
+    odd = {
+        "fifo": (fifo, "is a named pipe (FIFO), not a regular file"),
+        "dev_zero": (Path("/dev/zero"), "is a character device, not a regular file"),
+        "symlink_to_dev_zero": (zero, "is a character device, not a regular file"),
+        "directory": (folder, "is a directory, not a file"),
+    }
+    (folder / "maps").mkdir()
+    for kind, (path, message) in odd.items():
+        p = str(path)
+        if kind != "directory":  # validate takes folders
+            cases[f"validate-{kind}"] = Case(("validate", p), 1, message)
+        cases[f"synth-{kind}"] = Case(("synth", p, "-g", "At goal point"), 1, message)
+        cases[f"run-{kind}"] = Case(("run", p), 1, message)
+        cases[f"plan-{kind}"] = Case(("plan", p), 1, message)
+        cases[f"emulate_faults-{kind}"] = Case(("emulate", "--faults", p), 1, message)
+        cases[f"map_info-{kind}"] = Case(("map", "info", p), 1, message)
+        # As the files a mission names.
+        as_library = folder / f"library_{kind}.yaml"
+        as_library.write_text(MISSION_TEXT.replace(REFERENCE_LIBRARY.as_posix(), p, 1))
+        cases[f"validate-library-{kind}"] = Case(
+            ("validate", "--no-map", str(as_library)), 1, f"agents[0].library: '{p}' {message}"
+        )
+        map_file = folder / "maps" / f"{kind}.npz"
+        if kind != "directory":
+            map_file.symlink_to(path)
+        else:
+            map_file.mkdir()
+        as_map = folder / f"map_{kind}.yaml"
+        as_map.write_text(
+            MISSION_TEXT.replace(
+                "  generator: {type: tunnels, seed: 7, size_m: [120, 60, 8], resolution_m: 0.5}",
+                f"  file: {map_file}",
+            )
+        )
+        cases[f"validate-map-{kind}"] = Case(("validate", str(as_map)), 1, "map.file: '")
+        cases[f"run-map-{kind}"] = Case(("run", str(as_map)), 1, "map.file: '")
+    # Fault files take the same YAML under the same limits.
+    for name in ("billion_laughs", "self_alias", "deep_flow"):
+        text, message = yaml_documents()[name]
+        path = folder / f"faults_{name}.yaml"
+        path.write_text(str(text).replace("kind: Mission\n", ""), encoding="utf-8")
+        cases[f"emulate_faults-{name}"] = Case(("emulate", "--faults", str(path)), 1, message)
+    # What must keep working: anchors and merge keys within the limit (a merged key may not be
+    # written again: that is a duplicate key).
+    shared = MISSION_TEXT.replace("    speed_mps: 1.0\n", "    <<: &fast {speed_mps: 1.0}\n", 1)
+    shared = shared.replace("    speed_mps: 1.0\n", "    <<: *fast\n")
+    assert shared.count("*fast") == 2
+    (folder / "anchors.yaml").write_text(shared)
+    cases["validate-anchors_and_merge_keys"] = Case(
+        ("validate", "--no-map", str(folder / "anchors.yaml")), 0, ""
+    )
+    return cases
