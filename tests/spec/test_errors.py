@@ -61,7 +61,10 @@ CASES: dict[str, tuple[str | bytes, list[str]]] = {
     ),
     "alias_bomb": (
         "kind: Mission\na: &a [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\n"
-        + "".join(f"{c}: &{c} [{', '.join([f'*{p}'] * 10)}]\n" for p, c in zip("abcde", "bcdef")),
+        + "".join(
+            f"{c}: &{c} [{', '.join([f'*{p}'] * 10)}]\n"
+            for p, c in zip("abcde", "bcdef", strict=True)
+        ),
         ["7:36: document too large: more than 1,000,000 values with its aliases expanded"],
     ),
     "duplicate_key": (
