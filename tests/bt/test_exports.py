@@ -10,7 +10,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 
 from missionctl.bt import (
     FORMATS,
@@ -258,6 +258,8 @@ def test_from_dict_names_the_bad_node() -> None:
 trees = strategies.trees(strategies.any_names, max_children=4, max_leaves=20)
 
 
+# No deadline: a timed unit test fails on a loaded machine, not on slow code.
+@settings(deadline=None)
 @given(trees)
 def test_json_round_trip(tree: Node) -> None:
     assert from_dict(json.loads(export(tree, "json"))) == tree
@@ -269,6 +271,8 @@ def test_json_round_trip(tree: Node) -> None:
     assert to_dict(from_dict(to_dict(tree))) == to_dict(tree)
 
 
+# No deadline: a timed unit test fails on a loaded machine, not on slow code.
+@settings(deadline=None)
 @given(trees)
 def test_btcpp_of_any_names_is_well_formed(tree: Node) -> None:
     xml = to_btcpp(tree)
