@@ -200,17 +200,21 @@ def _print_table(header: list[str], rows: list[list[str]]) -> None:
 
 
 def _no_skip_vehicles(mission: Mission, vm: Any) -> dict[str, SimVehicle]:
-    """Sim vehicles that hide ``busy()``, so the agent ticks its tree on every step."""
+    """Sim vehicles that cannot tell ``busy()``, so the agent ticks its tree on every step."""
+
+    class EveryTick(SimVehicle):
+        def busy(self) -> None:
+            return None
+
     out: dict[str, SimVehicle] = {}
     for a in mission.agents:
-        v = SimVehicle(
+        v = EveryTick(
             a.name,
             start_m=a.start_m,
             grid=vm,
             speed_mps=a.speed_mps,
             vertical_speed_mps=a.vertical_speed_mps,
         )
-        v.busy = None  # type: ignore[assignment,method-assign]
         out[a.name] = v
     return out
 

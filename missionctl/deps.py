@@ -9,13 +9,9 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from missionctl.errors import MissionctlError
+from missionctl.errors import DependencyError
 
 __all__ = ["DependencyError", "require_open3d"]
-
-
-class DependencyError(MissionctlError):
-    """A library missionctl needs cannot be imported on this machine."""
 
 
 def require_open3d() -> ModuleType:

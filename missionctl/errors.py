@@ -104,3 +104,41 @@ class MissionError(MissionctlError):
 
 class DispatchError(MissionctlError):
     """A vehicle refused a command, or its link failed, during a real (PX4) mission."""
+
+
+class UnboundPrimitive(MissionctlError):
+    """A tree uses an action or condition that the vehicle backend does not provide."""
+
+
+class DependencyError(MissionctlError):
+    """A library missionctl needs cannot be imported on this machine."""
+
+
+class ProtocolError(MissionctlError):
+    """A message cannot be decoded: malformed bytes, an unknown kind, or another version.
+
+    The receiver logs it, counts it and goes on; one bad message never stops a mission.
+    """
+
+
+class OperatorError(MissionError):
+    """An operator request (add, edit or cancel a task, command an agent) is refused."""
+
+
+class UnknownEntity(OperatorError):
+    """The request names a task or agent the mission does not have."""
+
+
+class Conflict(OperatorError):
+    """The request conflicts with the mission's state: a duplicate id, or a task already started."""
+
+
+class BadLocation(OperatorError):
+    """A task location is in rock, in unknown space, outside the map or above the ceiling.
+
+    ``nearest_free_m`` is the nearest free point, when there is one, for the operator to use.
+    """
+
+    def __init__(self, message: str, nearest_free_m: tuple[float, float, float] | None) -> None:
+        super().__init__(message)
+        self.nearest_free_m = nearest_free_m

@@ -2,17 +2,18 @@
 
 An oracle answers in metres and returns ``math.inf`` where no path exists; it never raises for an
 unreachable pair. Bids (scaled, possibly turned into time) are made from these lengths in
-:mod:`missionctl.allocation.round`. Oracles may also offer the batch methods ``agents_to_task``
-and ``tasks_to_task``; :func:`length_matrix` and :func:`task_length_matrix` use them when present,
-so that a planner answers one goal with one cached cost-to-go field instead of one call per pair.
+:mod:`missionctl.allocation.round`. Every oracle is a :class:`CostOracle`: its batched methods
+default to the per-pair ones, and an oracle over a planner overrides them so that it answers one
+goal with one cached cost-to-go field instead of one call per pair.
 """
 
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from collections import OrderedDict
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -21,6 +22,9 @@ from missionctl.errors import AllocationError, NoPath
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
+
+    from missionctl.planning import Planner
+    from missionctl.planning.field import CostToGoField
 
 __all__ = [
     "CostOracle",
@@ -32,17 +36,51 @@ __all__ = [
 ]
 
 
-@runtime_checkable
-class CostOracle(Protocol):
-    """Path lengths [m] for bids; ``math.inf`` where unreachable."""
+class CostOracle(ABC):
+    """Path lengths [m] for bids; ``math.inf`` where unreachable.
 
+    Only the per-pair :meth:`agent_to_task` and :meth:`task_to_task` are abstract. The batched
+    methods default to calling them pair by pair; an oracle that can answer a whole column or
+    matrix at once (one cost-to-go field per goal) overrides them.
+    """
+
+    @abstractmethod
     def agent_to_task(self, agent: AgentState, task: TaskState) -> float:
         """Length of the path from the agent's position to the task's location [m]."""
-        ...
 
+    @abstractmethod
     def task_to_task(self, a: TaskState, b: TaskState) -> float:
         """Length of the path from task ``a``'s location to task ``b``'s [m]."""
-        ...
+
+    def agents_to_task(self, agents: Sequence[AgentState], task: TaskState) -> NDArray[np.float64]:
+        """Lengths [m] from each agent to one task."""
+        return _as_lengths([self.agent_to_task(a, task) for a in agents], len(agents))
+
+    def tasks_to_task(self, tasks: Sequence[TaskState], b: TaskState) -> NDArray[np.float64]:
+        """Lengths [m] from each of ``tasks`` to task ``b``."""
+        return _as_lengths([self.task_to_task(a, b) for a in tasks], len(tasks))
+
+    def agent_task_lengths(
+        self,
+        agents: Sequence[AgentState],
+        tasks: Sequence[TaskState],
+        mask: NDArray[np.bool_] | None = None,
+    ) -> NDArray[np.float64]:
+        """Lengths [m], shape (n_agents, n_tasks); only pairs where ``mask`` is True are asked."""
+        n = len(agents)
+        out = np.full((n, len(tasks)), math.inf)
+        for j, task in enumerate(tasks):
+            rows = np.arange(n) if mask is None else np.flatnonzero(mask[:, j])
+            if rows.size:
+                out[rows, j] = self.agents_to_task([agents[int(i)] for i in rows], task)
+        return out
+
+    def task_task_lengths(self, tasks: Sequence[TaskState]) -> NDArray[np.float64]:
+        """Lengths [m] between tasks, shape (n, n)."""
+        out = np.full((len(tasks), len(tasks)), math.inf)
+        for j, goal in enumerate(tasks):
+            out[:, j] = self.tasks_to_task(tasks, goal)
+        return out
 
 
 def _as_lengths(values: Any, n: int) -> NDArray[np.float64]:
@@ -51,7 +89,7 @@ def _as_lengths(values: Any, n: int) -> NDArray[np.float64]:
     return np.where(np.isfinite(out) & (out >= 0), out, math.inf)
 
 
-class EuclideanCostOracle:
+class EuclideanCostOracle(CostOracle):
     """Straight-line distances: for tests, benchmarks and open spaces without a map."""
 
     def agent_to_task(self, agent: AgentState, task: TaskState) -> float:
@@ -69,7 +107,10 @@ class EuclideanCostOracle:
         return np.linalg.norm(starts - np.asarray(b.location_m, dtype=float), axis=1)
 
     def agent_task_lengths(
-        self, agents: Sequence[AgentState], tasks: Sequence[TaskState]
+        self,
+        agents: Sequence[AgentState],
+        tasks: Sequence[TaskState],
+        mask: NDArray[np.bool_] | None = None,
     ) -> NDArray[np.float64]:
         a = np.array([x.position_m for x in agents], dtype=float).reshape(-1, 3)
         t = np.array([x.location_m for x in tasks], dtype=float).reshape(-1, 3)
@@ -80,7 +121,7 @@ class EuclideanCostOracle:
         return np.linalg.norm(t[:, None, :] - t[None, :, :], axis=2)
 
 
-class MatrixCostOracle:
+class MatrixCostOracle(CostOracle):
     """Lengths looked up by agent name and task id in given matrices (tests and benchmarks).
 
     Parameters
@@ -137,7 +178,10 @@ class MatrixCostOracle:
         return float(self._tt[self._task(a), self._task(b)])
 
     def agent_task_lengths(
-        self, agents: Sequence[AgentState], tasks: Sequence[TaskState]
+        self,
+        agents: Sequence[AgentState],
+        tasks: Sequence[TaskState],
+        mask: NDArray[np.bool_] | None = None,
     ) -> NDArray[np.float64]:
         rows = [self._agent(a) for a in agents]
         return self._at[np.ix_(rows, [self._task(t) for t in tasks])]
@@ -147,28 +191,26 @@ class MatrixCostOracle:
         return self._tt[np.ix_(cols, cols)]
 
 
-class PlannerCostOracle:
+class PlannerCostOracle(CostOracle):
     """Path lengths from the planning layer's cached cost-to-go fields.
 
     ``planner`` is a :class:`missionctl.planning.Planner`. One field is computed per goal (by the
     planner, which caches it), so all agents' bids on one task cost one array lookup each. The
     oracle also keeps its own map from goal point to field, so that a round of many tasks does
     not pay the planner's per-call point resolution again for every task; it follows the
-    planner's ``max_cached_fields`` bound. A planner without ``nodes_at``/``field`` (a test
-    double) is asked through ``lengths_m(starts (N,3), goal_m)`` instead.
+    planner's ``max_cached_fields`` bound.
     """
 
-    def __init__(self, planner: Any) -> None:
+    def __init__(self, planner: Planner) -> None:
         self.planner = planner
-        self._direct = hasattr(planner, "nodes_at") and hasattr(planner, "field")
-        self._fields: OrderedDict[tuple[float, ...], Any] = OrderedDict()
-        self._limit: int | None = getattr(planner, "max_cached_fields", None)
+        self._fields: OrderedDict[tuple[float, ...], CostToGoField | None] = OrderedDict()
+        self._limit = planner.max_cached_fields
 
     def clear_cache(self) -> None:
         """Forget the goal-to-field map (call it with the planner's ``clear_cache``)."""
         self._fields.clear()
 
-    def _field(self, goal_m: Any) -> Any:
+    def _field(self, goal_m: Any) -> CostToGoField | None:
         key = tuple(float(v) for v in goal_m)
         if key in self._fields:
             self._fields.move_to_end(key)
@@ -192,13 +234,7 @@ class PlannerCostOracle:
         return _as_lengths(out, len(nodes))
 
     def _lengths(self, starts: NDArray[np.float64], goal_m: Any) -> NDArray[np.float64]:
-        if self._direct:
-            return self._from_nodes(self.planner.nodes_at(starts), goal_m)
-        try:
-            values = self.planner.lengths_m(starts, tuple(goal_m))
-        except NoPath:
-            return np.full(len(starts), math.inf)
-        return _as_lengths(values, len(starts))
+        return self._from_nodes(self.planner.nodes_at(starts), goal_m)
 
     def agent_to_task(self, agent: AgentState, task: TaskState) -> float:
         starts = np.asarray([agent.position_m], dtype=float)
@@ -220,12 +256,6 @@ class PlannerCostOracle:
         self, starts: NDArray[np.float64], goals: Sequence[Any], mask: NDArray[np.bool_] | None
     ) -> NDArray[np.float64]:
         out = np.full((len(starts), len(goals)), math.inf)
-        if not self._direct:
-            for j, goal in enumerate(goals):
-                rows = np.arange(len(starts)) if mask is None else np.flatnonzero(mask[:, j])
-                if rows.size:
-                    out[rows, j] = self._lengths(starts[rows], goal)
-            return out
         # Resolve every start's voxel once, then one array lookup per goal field.
         nodes = self.planner.nodes_at(starts)
         for j, goal in enumerate(goals):
@@ -263,31 +293,12 @@ def length_matrix(
     """Agent-to-task path lengths, shape (n_agents, n_tasks) [m]; ``inf`` where unreachable.
 
     Pairs where ``mask`` is False are not asked for (when the oracle can skip them) and come back
-    as ``inf``. An oracle's ``agent_task_lengths`` (whole matrix) or ``agents_to_task`` (one
-    column) is used when it has one.
+    as ``inf``.
     """
     n, m = len(agents), len(tasks)
     if n == 0 or m == 0:
         return np.full((n, m), math.inf)
-    whole = getattr(oracle, "agent_task_lengths", None)
-    if isinstance(oracle, PlannerCostOracle):
-        out = oracle.agent_task_lengths(agents, tasks, mask)
-    elif whole is not None:
-        out = np.asarray(whole(agents, tasks), dtype=float).reshape(n, m)
-    else:
-        out = np.full((n, m), math.inf)
-        column = getattr(oracle, "agents_to_task", None)
-        for j, task in enumerate(tasks):
-            rows = np.arange(n) if mask is None else np.flatnonzero(mask[:, j])
-            if rows.size == 0:
-                continue
-            chosen = [agents[int(i)] for i in rows]
-            values = (
-                column(chosen, task)
-                if column is not None
-                else [oracle.agent_to_task(a, task) for a in chosen]
-            )
-            out[rows, j] = _as_lengths(values, rows.size)
+    out = np.asarray(oracle.agent_task_lengths(agents, tasks, mask), dtype=float).reshape(n, m)
     out = np.where(np.isfinite(out) & (out >= 0), out, math.inf)
     if mask is not None:
         out[~mask] = math.inf
@@ -297,19 +308,9 @@ def length_matrix(
 def task_length_matrix(oracle: CostOracle, tasks: Sequence[TaskState]) -> NDArray[np.float64]:
     """Task-to-task path lengths, shape (n, n) [m], zero on the diagonal; ``inf`` if unreachable."""
     n = len(tasks)
-    whole = getattr(oracle, "task_task_lengths", None)
-    if whole is not None and n:
-        out = np.asarray(whole(tasks), dtype=float).reshape(n, n)
-    else:
-        out = np.full((n, n), math.inf)
-        column = getattr(oracle, "tasks_to_task", None)
-        for j, goal in enumerate(tasks):
-            values = (
-                column(tasks, goal)
-                if column is not None
-                else [oracle.task_to_task(a, goal) for a in tasks]
-            )
-            out[:, j] = _as_lengths(values, n)
+    if n == 0:
+        return np.zeros((0, 0))
+    out = np.asarray(oracle.task_task_lengths(tasks), dtype=float).reshape(n, n)
     out = np.where(np.isfinite(out) & (out >= 0), out, math.inf)
     np.fill_diagonal(out, 0.0)
     return out

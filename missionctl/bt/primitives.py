@@ -10,23 +10,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from enum import Enum
 
-from missionctl.errors import MissionctlError
+from missionctl.errors import UnboundPrimitive
+from missionctl.outcome import Outcome
 from missionctl.spec.schema import did_you_mean
 
 __all__ = ["ActionFn", "ConditionFn", "HaltFn", "Outcome", "PrimitiveRegistry", "UnboundPrimitive"]
-
-
-class Outcome(Enum):
-    """What one call of an action primitive reports."""
-
-    RUNNING = "running"
-    """Started or in progress: call again on the next tick."""
-    SUCCESS = "success"
-    """Done; its postconditions should now hold."""
-    FAILURE = "failure"
-    """Refused or failed; the tree falls back."""
 
 
 #: Called on every tick while the action runs. The first call starts it; it must not block.
@@ -35,10 +24,6 @@ ActionFn = Callable[[], Outcome]
 HaltFn = Callable[[], None]
 #: Senses a condition; must be cheap and must not block.
 ConditionFn = Callable[[], bool]
-
-
-class UnboundPrimitive(MissionctlError):
-    """A tree uses an action or condition that the vehicle backend does not provide."""
 
 
 @dataclass

@@ -24,6 +24,7 @@ __all__ = ["ActionLeaf", "ConditionLeaf", "TreeRunner", "build_behaviour"]
 
 _STATUS = {Outcome.RUNNING: Status.RUNNING, Outcome.SUCCESS: Status.SUCCESS}
 _OUTCOME = {Status.RUNNING: Outcome.RUNNING, Status.SUCCESS: Outcome.SUCCESS}
+_LETTER = {Status.SUCCESS: "S", Status.FAILURE: "F", Status.RUNNING: "R", Status.INVALID: "-"}
 
 
 class ConditionLeaf(py_trees.behaviour.Behaviour):
@@ -116,6 +117,20 @@ class TreeRunner:
         """Stop the tree, halting any running action (for example when the mission ends)."""
         if self.root.status != Status.INVALID:
             self.root.stop(Status.INVALID)
+
+    def snapshot(self) -> str:
+        """Every node's status after the last tick, one letter per node in pre-order.
+
+        ``S`` success, ``F`` failure, ``R`` running, ``-`` not ticked; the order is that of
+        :func:`missionctl.bt.tree.walk` over :attr:`node`, which gives the names.
+        """
+        out: list[str] = []
+        stack = [self.root]
+        while stack:
+            b = stack.pop()
+            out.append(_LETTER[b.status])
+            stack.extend(reversed(b.children))
+        return "".join(out)
 
     @property
     def ticks(self) -> int:

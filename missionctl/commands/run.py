@@ -23,13 +23,6 @@ def run(
             help="Override auction.policy.",
         ),
     ] = None,
-    seed: Annotated[
-        int,
-        typer.Option(
-            help="Reserved: a run has no randomness (the map's seed is map.generator.seed), "
-            "so the report is the same for every seed."
-        ),
-    ] = 0,
     report: Annotated[
         Path | None, typer.Option(help="Write the report JSON (the documented contract) here.")
     ] = None,
@@ -120,7 +113,6 @@ def run(
     fly = functools.partial(
         run_mission,
         policy=policy,
-        seed=seed,
         faults=faults,
         operator_events=[*adds, *cancels],
         realtime=realtime,

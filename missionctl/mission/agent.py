@@ -1,35 +1,64 @@
 """The agent: local bidding from its own planner, and local autonomy by behaviour tree.
 
-An agent holds the task it executes and its queue of awarded tasks. Every step it ticks the root
-tree, which runs the task tree while a task is held (``has_task``) and the default tree (return
-home and land) once no task has been held for the idle timeout (``idle_timeout_elapsed``). Once
-the task tree reports "At goal point" the agent hovers for the task's ``dwell_s`` and reports the
-task finished.
+An agent sees the coordinator only through the messages of :mod:`missionctl.protocol` that
+reach its transport endpoint, plus its own vehicle and planner. It answers every announce with
+a :class:`~missionctl.protocol.Bid`, takes the queue of each :class:`~missionctl.protocol.Award`,
+and every step ticks the root tree, which runs the task tree while a task is held (``has_task``)
+and the default tree (return home and land) once no task has been held for the idle timeout
+(``idle_timeout_elapsed``). Once the task tree reports "At goal point" the agent hovers for the
+task's ``dwell_s`` and reports the task finished. It sends a heartbeat with its whole state every
+step while in contact.
 
 Out of contact with the coordinator the agent finishes its current task, drops the rest of its
 queue (the coordinator re-announces it) and at once runs the default behaviour, which brings it
-home: back toward the base station and communication range (the reference behaviour).
+home: back toward the base station and communication range (the reference behaviour). Its
+``started`` and ``finished`` reports wait until contact returns.
+
+Awards, cancels and commands carry a per-agent sequence number; one not newer than the last
+applied is ignored, so a repeated or late message changes nothing.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from missionctl.bt.primitives import Outcome, PrimitiveRegistry
-from missionctl.errors import NoPath
+from missionctl.allocation.oracle import PlannerCostOracle
+from missionctl.allocation.state import AgentState, TaskState
+from missionctl.bt.primitives import PrimitiveRegistry
 from missionctl.mission.behaviour import TreeRunnerLike, check_bindings, make_root_runner
 from missionctl.mission.primitives import AgentPrimitives
-from missionctl.spec.model import Agent, Task, Vec3
+from missionctl.outcome import Outcome
+from missionctl.protocol import (
+    COORDINATOR,
+    AgentCommand,
+    Announce,
+    Award,
+    Bid,
+    Cancel,
+    Command,
+    Finished,
+    Heartbeat,
+    Message,
+    Started,
+    TaskInfo,
+)
+from missionctl.spec.model import Agent, Vec3
+from missionctl.transport.base import Endpoint
 from missionctl.vehicles.base import VehicleBackend
 
-__all__ = ["MissionAgent"]
+if TYPE_CHECKING:
+    from missionctl.planning import Planner
 
-#: ``log(t_s, type, agent=..., task=..., **data)``: where the agent writes what it did.
-LogFn = Callable[..., Any]
+__all__ = ["LogFn", "MissionAgent"]
+
+#: ``log(t_s, type, agent=..., task=..., **data)``: where the agent records what it did.
+LogFn = Callable[..., object]
+
+#: Commands that take the agent out of the auction and drop its task and queue.
+_DROPPING = (AgentCommand.RETURN_HOME, AgentCommand.LAND)
 
 
 class MissionAgent:
@@ -43,39 +72,42 @@ class MissionAgent:
         Its vehicle backend (``SimVehicle`` in a dry run, ``Px4Vehicle`` on a real mission).
     planner:
         Its planner (``missionctl.planning.Planner``) over its own map: bids and paths.
+    endpoint:
+        Its end of the transport to the coordinator.
     idle_timeout_s:
         Time without a task after which the default tree runs.
     is_free:
         Whether a point is in free space (for the return-home hover point).
     log:
-        Event sink, ``log(t_s, type, agent=..., task=..., **data)``.
-    tolerance_m:
-        How close counts as "at" a point [m]; default the vehicle's ``arrival_tolerance_m``
-        (0.25 m when it has none).
+        Event sink, ``log(t_s, type, agent=..., task=..., **data)``: the mission's record of what
+        the agent did (not a channel to the coordinator).
     """
 
     def __init__(
         self,
         spec: Agent,
         vehicle: VehicleBackend,
-        planner: Any,
+        planner: Planner,
+        endpoint: Endpoint,
         *,
         idle_timeout_s: float,
         is_free: Callable[[Vec3], bool],
         log: LogFn,
-        tolerance_m: float | None = None,
     ) -> None:
         self.spec = spec
         self.name = spec.name
         self.vehicle = vehicle
         self.planner = planner
+        self.endpoint = endpoint
         self.idle_timeout_s = idle_timeout_s
-        self.task: Task | None = None
-        self.queue: list[Task] = []
-        self.in_contact = True
+        self.task: TaskInfo | None = None
+        self.queue: list[TaskInfo] = []
         self.failed = False
+        self.command: AgentCommand | None = None
+        """The operator command in force (None: the agent follows its awards)."""
         self.finished: list[tuple[str, float]] = []
-        self.outbox: list[dict[str, Any]] = []
+        self._reports: list[Started | Finished] = []
+        self._last_seq = 0
         self._log = log
         self._now_s = 0.0
         self._idle_since_s = 0.0
@@ -86,6 +118,9 @@ class MissionAgent:
         self._dirty = True
         self._last_signature: tuple[Any, ...] | None = None
         self._last_outcome = Outcome.FAILURE
+        self._tree = ""
+        self._bids = PlannerCostOracle(planner)
+        self._bidder = AgentState(name=spec.name, position_m=spec.start_m)
         self.primitives = AgentPrimitives(
             vehicle,
             planner,
@@ -94,9 +129,7 @@ class MissionAgent:
             takeoff_height_m=spec.takeoff_height_m,
             # "At" a point means where the vehicle's own goto counts as arrived: exactly there
             # for the simulator, within its position tolerance for PX4.
-            tolerance_m=tolerance_m
-            if tolerance_m is not None
-            else float(getattr(vehicle, "arrival_tolerance_m", 0.25)),
+            tolerance_m=vehicle.arrival_tolerance_m,
             is_free=is_free,
         )
         self.registry = PrimitiveRegistry()
@@ -105,38 +138,32 @@ class MissionAgent:
         self.registry.register_condition("idle_timeout_elapsed", self.idle_timeout_elapsed)
         check_bindings(spec.library, self.registry, agent=self.name)
         self._runners: dict[str, TreeRunnerLike] = {}
+        endpoint.set_handler(self.handle)
 
-    # -- what the coordinator sees ------------------------------------------------------------
+    # -- what the agent knows of itself -------------------------------------------------------
+    @property
+    def in_contact(self) -> bool:
+        """Whether the agent can reach the coordinator now (its transport's link)."""
+        return self.endpoint.in_contact()
+
     def position_m(self) -> Vec3:
         return self.vehicle.position_m()
 
     def bid_lengths_m(self, goals_m: Sequence[Vec3]) -> np.ndarray:
         """Path lengths [m] from where the agent is to each goal; ``inf`` where unreachable.
 
-        Each length is one lookup in the planner's cached cost-to-go field of that goal. A goal
-        the planner refuses (``NoPath``) cannot be bid on; any other error is a bug and raises.
+        Each length is one lookup in the planner's cached cost-to-go field of that goal; a goal
+        the planner refuses (in rock, outside the map) cannot be bid on.
         """
-        start = np.asarray([self.position_m()], dtype=float)
-        out = np.full(len(goals_m), math.inf)
-        for j, goal in enumerate(goals_m):
-            try:
-                out[j] = float(np.asarray(self.planner.lengths_m(start, tuple(goal)))[0])
-            except NoPath:
-                out[j] = math.inf
-        return out
-
-    def heartbeat(self) -> dict[str, Any]:
-        return {
-            "agent": self.name,
-            "t_s": self._now_s,
-            "position_m": self.position_m(),
-            "executing": None if self.task is None else self.task.id,
-            "queue": [t.id for t in self.queue],
-        }
+        bidder = AgentState(name=self.name, position_m=self.position_m())
+        goals = [TaskState(id=str(j), location_m=g) for j, g in enumerate(goals_m)]
+        return self._bids.agent_task_lengths([bidder], goals)[0]
 
     def idle_timeout_elapsed(self) -> bool:
         if self.task is not None:
             return False
+        if self.command is AgentCommand.RETURN_HOME:
+            return True
         # Out of contact the agent heads home at once: home is where the radio link is.
         return not self.in_contact or self._now_s - self._idle_since_s >= self.idle_timeout_s
 
@@ -145,16 +172,51 @@ class MissionAgent:
         v = self.vehicle
         if self.failed:
             return "failed"
+        if self.command is AgentCommand.HOLD:
+            return "holding"
         if self.task is not None:
             if self._dwell_start_s is not None:
                 return "inspecting"
             return "to task" if v.is_flying() else "taking off"
         if v.is_flying():
+            if self.command is AgentCommand.LAND:
+                return "landing"
             return "returning" if self._default_active else "hovering"
         return "landed"
 
     # -- messages from the coordinator --------------------------------------------------------
-    def receive_award(self, queue: Sequence[Task]) -> None:
+    def handle(self, message: Message) -> None:
+        """Act on one message from the coordinator (the endpoint calls it as it arrives)."""
+        if self.failed:
+            return
+        if isinstance(message, Announce):
+            self._bid(message)
+        elif isinstance(message, Award | Cancel | Command):
+            if message.agent != self.name or message.seq <= self._last_seq:
+                return  # not ours, or a repeated or late one: already applied
+            self._last_seq = message.seq
+            if isinstance(message, Award):
+                self._award(message.queue)
+            elif isinstance(message, Cancel):
+                self._cancel(message.task)
+            else:
+                self._command(message.command)
+
+    def _bid(self, announce: Announce) -> None:
+        """Lengths to every announced task the agent may do, and to the task it executes."""
+        can = self.spec.capabilities
+        mine = [t for t in announce.tasks if t.requires is None or t.requires in can]
+        if self.task is not None and all(t.id != self.task.id for t in mine):
+            mine.append(self.task)  # a queue policy weighs the way to the task it keeps
+        lengths: dict[str, float] = {}
+        if mine:
+            values = self.bid_lengths_m([t.location_m for t in mine])
+            lengths = {t.id: float(v) for t, v in zip(mine, values, strict=True) if np.isfinite(v)}
+        self.endpoint.send(
+            Bid(round=announce.round, agent=self.name, lengths_m=lengths), COORDINATOR
+        )
+
+    def _award(self, queue: Sequence[TaskInfo]) -> None:
         """The agent's new ordered queue; the task in execution, if kept, is at its head."""
         ids = [t.id for t in queue]
         self._dirty = True
@@ -163,12 +225,29 @@ class MissionAgent:
             self._drop_current()
         self.queue = [t for t in queue if self.task is None or t.id != self.task.id]
 
-    def receive_cancel(self, task_id: str) -> None:
+    def _cancel(self, task_id: str) -> None:
         """The operator cancelled the task, or another agent finished it first."""
         self._dirty = True
         self.queue = [t for t in self.queue if t.id != task_id]
         if self.task is not None and self.task.id == task_id:
             self._drop_current()
+
+    def _command(self, command: AgentCommand) -> None:
+        self._dirty = True
+        self._log(self._now_s, "command", agent=self.name, command=command.value)
+        if command is AgentCommand.RESUME:
+            self.command = None
+            return
+        self.command = command
+        if command in _DROPPING:
+            # The task and queue go back to the auction: the next heartbeat no longer holds them.
+            self.queue = []
+            if self.task is not None:
+                self._drop_current()
+        elif command is AgentCommand.EXCLUDE:
+            self.queue = []  # back to the pool; the task in execution is finished
+        elif command is AgentCommand.HOLD:
+            self.primitives.halt_motion()
 
     def _drop_current(self) -> None:
         self.task = None
@@ -186,9 +265,8 @@ class MissionAgent:
         if self.failed:
             return
         self.failed = True
-        stop = getattr(self.vehicle, "fail", None)
-        if stop is not None and reason == "scripted":
-            stop()
+        if reason == "scripted":
+            self.vehicle.fail()
         self._log(
             now_s,
             "agent_failed",
@@ -216,11 +294,10 @@ class MissionAgent:
         a command is in progress (busy) no condition changes until it completes, so the position
         is left out then.
         """
-        busy = getattr(self.vehicle, "busy", None)
-        if busy is None:
-            return None
         v = self.vehicle
-        moving = bool(busy())
+        moving = v.busy()
+        if moving is None:
+            return None
         return (
             moving,
             None if moving else v.position_m(),
@@ -235,7 +312,7 @@ class MissionAgent:
         )
 
     def step(self, now_s: float) -> None:
-        """One tick of the agent at mission time ``now_s``."""
+        """One tick of the agent at mission time ``now_s``, then its reports and heartbeat."""
         if self.failed:
             return
         self._now_s = now_s
@@ -245,26 +322,56 @@ class MissionAgent:
         if fault is not None:
             self.fail(now_s, fault)
             return
+        if self.command is AgentCommand.HOLD:
+            pass  # hovering in place (commanded on the hold); the tree waits for resume
+        elif self.command is AgentCommand.LAND:
+            self.vehicle.land()
+        else:
+            self._tick(now_s)
+        self._note_transitions(now_s)
+        if self.in_contact:
+            for report in self._reports:
+                self.endpoint.send(report, COORDINATOR)
+            self._reports.clear()
+            self.endpoint.send(self.heartbeat(), COORDINATOR)
+
+    def _tick(self, now_s: float) -> None:
         if self.task is None and self.queue:
             self.task = self.queue.pop(0)
             self._dwell_start_s = None
             self._default_active = False
             self._log(now_s, "started", agent=self.name, task=self.task.id)
-            self.outbox.append({"type": "started", "task": self.task.id, "t_s": now_s})
+            self._reports.append(Started(agent=self.name, task=self.task.id, t_s=now_s))
         sig = self._signature()
         if self._dirty or sig is None or sig != self._last_signature:
             self._dirty = False
             self._default_active = self.task is None and self.idle_timeout_elapsed()
             if self.task is None and not self._default_active and self.vehicle.is_flying():
                 self.vehicle.hold()  # waiting for an award: hover in place
-            self._last_outcome = self._runner().tick()
+            runner = self._runner()
+            self._last_outcome = runner.tick()
+            self._tree = runner.snapshot()
             after = self._signature()
             # Only a tick that changed nothing is known to repeat itself (a halt that ran after
             # a new command, for one, leaves work for the next tick).
             self._last_signature = after if after == sig else None
         if self.task is not None and self._last_outcome is Outcome.SUCCESS:
             self._dwell(now_s)
-        self._note_transitions(now_s)
+
+    def heartbeat(self) -> Heartbeat:
+        """The agent's whole state, as the coordinator hears it."""
+        return Heartbeat(
+            agent=self.name,
+            t_s=self._now_s,
+            position_m=self.position_m(),
+            state=self.state(),
+            executing=None if self.task is None else self.task.id,
+            queue=tuple(t.id for t in self.queue),
+            battery=self.vehicle.battery_fraction(),
+            tree_type=self._task_type,
+            tree=self._tree,
+            command=self.command,
+        )
 
     def _dwell(self, now_s: float) -> None:
         assert self.task is not None
@@ -275,7 +382,7 @@ class MissionAgent:
         if now_s - self._dwell_start_s + 1e-9 >= self.task.dwell_s:
             tid = self.task.id
             self.finished.append((tid, now_s))
-            self.outbox.append({"type": "finished", "task": tid, "t_s": now_s})
+            self._reports.append(Finished(agent=self.name, task=tid, t_s=now_s))
             self.task = None
             self._dwell_start_s = None
             self._idle_since_s = now_s

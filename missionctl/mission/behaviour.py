@@ -8,16 +8,20 @@ from __future__ import annotations
 
 from typing import Protocol
 
-from missionctl.bt.primitives import Outcome, PrimitiveRegistry, UnboundPrimitive
+from missionctl.bt.primitives import PrimitiveRegistry
+from missionctl.errors import UnboundPrimitive
+from missionctl.outcome import Outcome
 from missionctl.spec.model import CapabilityLibrary
 
-__all__ = ["TreeRunnerLike", "check_bindings", "make_root_runner"]
+__all__ = ["TreeRunnerLike", "check_bindings", "make_root_runner", "root_node_names"]
 
 
 class TreeRunnerLike(Protocol):
-    """Anything with ``tick() -> Outcome``."""
+    """A ticking tree: ``tick() -> Outcome``, and its statuses (:meth:`TreeRunner.snapshot`)."""
 
     def tick(self) -> Outcome: ...
+
+    def snapshot(self) -> str: ...
 
 
 def check_bindings(library: CapabilityLibrary, registry: PrimitiveRegistry, *, agent: str) -> None:
@@ -39,3 +43,11 @@ def make_root_runner(
     from missionctl.bt.runtime import TreeRunner
 
     return TreeRunner(mission_trees(library, task_type).root, registry, library)
+
+
+def root_node_names(library: CapabilityLibrary, task_type: str) -> tuple[str, ...]:
+    """The names of the root tree's nodes in the order of a heartbeat's ``tree`` letters."""
+    from missionctl.bt.mission_trees import mission_trees
+    from missionctl.bt.tree import walk
+
+    return tuple(node.name for _, node in walk(mission_trees(library, task_type).root))

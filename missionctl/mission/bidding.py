@@ -1,40 +1,45 @@
-"""Bids made by the agents themselves, seen by the allocation layer as a cost oracle.
+"""The agents' own bids, seen by the allocation layer as a cost oracle.
 
-The auctioneer never plans for an agent: :class:`FleetOracle` forwards each agent-to-task question
-to that agent's own :meth:`~missionctl.mission.agent.MissionAgent.bid_lengths_m` (its planner, its
-cached cost-to-go fields). Task-to-task lengths, which queue policies need to chain tasks, come
-from the coordinator's planner.
+The auctioneer never plans for an agent: :class:`BidOracle` answers each agent-to-task question
+with the length the agent itself bid in this round (its planner, its cached cost-to-go fields),
+``inf`` where it made no bid. Task-to-task lengths, which queue policies need to chain tasks,
+come from the coordinator's own oracle.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
-from missionctl.allocation.oracle import PlannerCostOracle
+from missionctl.allocation.oracle import CostOracle
 from missionctl.allocation.state import AgentState, TaskState
-from missionctl.mission.agent import MissionAgent
 
-__all__ = ["FleetOracle"]
+__all__ = ["BidOracle"]
 
 
-class FleetOracle:
-    """A ``CostOracle`` whose agent-to-task lengths are the agents' own bids [m]."""
+class BidOracle(CostOracle):
+    """A cost oracle whose agent-to-task lengths [m] are the bids of one round."""
 
-    def __init__(self, agents: Mapping[str, MissionAgent], planner: Any) -> None:
-        self._agents = agents
-        self._tasks = PlannerCostOracle(planner)
+    def __init__(self, bids: Mapping[str, Mapping[str, float]], tasks: CostOracle) -> None:
+        self._bids = bids
+        self._tasks = tasks
 
     def agent_to_task(self, agent: AgentState, task: TaskState) -> float:
-        return float(self._agents[agent.name].bid_lengths_m([task.location_m])[0])
+        return self._bids.get(agent.name, {}).get(task.id, math.inf)
 
-    def agents_to_task(self, agents: Sequence[AgentState], task: TaskState) -> np.ndarray:
+    def agent_task_lengths(
+        self,
+        agents: Sequence[AgentState],
+        tasks: Sequence[TaskState],
+        mask: npt.NDArray[np.bool_] | None = None,
+    ) -> npt.NDArray[np.float64]:
         return np.array(
-            [self._agents[a.name].bid_lengths_m([task.location_m])[0] for a in agents], dtype=float
-        )
+            [[self._bids.get(a.name, {}).get(t.id, math.inf) for t in tasks] for a in agents],
+            dtype=float,
+        ).reshape(len(agents), len(tasks))
 
     def task_to_task(self, a: TaskState, b: TaskState) -> float:
         if a.id == b.id:
@@ -42,5 +47,5 @@ class FleetOracle:
         value = self._tasks.task_to_task(a, b)
         return value if math.isfinite(value) else math.inf
 
-    def tasks_to_task(self, tasks: Sequence[TaskState], b: TaskState) -> np.ndarray:
+    def tasks_to_task(self, tasks: Sequence[TaskState], b: TaskState) -> npt.NDArray[np.float64]:
         return self._tasks.tasks_to_task(tasks, b)

@@ -1,8 +1,11 @@
-"""Injectable mission clocks: a virtual clock for dry runs and the wall clock for PX4.
+"""Mission clocks behind one protocol: ``now_s()`` and ``sleep_until(t_s)``, in mission seconds.
 
-The coordinator and the agent only ever ask a :class:`Clock` for the time, so the same code runs a
-dry run in seconds of wall time on a :class:`VirtualClock` and a real mission on a
-:class:`WallClock`.
+The mission loop only asks a :class:`Clock` for the time and sleeps until its next step, so the
+same loop runs a dry run in seconds of wall time on a :class:`VirtualClock`, a paced dry run on
+a :class:`PacedClock`, a real mission on a :class:`WallClock` and a PX4 rehearsal on the
+emulator's ``ScaledClock``. :class:`MissionClock` counts mission time from the moment the fleet
+is ready (:meth:`MissionClock.start`), whatever the clock underneath says then. Wall seconds
+appear only inside a clock.
 """
 
 from __future__ import annotations
@@ -12,23 +15,27 @@ from typing import Protocol, runtime_checkable
 
 from missionctl.errors import MissionError
 
-__all__ = ["Clock", "VirtualClock", "WallClock"]
+__all__ = ["Clock", "MissionClock", "PacedClock", "VirtualClock", "WallClock"]
 
 
 @runtime_checkable
 class Clock(Protocol):
-    """Mission time in seconds since the mission started."""
+    """Time in seconds; sleeping until a time."""
 
     def now_s(self) -> float:
-        """Seconds since the mission started."""
+        """Seconds since the clock's zero."""
+        ...
+
+    def sleep_until(self, t_s: float) -> None:
+        """Return once the clock reads ``t_s`` (at once if it has passed)."""
         ...
 
 
 class VirtualClock:
-    """A clock that only moves when told to; the dry run advances it step by step.
+    """A clock that moves only when slept on: a dry run jumps from step to step.
 
     >>> clock = VirtualClock()
-    >>> clock.advance(0.5)
+    >>> clock.sleep_until(0.5)
     >>> clock.now_s()
     0.5
     """
@@ -39,29 +46,78 @@ class VirtualClock:
     def now_s(self) -> float:
         return self._now_s
 
+    def sleep_until(self, t_s: float) -> None:
+        # Rounding keeps many small steps free of float drift, so reports stay byte-identical.
+        self._now_s = max(self._now_s, round(t_s, 9))
+
     def advance(self, dt_s: float) -> None:
         """Move the clock forward by ``dt_s`` seconds (must not be negative)."""
         if dt_s < 0:
             raise MissionError(f"virtual clock cannot go back in time (dt_s={dt_s})")
-        # Rounding keeps many small steps free of float drift, so reports stay byte-identical.
-        self._now_s = round(self._now_s + dt_s, 9)
+        self.sleep_until(self._now_s + dt_s)
+
+
+class PacedClock(VirtualClock):
+    """A virtual clock paced to the wall: ``time_scale`` mission seconds per wall second.
+
+    The mission still steps exactly as on a :class:`VirtualClock` (the same report); sleeping
+    also waits for the wall clock to catch up, so ``--realtime`` (1) and ``serve --time-scale``
+    show the mission as it unfolds.
+    """
+
+    def __init__(self, time_scale: float = 1.0) -> None:
+        super().__init__()
+        if time_scale <= 0:
+            raise MissionError(f"time_scale must be positive, not {time_scale}")
+        self.time_scale = float(time_scale)
+        self._wall0 = time.monotonic()
+
+    def sleep_until(self, t_s: float) -> None:
+        super().sleep_until(t_s)
+        delay = self.now_s() / self.time_scale - (time.monotonic() - self._wall0)
+        if delay > 0:
+            time.sleep(delay)
 
 
 class WallClock:
-    """Monotonic wall time since construction (or since ``start()``)."""
+    """Monotonic wall time since construction."""
 
     def __init__(self) -> None:
-        self._t0 = time.monotonic()
-
-    def start(self) -> None:
-        """Restart the count at zero (call when the mission starts)."""
         self._t0 = time.monotonic()
 
     def now_s(self) -> float:
         return time.monotonic() - self._t0
 
     def sleep_until(self, t_s: float) -> None:
-        """Sleep until mission time ``t_s`` (returns at once if it has passed)."""
         remaining = t_s - self.now_s()
         if remaining > 0:
             time.sleep(remaining)
+
+
+class MissionClock:
+    """Mission time: ``base`` time since :meth:`start`, so that t = 0 is when the fleet is ready.
+
+    A PX4 rehearsal's clock starts before the emulators and the links come up; counting from it
+    would put the first step, and every scripted event due before it, seconds late.
+    """
+
+    def __init__(self, base: Clock) -> None:
+        self.base = base
+        self._t0: float | None = None
+
+    @property
+    def started(self) -> bool:
+        return self._t0 is not None
+
+    def start(self) -> None:
+        """Mission time 0 is now (once; later calls change nothing)."""
+        if self._t0 is None:
+            self._t0 = self.base.now_s()
+
+    def now_s(self) -> float:
+        if self._t0 is None:
+            return 0.0
+        return self.base.now_s() - self._t0
+
+    def sleep_until(self, t_s: float) -> None:
+        self.base.sleep_until(t_s + (self._t0 or 0.0))

@@ -1,14 +1,20 @@
 """The coordinator: the task pool, auction rounds, heartbeats, lost agents and reallocation.
 
+The coordinator sees the agents only through the messages its transport endpoint receives
+(:mod:`missionctl.protocol`), and reaches them only by sending messages.
+
 Round timing
-    A round is held every ``1 / auction.rate_hz`` seconds of mission time (on a fixed cadence
+    A round is due every ``1 / auction.rate_hz`` seconds of mission time (on a fixed cadence
     from t = 0) and, in addition, immediately when a task is added, finished, cancelled or given
     back to the pool. A round with nothing to announce, or no agent to bid, is not held and not
-    counted.
+    counted. The announce is broadcast; an agent that hears it answers with a bid (possibly
+    empty). On a synchronous transport (in process) every bid has arrived when the broadcast
+    returns, and the round closes at once; otherwise it closes when every agent in the auction
+    has bid, or after ``bid_timeout_s``.
 
 Who bids
-    Only agents that are not lost and whose link is up at that instant: the announce reaches
-    them and their bids come back. Their bids are their own (see :mod:`missionctl.mission.bidding`).
+    The agents that answered the announce, and are neither lost nor taken out of the auction by
+    an operator command. Their bids are their own path lengths (:mod:`missionctl.mission.agent`).
 
 Lost agents
     An agent whose heartbeat has not been heard for ``auction.heartbeat_timeout_s`` is *lost*
@@ -26,51 +32,52 @@ Lost agents
         After ``auction.reallocation_timeout_s`` more seconds without the agent, the task is
         announced again (``reassigned``) and another agent finishes it. If the first agent comes
         back and finishes it first, the other is told to drop it, so it is still finished once.
+
+The operator's requests (:mod:`missionctl.mission.operator`) act on the same state.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
+from missionctl.allocation.oracle import CostOracle
+from missionctl.allocation.policy import AllocationPolicy
 from missionctl.allocation.round import RoundResult, run_round
 from missionctl.allocation.state import AgentState, agent_state, task_state
-from missionctl.mission.agent import MissionAgent
-from missionctl.mission.comms import Comms
+from missionctl.mission.bidding import BidOracle
 from missionctl.mission.events import EventLog
-from missionctl.spec.model import AuctionSettings, Task
+from missionctl.mission.views import AgentView, TaskRecord
+from missionctl.protocol import (
+    AgentCommand,
+    Announce,
+    Award,
+    Bid,
+    Cancel,
+    Command,
+    Finished,
+    Heartbeat,
+    Message,
+    Started,
+    TaskInfo,
+)
+from missionctl.spec.model import Agent, AuctionSettings, Task
+from missionctl.transport.base import BROADCAST, Endpoint
 
 __all__ = ["Coordinator", "TaskRecord"]
 
-_CLOSED = frozenset({"finished", "cancelled", "assumed_done"})
-
 
 @dataclass
-class TaskRecord:
-    """The coordinator's view of one task (mutable: it is the live pool)."""
+class _OpenRound:
+    """A round announced and waiting for bids (never outlives a step on a synchronous link)."""
 
-    task: Task
-    added_s: float
-    status: str = "open"  # open | queued | executing | finished | cancelled | assumed_done
-    agent: str | None = None
-    assigned_s: float | None = None
-    finished_s: float | None = None
-    reassign_at_s: float | None = None
-
-    @property
-    def closed(self) -> bool:
-        return self.status in _CLOSED
-
-
-@dataclass
-class _AgentView:
-    last_heard_s: float
-    executing: str | None = None
-    queue: tuple[str, ...] = ()
-    lost: bool = False
+    number: int
+    opened_s: float
+    expected: frozenset[str]
+    bids: dict[str, dict[str, float]] = field(default_factory=dict)
 
 
 class Coordinator:
@@ -81,43 +88,58 @@ class Coordinator:
     settings:
         The mission's auction settings (rate, reallocation policy, timeouts, preempt).
     agents:
-        The fleet, by name; messages to them go through ``link_up``.
-    policy, oracle:
-        The allocation policy and the cost oracle whose agent lengths are the agents' own bids.
-    comms:
-        Counts the bytes of every announce, bid and award message.
-    link_up:
-        Whether an agent's radio link is up now (ground truth of the comms model).
+        The fleet as the mission document describes it (names, capabilities, speeds).
+    policy:
+        The allocation policy.
+    task_oracle:
+        Task-to-task path lengths (the coordinator's own planner), for policies that chain tasks;
+        agent-to-task lengths are the agents' own bids.
+    endpoint:
+        The coordinator's end of the transport.
+    synchronous:
+        Whether the transport delivers a message before ``send`` returns (see the module doc).
     log:
         The mission's event log.
+    bid_timeout_s:
+        On an asynchronous transport, how long a round waits for bids [s].
     """
 
     def __init__(
         self,
         settings: AuctionSettings,
-        agents: Mapping[str, MissionAgent],
+        agents: Sequence[Agent],
         *,
-        policy: Any,
-        oracle: Any,
-        comms: Comms,
-        link_up: Callable[[str], bool],
+        policy: AllocationPolicy,
+        task_oracle: CostOracle,
+        endpoint: Endpoint,
+        synchronous: bool,
         log: EventLog,
+        bid_timeout_s: float = 1.0,
     ) -> None:
         self.settings = settings
-        self.agents = agents
+        self.specs = {a.name: a for a in agents}
         self.policy = policy
-        self.oracle = oracle
-        self.comms = comms
-        self.link_up = link_up
+        self.task_oracle = task_oracle
+        self.endpoint = endpoint
+        self.synchronous = synchronous
         self.log = log
+        self.bid_timeout_s = bid_timeout_s
         self.tasks: dict[str, TaskRecord] = {}
         self.rounds = 0
-        self._views = {name: _AgentView(last_heard_s=0.0) for name in agents}
+        self.paused = False
+        self.aborted = False
+        self.views = {a.name: AgentView(position_m=a.start_m) for a in agents}
         self._period_s = 1.0 / settings.rate_hz if settings.rate_hz > 0 else math.inf
         self._next_round_s = 0.0
         self._round_due = False
+        self._announced = 0
+        self._open: _OpenRound | None = None
 
-    # -- operator -----------------------------------------------------------------------------
+    @property
+    def all_closed(self) -> bool:
+        return all(r.closed for r in self.tasks.values())
+
+    # -- the task pool (the operator module checks requests before it calls these) ---------------
     def add_task(self, task: Task, now_s: float) -> None:
         self.tasks[task.id] = TaskRecord(task=task, added_s=now_s)
         self.log.append(now_s, "task_added", task=task.id, location_m=list(task.location_m))
@@ -131,58 +153,100 @@ class Coordinator:
         rec.status = "cancelled"
         self.log.append(now_s, "task_cancelled", task=task_id, agent=holder)
         if holder is not None:
-            self._send_cancel(holder, task_id)
+            self.send_cancel(holder, task_id, "cancelled")
         self._round_due = True
 
-    @property
-    def all_closed(self) -> bool:
-        return all(r.closed for r in self.tasks.values())
+    def request_round(self) -> None:
+        """Hold a round at the next step (the pool or the bidders changed)."""
+        self._round_due = True
 
-    # -- one step ---------------------------------------------------------------------------
+    def reopen(self, rec: TaskRecord) -> None:
+        rec.status, rec.reassign_at_s = "open", None
+        self._round_due = True
+
+    # -- messages out -------------------------------------------------------------------------
+    def _next_seq(self, name: str) -> int:
+        view = self.views[name]
+        view.seq += 1
+        return view.seq
+
+    def send_cancel(self, name: str, task_id: str, reason: str) -> None:
+        self.endpoint.send(Cancel(name, self._next_seq(name), task_id, reason), name)
+
+    def send_command(self, name: str, command: AgentCommand) -> None:
+        self.endpoint.send(Command(name, self._next_seq(name), command), name)
+
+    # -- one step -----------------------------------------------------------------------------
     def step(self, now_s: float) -> None:
         """Read messages, detect lost agents, reallocate, and hold a round if one is due."""
-        for name, agent in self.agents.items():
-            if self.link_up(name):
-                self._hear(name, agent, now_s)
+        self._receive(now_s)
         self._detect_lost(now_s)
         for rec in self.tasks.values():
             if rec.reassign_at_s is not None and now_s >= rec.reassign_at_s and not rec.closed:
                 self.log.append(now_s, "reassigned", task=rec.task.id, agent=rec.agent)
-                self._reopen(rec)
+                self.reopen(rec)
+        if self._open is not None and (
+            self._open.expected <= self._open.bids.keys()
+            or now_s >= self._open.opened_s + self.bid_timeout_s
+        ):
+            self._close(now_s)
         periodic = now_s + 1e-9 >= self._next_round_s
         if periodic:
             while self._next_round_s <= now_s + 1e-9:
                 self._next_round_s += self._period_s
-        if periodic or self._round_due:
+        if (periodic or self._round_due) and self._open is None:
             self._round_due = False
-            self._round(now_s)
+            self._announce(now_s)
+            if self._open is not None and self.synchronous:
+                self._receive(now_s)  # the bids, delivered while the announce was sent
+                self._close(now_s)
+        elif periodic:
+            self._round_due = True  # a round is still open: hold the next one after it
 
-    def _hear(self, name: str, agent: MissionAgent, now_s: float) -> None:
-        view = self._views[name]
-        for msg in agent.outbox:
-            if msg["type"] == "started":
-                rec = self.tasks.get(msg["task"])
-                if rec is not None and not rec.closed:
-                    rec.status, rec.agent, rec.reassign_at_s = "executing", name, None
-            elif msg["type"] == "finished":
-                self._finished(name, msg["task"], float(msg["t_s"]), now_s)
-        agent.outbox.clear()
-        hb = agent.heartbeat()
+    def _receive(self, now_s: float) -> None:
+        for message in self.endpoint.receive():
+            self._on_message(message, now_s)
+
+    def _on_message(self, message: Message, now_s: float) -> None:
+        if isinstance(message, Announce) or message.agent not in self.views:
+            return  # not for a coordinator, or a stranger's: nothing to do with this fleet
+        if isinstance(message, Heartbeat):
+            self._heartbeat(message, now_s)
+        elif isinstance(message, Bid):
+            if self._open is not None and message.round == self._open.number:
+                self._open.bids[message.agent] = message.lengths_m
+        elif isinstance(message, Started):
+            rec = self.tasks.get(message.task)
+            if rec is not None and not rec.closed:
+                rec.status, rec.agent, rec.reassign_at_s = "executing", message.agent, None
+        elif isinstance(message, Finished):
+            self._finished(message.agent, message.task, message.t_s, now_s)
+
+    def _heartbeat(self, hb: Heartbeat, now_s: float) -> None:
+        name = hb.agent
+        view = self.views[name]
         view.last_heard_s = now_s
         if view.lost:
             view.lost = False
             self.log.append(now_s, "agent_recovered", agent=name)
             self._round_due = True
-        view.executing, view.queue = hb["executing"], tuple(hb["queue"])
-        held = {hb["executing"], *hb["queue"]}
+        view.executing, view.queue, view.position_m = hb.executing, hb.queue, hb.position_m
+        view.state, view.battery, view.tree_type, view.tree = (
+            hb.state,
+            hb.battery,
+            hb.tree_type,
+            hb.tree,
+        )
+        held = {hb.executing, *hb.queue}
         for rec in self.tasks.values():
             if rec.agent != name:
                 continue
             if rec.status in ("queued", "executing") and rec.task.id not in held:
-                # The agent dropped it (it finished its task out of contact and let its queue go).
+                # The agent dropped it (it finished its task out of contact and let its queue go,
+                # or an operator command sent it home).
                 self.log.append(now_s, "unassigned", task=rec.task.id, agent=name, reason="dropped")
-                self._reopen(rec)
-            elif rec.task.id == hb["executing"] and rec.status == "open":
+                self.reopen(rec)
+            elif rec.task.id == hb.executing and rec.status == "open":
                 rec.status, rec.reassign_at_s = "executing", None
 
     def _finished(self, name: str, task_id: str, at_s: float, now_s: float) -> None:
@@ -197,13 +261,13 @@ class Coordinator:
         data: dict[str, Any] = {} if at_s == now_s else {"finished_at_s": round(at_s, 3)}
         self.log.append(now_s, "finished", agent=name, task=task_id, **data)
         if other is not None:
-            self._send_cancel(other, task_id)
+            self.send_cancel(other, task_id, "finished elsewhere")
             self.log.append(now_s, "cancelled", agent=other, task=task_id, reason="finished")
         self._round_due = True
 
     def _detect_lost(self, now_s: float) -> None:
         timeout = self.settings.heartbeat_timeout_s
-        for name, view in self._views.items():
+        for name, view in self.views.items():
             if view.lost or now_s - view.last_heard_s <= timeout:
                 continue
             view.lost = True
@@ -215,7 +279,7 @@ class Coordinator:
                     self.log.append(
                         now_s, "unassigned", task=rec.task.id, agent=name, reason="lost"
                     )
-                    self._reopen(rec)
+                    self.reopen(rec)
                 elif rec.status == "executing":
                     if self.settings.reallocation == "assume_done":
                         rec.status = "assumed_done"
@@ -223,64 +287,69 @@ class Coordinator:
                     else:
                         rec.reassign_at_s = now_s + self.settings.reallocation_timeout_s
 
-    def _reopen(self, rec: TaskRecord) -> None:
-        rec.status, rec.reassign_at_s = "open", None
-        self._round_due = True
+    # -- auction ------------------------------------------------------------------------------
+    def in_auction(self, name: str) -> bool:
+        """Whether the agent may bid: heard recently and not taken out by the operator."""
+        view = self.views[name]
+        return not view.lost and view.command is None
 
-    # -- messages ---------------------------------------------------------------------------
-    def _send_cancel(self, name: str, task_id: str) -> None:
-        if self.link_up(name):
-            self.agents[name].receive_cancel(task_id)
-
-    # -- auction ----------------------------------------------------------------------------
-    def _round(self, now_s: float) -> None:
-        bidders = [n for n in self.agents if not self._views[n].lost and self.link_up(n)]
-        pool = [
+    def _pool(self, bidders: Sequence[str]) -> list[TaskRecord]:
+        return [
             r
             for r in self.tasks.values()
             if r.status == "open" or (r.status in ("queued", "executing") and r.agent in bidders)
         ]
+
+    def _announce(self, now_s: float) -> None:
+        if self.paused or self.aborted:
+            return
+        expected = [n for n in self.views if self.in_auction(n)]
+        candidates = [
+            r for r in self._pool(expected) if r.status != "executing" or self.settings.preempt
+        ]
+        if not expected or not candidates:
+            return
+        self._announced += 1
+        self._open = _OpenRound(self._announced, now_s, frozenset(expected))
+        tasks = tuple(TaskInfo.of(r.task) for r in candidates)
+        self.endpoint.send(Announce(round=self._announced, tasks=tasks), BROADCAST)
+
+    def _close(self, now_s: float) -> None:
+        assert self._open is not None
+        bids, self._open = self._open.bids, None
+        bidders = [n for n in self.views if n in bids and self.in_auction(n)]
+        pool = self._pool(bidders)
         announceable = [r for r in pool if r.status != "executing" or self.settings.preempt]
         if not bidders or not announceable:
             return
         states = [self._agent_state(n) for n in bidders]
         tstates = [task_state(r.task) for r in pool]
-        result = run_round(states, tstates, self.policy, self.oracle, preempt=self.settings.preempt)
+        oracle = BidOracle({n: bids[n] for n in bidders}, self.task_oracle)
+        result = run_round(states, tstates, self.policy, oracle, preempt=self.settings.preempt)
         self.rounds += 1
-        announced = list(result.announced)
-        self.log.append(now_s, "announced", round=self.rounds, tasks=announced)
-        self.comms.send(
-            {
-                "type": "announce",
-                "round": self.rounds,
-                "tasks": [_task_msg(self.tasks[t].task) for t in announced],
-            }
-        )
-        self._bids(result, now_s)
+        self.log.append(now_s, "announced", round=self.rounds, tasks=list(result.announced))
+        self._log_bids(result, now_s)
         awards = {n: tuple(result.awards.get(n, ())) for n in bidders}
-        self.comms.send({"type": "award", "round": self.rounds, "awards": awards})
         self._apply(awards, now_s)
 
     def _agent_state(self, name: str) -> AgentState:
-        agent, view = self.agents[name], self._views[name]
+        view = self.views[name]
         queue = view.queue if view.executing is None else (view.executing, *view.queue)
         return dataclasses.replace(
-            agent_state(agent.spec, position_m=agent.position_m()),
+            agent_state(self.specs[name], position_m=view.position_m),
             queue=queue,
             executing=view.executing,
         )
 
-    def _bids(self, result: RoundResult, now_s: float) -> None:
+    def _log_bids(self, result: RoundResult, now_s: float) -> None:
         for i, name in enumerate(result.agents):
             bids = {
                 tid: round(float(result.bids[i, j]), 2)
                 for j, tid in enumerate(result.announced)
                 if math.isfinite(float(result.bids[i, j]))
             }
-            if not bids:
-                continue  # an agent keeping its task under a one-step policy does not bid
-            self.log.append(now_s, "bid", agent=name, round=self.rounds, bids=bids)
-            self.comms.send({"type": "bid", "round": self.rounds, "agent": name, "bids": bids})
+            if bids:  # an agent keeping its task under a one-step policy does not bid
+                self.log.append(now_s, "bid", agent=name, round=self.rounds, bids=bids)
 
     def _apply(self, awards: dict[str, tuple[str, ...]], now_s: float) -> None:
         given = {tid: (name, k) for name, q in awards.items() for k, tid in enumerate(q)}
@@ -301,20 +370,9 @@ class Coordinator:
                 if rec.status != "executing" or rec.agent != name:
                     rec.status = "queued"
                 rec.agent = name
-            self.agents[name].receive_award(
-                tuple(self.tasks[t].task for t in queue if not self.tasks[t].closed)
+            infos = tuple(
+                TaskInfo.of(self.tasks[t].task) for t in queue if not self.tasks[t].closed
             )
-            view = self._views[name]
+            self.endpoint.send(Award(name, self._next_seq(name), self.rounds, infos), name)
+            view = self.views[name]
             view.queue = tuple(t for t in queue if t != view.executing)
-
-
-def _task_msg(task: Task) -> dict[str, Any]:
-    msg: dict[str, Any] = {
-        "id": task.id,
-        "xyz": [round(c, 2) for c in task.location_m],
-        "type": task.type,
-        "dwell_s": task.dwell_s,
-    }
-    if task.requires:
-        msg["requires"] = task.requires
-    return msg

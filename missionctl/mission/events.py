@@ -30,11 +30,16 @@ Event types (``Event.type``):
     What the coordinator concluded from heartbeats (no heartbeat for ``heartbeat_timeout_s``).
 ``returned_home``, ``landed``
     The default behaviour brought an agent home and landed it.
+``task_edited``, ``agent_command``, ``command``
+    The operator moved a task or changed its priority or dwell; commanded an agent
+    (``data["command"]``); and the agent acted on the command.
+``mission_paused``, ``mission_resumed``, ``mission_aborted``
+    The operator paused, resumed or aborted the whole mission.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -52,6 +57,8 @@ class Event:
     agent: str | None = None
     task: str | None = None
     data: dict[str, Any] = field(default_factory=dict, hash=False)
+    seq: int = field(default=0, compare=False)
+    """Its place in the log: 1 for the first event, then one more for each (never reused)."""
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {"t_s": round(self.t_s, 3), "type": self.type}
@@ -65,10 +72,16 @@ class Event:
 
 
 class EventLog:
-    """Events in the order they happened; nothing is ever removed or changed."""
+    """Events in the order they happened; nothing is ever removed or changed.
+
+    Each event gets the next sequence number (``Event.seq``, from 1). :meth:`since` returns the
+    events after a number, and :meth:`subscribe` calls a function with every new event as it is
+    appended (in the appending thread, so it must be quick: queue the event and return).
+    """
 
     def __init__(self) -> None:
         self._events: list[Event] = []
+        self._subscribers: list[Callable[[Event], None]] = []
 
     def append(
         self,
@@ -79,9 +92,32 @@ class EventLog:
         task: str | None = None,
         **data: Any,
     ) -> Event:
-        event = Event(t_s=t_s, type=type, agent=agent, task=task, data=data)
+        event = Event(
+            t_s=t_s, type=type, agent=agent, task=task, data=data, seq=len(self._events) + 1
+        )
         self._events.append(event)
+        for notify in tuple(self._subscribers):
+            notify(event)
         return event
+
+    @property
+    def last_seq(self) -> int:
+        """The sequence number of the latest event (0 before the first)."""
+        return len(self._events)
+
+    def since(self, seq: int) -> list[Event]:
+        """The events whose sequence number is above ``seq``, in order."""
+        return self._events[max(seq, 0) :]
+
+    def subscribe(self, notify: Callable[[Event], None]) -> Callable[[], None]:
+        """Call ``notify(event)`` for every later event; returns the function that unsubscribes."""
+        self._subscribers.append(notify)
+
+        def unsubscribe() -> None:
+            if notify in self._subscribers:
+                self._subscribers.remove(notify)
+
+        return unsubscribe
 
     def __iter__(self) -> Iterator[Event]:
         return iter(self._events)

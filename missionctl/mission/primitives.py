@@ -10,12 +10,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING
 
-from missionctl.bt.primitives import Outcome, PrimitiveRegistry
+from missionctl.bt.primitives import PrimitiveRegistry
 from missionctl.errors import NoPath
+from missionctl.outcome import Outcome
 from missionctl.spec.model import Vec3
 from missionctl.vehicles.base import VehicleBackend
+
+if TYPE_CHECKING:
+    from missionctl.planning import Planner
 
 __all__ = ["AgentPrimitives", "PathFollower"]
 
@@ -59,7 +63,7 @@ class AgentPrimitives:
     def __init__(
         self,
         vehicle: VehicleBackend,
-        planner: Any,
+        planner: Planner,
         *,
         goal_m: Callable[[], Vec3 | None],
         home_fallback_m: Vec3,

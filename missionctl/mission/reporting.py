@@ -25,7 +25,7 @@ class Tracker:
         self._finished: dict[str, int] = dict.fromkeys(agents, 0)
 
     def distance_m(self, name: str) -> float:
-        value = getattr(self.agents[name].vehicle, "distance_m", None)
+        value = self.agents[name].vehicle.odometer_m()
         return float(value) if value is not None else self.track_m[name]
 
     def record(self, now_s: float) -> None:
@@ -49,6 +49,7 @@ def build_report(
     agents: Mapping[str, MissionAgent],
     tracker: Tracker,
     log: EventLog,
+    bytes_exchanged: int,
 ) -> MissionReport:
     """The report: per-agent distance and finished tasks, per-task timeline, the event log.
 
@@ -86,7 +87,7 @@ def build_report(
         total_distance_m=sum(a.distance_m for a in agent_reports),
         distance_to_tasks_m=sum(tracker.to_tasks_m.values()),
         rounds=coordinator.rounds,
-        bytes_exchanged=coordinator.comms.bytes_exchanged,
+        bytes_exchanged=bytes_exchanged,
         agents=agent_reports,
         tasks=task_reports,
         events=tuple(log),

@@ -7,13 +7,17 @@ MAVLink. All positions are ENU world metres, z up; a backend converts to its own
 Commands are non-blocking: each call returns :class:`~missionctl.bt.primitives.Outcome`. The first
 call starts the command, later calls report progress (RUNNING) until it is done (SUCCESS) or
 refused (FAILURE). Calling a command that is already done returns SUCCESS again.
+
+As py_trees' ``Behaviour`` does, the base class gives every optional capability a default
+(``advance``, ``busy``, ``fail``, ``odometer_m``, ``battery_fraction``), so the agent and the
+mission loop call them on any backend and never probe for them.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 
-from missionctl.bt.primitives import Outcome
+from missionctl.outcome import Outcome
 from missionctl.spec.model import Vec3
 
 __all__ = ["VehicleBackend"]
@@ -48,6 +52,40 @@ class VehicleBackend(ABC):
 
     def fault(self) -> str | None:
         """A reason when the vehicle left our control unasked (failsafe, RC override), else None."""
+        return None
+
+    @property
+    @abstractmethod
+    def arrival_tolerance_m(self) -> float:
+        """How close to a point counts as being at it [m] (the agent's "at" conditions).
+
+        At least the tolerance within which :meth:`goto` reports SUCCESS, so that a goto that
+        succeeded is always "at" its target.
+        """
+
+    def busy(self) -> bool | None:
+        """Whether a command is still moving the vehicle; None when the backend cannot tell.
+
+        A backend that can tell (the simulator) lets the agent skip ticks that would change
+        nothing; the default, None, has every tick run.
+        """
+        return None
+
+    def odometer_m(self) -> float | None:
+        """Distance flown so far [m], if the backend measures it (else the loop integrates)."""
+        return None
+
+    def battery_fraction(self) -> float | None:
+        """Remaining charge in [0, 1], or None when the vehicle does not report it."""
+        return None
+
+    # -- simulation ----------------------------------------------------------------------------
+    def advance(self, dt_s: float) -> None:
+        """Integrate ``dt_s`` seconds of mission time; a real vehicle moves by itself (no-op)."""
+        return None
+
+    def fail(self) -> None:
+        """A scripted failure: stop dead. A real vehicle is left to its autopilot (no-op)."""
         return None
 
     # -- commands (non-blocking) ---------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""The communication model: mesh range, scripted loss windows, bytes of compact JSON."""
+"""The communication model: mesh range, scripted loss windows, bytes of the encoded messages."""
 
 from __future__ import annotations
 
@@ -6,40 +6,43 @@ import dataclasses
 
 import pytest
 
-from missionctl.mission import Comms
-from missionctl.mission.comms import message_bytes
-from missionctl.report import MissionReport
+from missionctl.maps import VoxelMap
+from missionctl.mission import MissionRun
+from missionctl.planning import Planner
 from missionctl.spec import CommsNode, Mission
+from missionctl.transport import SimulatedMesh
 from tests.mission.conftest import RunFn
 
 
 def test_range_and_windows() -> None:
-    comms = Comms(
-        [CommsNode((0.0, 0.0, 0.0), 10.0, "base"), CommsNode((30.0, 0.0, 0.0), 5.0)],
-        {"uav1": [(10.0, 20.0)]},
+    mesh = SimulatedMesh(
+        ["uav1", "uav2"],
+        position_of=lambda name: (0.0, 0.0, 0.0),
+        nodes=[CommsNode((0.0, 0.0, 0.0), 10.0, "base"), CommsNode((30.0, 0.0, 0.0), 5.0)],
+        loss_windows_s={"uav1": [(10.0, 20.0)]},
     )
-    assert comms.in_contact("uav1", (9.0, 0.0, 0.0), 5.0)
-    assert not comms.in_contact("uav1", (9.0, 0.0, 0.0), 10.0)  # window start is inclusive
-    assert comms.in_contact("uav1", (9.0, 0.0, 0.0), 20.0)  # window end is exclusive
-    assert not comms.in_contact("uav2", (18.0, 0.0, 0.0), 0.0)  # between the two nodes
-    assert comms.in_contact("uav2", (27.0, 0.0, 0.0), 0.0)
-    assert Comms().in_contact("anyone", (1e6, 0.0, 0.0), 0.0)  # no nodes: covered everywhere
+    assert mesh.in_contact("uav1", (9.0, 0.0, 0.0), 5.0)
+    assert not mesh.in_contact("uav1", (9.0, 0.0, 0.0), 10.0)  # window start is inclusive
+    assert mesh.in_contact("uav1", (9.0, 0.0, 0.0), 20.0)  # window end is exclusive
+    assert not mesh.in_contact("uav2", (18.0, 0.0, 0.0), 0.0)  # between the two nodes
+    assert mesh.in_contact("uav2", (27.0, 0.0, 0.0), 0.0)
+    free = SimulatedMesh(["anyone"], position_of=lambda name: (1e6, 0.0, 0.0))
+    assert free.in_contact("anyone", (1e6, 0.0, 0.0), 0.0)  # no nodes: covered everywhere
 
 
-def test_bytes_are_compact_json() -> None:
-    comms = Comms()
-    msg = {"type": "bid", "bids": {"T1": 12.5}}
-    assert message_bytes(msg) == len('{"bids":{"T1":12.5},"type":"bid"}')
-    comms.send(msg)
-    comms.send(msg)
-    assert comms.bytes_exchanged == 2 * message_bytes(msg)
-
-
-def test_report_counts_announce_bid_award_bytes(nominal: MissionReport) -> None:
-    # Every round sends one announce and one award, and one bid per bidding agent.
-    announces = [e for e in nominal.events if e.type == "announced"]
-    assert len(announces) == nominal.rounds > 0
-    assert 0 < nominal.bytes_exchanged / nominal.duration_s < 1000  # "a few hundred bytes/s"
+def test_bytes_are_the_encoded_messages(
+    field_mission: Mission, field_map: VoxelMap, field_planner: Planner
+) -> None:
+    run = MissionRun(field_mission, voxel_map=field_map, planner=field_planner)
+    report = run.run()
+    kinds = run.transport.bytes_by_kind
+    assert report.bytes_exchanged == sum(kinds.values())
+    # The auction's own traffic is the reference system's "few hundred bytes per second"; the
+    # heartbeats, one per agent per step with the whole agent state, are the most of the rest.
+    auction = sum(v for k, v in kinds.items() if k != "heartbeat")
+    assert 0 < auction / report.duration_s < 1000
+    beats = kinds["heartbeat"] / report.duration_s / len(field_mission.agents)
+    assert 0 < beats < 600  # bytes per second per agent, at 5 heartbeats per second
 
 
 def test_out_of_range_agent_drops_out_and_comes_back(

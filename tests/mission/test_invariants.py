@@ -189,8 +189,8 @@ def test_agent_without_tasks_stays_landed(field_mission: Mission, run_field: Run
 def test_report_is_deterministic(
     field_mission: Mission, nominal: MissionReport, field_map: VoxelMap
 ) -> None:
-    # A fresh planner (no cached fields) and another seed must not change a single byte.
-    again = run_mission(field_mission, voxel_map=field_map, seed=12345)
+    # A fresh planner (no cached fields) must not change a single byte.
+    again = run_mission(field_mission, voxel_map=field_map)
     assert report_json(again) == report_json(nominal)
 
 
@@ -314,10 +314,13 @@ def test_skipping_repeated_ticks_changes_nothing(
     from missionctl.mission import VirtualClock
     from missionctl.vehicles.sim import SimVehicle
 
-    vehicles = {}
-    for a in field_mission.agents:
-        v = SimVehicle(a.name, start_m=a.start_m, grid=field_map, speed_mps=a.speed_mps)
-        v.busy = None  # type: ignore[assignment,method-assign]  # no busy(): tick every step
-        vehicles[a.name] = v
+    class EveryTick(SimVehicle):
+        def busy(self) -> None:  # cannot tell, as VehicleBackend's default: tick every step
+            return None
+
+    vehicles = {
+        a.name: EveryTick(a.name, start_m=a.start_m, grid=field_map, speed_mps=a.speed_mps)
+        for a in field_mission.agents
+    }
     every_tick = run_field(field_mission, vehicles=vehicles, clock=VirtualClock())
     assert report_json(every_tick) == report_json(nominal)

@@ -14,7 +14,6 @@ import math
 import threading
 from dataclasses import dataclass, field
 
-from missionctl.bt.primitives import Outcome
 from missionctl.errors import DispatchError
 from missionctl.mavlink import (
     LandedState,
@@ -26,6 +25,7 @@ from missionctl.mavlink import (
     ScaledClock,
     mode_name,
 )
+from missionctl.outcome import Outcome
 from missionctl.spec.model import Vec3
 from missionctl.vehicles.base import VehicleBackend
 from missionctl.vehicles.px4.commands import CommandChannel, CommandState, PendingCommand
@@ -36,6 +36,10 @@ __all__ = ["Px4Tuning", "Px4Vehicle"]
 
 _ARMED_BIT = MavModeFlag.SAFETY_ARMED
 _OFFBOARD_WORD = Px4Mode.OFFBOARD.word
+
+
+#: How close to a point an agent on PX4 counts as at it [m] (``arrival_tolerance_m``).
+AT_POINT_TOLERANCE_M = 0.25
 
 
 @dataclass(frozen=True)
@@ -185,6 +189,15 @@ class Px4Vehicle(VehicleBackend):
     def is_landed(self) -> bool:
         with self.link.lock:
             return self.link.state.landed_state == LandedState.ON_GROUND
+
+    @property
+    def arrival_tolerance_m(self) -> float:
+        # The agent's "at a point" is looser than the goto's own arrival check, so that a goto
+        # that succeeded is always "at" its target.
+        return AT_POINT_TOLERANCE_M
+
+    def odometer_m(self) -> float:
+        return self.distance_m
 
     def fault(self) -> str | None:
         # Check now, not only on the monitor thread's next turn, so a caller that just saw the

@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from missionctl.bt.primitives import Outcome
 from missionctl.errors import MissionError
+from missionctl.outcome import Outcome
 from missionctl.spec.model import Vec3
 from missionctl.vehicles.base import VehicleBackend
 from missionctl.vehicles.sim.occupancy import (
@@ -126,6 +126,9 @@ class SimVehicle(VehicleBackend):
     def busy(self) -> bool:
         """True while a command is still moving the vehicle."""
         return self._cmd is not None and not self._cmd.done and not self._failed
+
+    def odometer_m(self) -> float:
+        return self.distance_m
 
     # -- commands ---------------------------------------------------------------------------
     def set_home(self) -> Outcome:

@@ -1,0 +1,438 @@
+"""``MissionRun``: one mission as an object, with its parts and one loop for every way to run it.
+
+Its parts are the :class:`~missionctl.mission.coordinator.Coordinator`, the transport (the
+:class:`~missionctl.transport.SimulatedMesh`), the agents (each with its vehicle and planner)
+and a :class:`~missionctl.mission.clock.MissionClock`. Each :meth:`MissionRun.step` at mission
+time t does, in order:
+
+1. scripted events due by t: operator adds and cancels, agent failures;
+2. the radio state of every agent (mesh range, loss windows), logged when it changes;
+3. every agent ticks its root tree and sends its reports and heartbeat;
+4. the coordinator reads what reached it, detects lost agents, reallocates, holds a round if due;
+5. the end check.
+
+:meth:`MissionRun.advance` then moves simulated vehicles by ``dt_s`` and sleeps on the clock
+until the next step. The same loop serves a dry run (virtual clock), ``--realtime`` (paced),
+PX4 (wall clock) and a rehearsal (the emulator's scaled clock): only the clock and the vehicles
+differ. The mission ends when every task is closed (finished, cancelled or assumed done), no
+scripted event is pending, and every agent that has not failed is landed at home with nothing
+to do; after an abort, once every agent is home.
+
+The operator methods (:meth:`add_task`, :meth:`edit_task`, :meth:`cancel_task`,
+:meth:`command_agent`, :meth:`pause`, :meth:`resume`, :meth:`abort`) and :meth:`snapshot` may be
+called from another thread between steps: one lock serializes them with :meth:`step`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
+
+from missionctl.errors import MissionError
+from missionctl.mission import operator
+from missionctl.mission.agent import MissionAgent
+from missionctl.mission.behaviour import root_node_names
+from missionctl.mission.clock import Clock, MissionClock, VirtualClock, WallClock
+from missionctl.mission.coordinator import Coordinator
+from missionctl.mission.events import AddTask, CancelTask, EventLog, OperatorEvent
+from missionctl.mission.preflight import (
+    check_faults,
+    check_points,
+    check_reachable,
+    mission_tasks,
+    scripted_events,
+)
+from missionctl.mission.progress import MissionProgress, progress_of, timeout_message
+from missionctl.mission.reporting import Tracker, build_report
+from missionctl.mission.views import AgentSnapshot, MissionSnapshot, MissionState, TaskSnapshot
+from missionctl.protocol import COORDINATOR, AgentCommand
+from missionctl.report.model import MissionReport
+from missionctl.spec.model import Fault, Mission, Task, Vec3
+from missionctl.transport.mesh import SimulatedMesh
+from missionctl.vehicles.base import VehicleBackend
+
+if TYPE_CHECKING:
+    from missionctl.maps import VoxelMap
+    from missionctl.planning import Planner
+
+__all__ = ["MissionRun", "load_mission_map"]
+
+
+def load_mission_map(mission: Mission) -> VoxelMap:
+    """The mission's voxel map, loaded as ``missionctl plan`` loads it.
+
+    Relative files are read from the mission's folder, and an imported mesh or point cloud is
+    flood-filled from the agents' start positions, so run and plan see the same free space.
+    """
+    from missionctl.maps import load_map
+
+    base = mission.source.parent if mission.source is not None else None
+    return load_map(mission.map, base, free_seeds_m=[a.start_m for a in mission.agents])
+
+
+class MissionRun:
+    """One mission, stepped from outside: :meth:`step`, then :meth:`advance`, until :attr:`done`.
+
+    Parameters
+    ----------
+    mission:
+        The loaded mission.
+    policy:
+        Override of ``auction.policy`` (a name in the allocation policy registry).
+    faults:
+        Extra scripted faults (``--fail``, ``--comm-loss``), added to ``mission.faults``.
+    operator_events:
+        Extra :class:`AddTask` / :class:`CancelTask` events, added to those of the mission.
+    vehicles:
+        Vehicle backends by agent name (for example ``Px4Vehicle`` objects), already connected
+        and ready; default: a ``SimVehicle`` per agent.
+    clock:
+        The clock underneath mission time; default a :class:`VirtualClock`, or a
+        :class:`WallClock` with injected vehicles. Mission time 0 is the first step.
+    voxel_map, planner:
+        Reuse an already loaded map / planner (benchmarks); by default loaded from the mission.
+    dt_s:
+        Step of the loop [s of mission time].
+    max_duration_s:
+        Guard: :meth:`step` raises :class:`MissionError` if the mission has not ended by then.
+    paused:
+        Start paused: mission time stands at 0 and nothing moves until :meth:`resume`.
+    """
+
+    def __init__(
+        self,
+        mission: Mission,
+        *,
+        policy: str | None = None,
+        faults: Sequence[Fault] = (),
+        operator_events: Sequence[OperatorEvent] = (),
+        vehicles: Mapping[str, VehicleBackend] | None = None,
+        clock: Clock | None = None,
+        voxel_map: VoxelMap | None = None,
+        planner: Planner | None = None,
+        dt_s: float = 0.2,
+        max_duration_s: float = 3600.0,
+        paused: bool = False,
+    ) -> None:
+        from missionctl.allocation.oracle import PlannerCostOracle
+        from missionctl.allocation.policy import make_policy
+        from missionctl.planning import Planner
+
+        self.mission = mission
+        self.dt_s = dt_s
+        self.max_duration_s = max_duration_s
+        all_faults = (*mission.faults, *faults)
+        check_faults(mission, all_faults)
+        self.pending: list[OperatorEvent] = scripted_events(mission, operator_events)
+        self.settings = (
+            mission.auction
+            if policy is None
+            else dataclasses.replace(mission.auction, policy=policy)
+        )
+        self.grid = voxel_map if voxel_map is not None else load_mission_map(mission)
+        self.planner = planner if planner is not None else Planner(self.grid, mission.map.risk)
+        tasks = mission_tasks(mission, self.pending)
+        check_points(mission, tasks, self.grid)
+        check_reachable(mission, tasks, self.planner)
+        self.fleet = _fleet(mission, self.grid, vehicles)
+        self.log = EventLog()
+        windows: dict[str, list[tuple[float, float]]] = {}
+        for f in all_faults:
+            if f.comm_loss_s is not None:
+                windows.setdefault(f.agent, []).append(f.comm_loss_s)
+        self._fail_at = sorted(
+            (f.fail_at_s, f.agent) for f in all_faults if f.fail_at_s is not None
+        )
+        self.transport = SimulatedMesh(
+            [a.name for a in mission.agents],
+            position_of=lambda name: self.fleet[name].position_m(),
+            nodes=mission.comms_nodes,
+            loss_windows_s=windows,
+        )
+        grid = self.grid
+
+        def is_free(p: Vec3) -> bool:
+            from missionctl.vehicles.sim.occupancy import points_blocked
+
+            return not bool(points_blocked(grid, p)[0])
+
+        self.coordinator = Coordinator(
+            self.settings,
+            mission.agents,
+            policy=make_policy(self.settings),
+            task_oracle=PlannerCostOracle(self.planner),
+            endpoint=self.transport.endpoint(COORDINATOR),
+            synchronous=self.transport.synchronous,
+            log=self.log,
+        )
+        self.agents = {
+            a.name: MissionAgent(
+                a,
+                self.fleet[a.name],
+                self.planner,
+                self.transport.endpoint(a.name),
+                idle_timeout_s=mission.default_behaviour.idle_timeout_s,
+                is_free=is_free,
+                log=self.log.append,
+            )
+            for a in mission.agents
+        }
+        for t in mission.tasks:
+            if t.added_at_s <= 0:
+                self.coordinator.add_task(t, 0.0)
+        self.tracker = Tracker(self.agents)
+        if clock is None:
+            clock = VirtualClock() if vehicles is None else WallClock()
+        self.clock = MissionClock(clock)
+        self.done = False
+        self._state = MissionState.PAUSED if paused else MissionState.RUNNING
+        self._next_s = 0.0
+        self._lock = threading.RLock()
+        self._names: dict[tuple[str, str], tuple[str, ...]] = {}
+
+    # -- the loop -----------------------------------------------------------------------------
+    @property
+    def state(self) -> MissionState:
+        return self._state
+
+    def now_s(self) -> float:
+        return self.clock.now_s()
+
+    def step(self) -> None:
+        """One step at the clock's time: events due, radio, agents, coordinator, end check.
+
+        Raises :class:`MissionError` when the mission cannot end (the duration guard, or every
+        agent failed with tasks left). Before the first :meth:`resume` of a paused run, nothing.
+        """
+        with self._lock:
+            if not self.clock.started:
+                if self._state is MissionState.PAUSED:
+                    return
+                self.clock.start()  # mission time 0: the fleet is ready and the loop runs
+            self._step(self.clock.now_s())
+
+    def _step(self, now: float) -> None:
+        coordinator, agents, pending = self.coordinator, self.agents, self.pending
+        while pending and pending[0].at_s <= now + 1e-9:
+            event = pending.pop(0)
+            if isinstance(event, AddTask):
+                coordinator.add_task(event.task, now)
+            else:
+                coordinator.cancel_task(event.task_id, now)
+        while self._fail_at and self._fail_at[0][0] <= now + 1e-9:
+            _, who = self._fail_at.pop(0)
+            agents[who].fail(now, "scripted")
+            self.transport.silence(who)
+        for name, up in self.transport.update(now):
+            if not agents[name].failed:
+                self.log.append(now, "comm_restored" if up else "comm_lost", agent=name)
+        for agent in agents.values():
+            agent.step(now)
+        coordinator.step(now)
+        self.tracker.record(now)
+        self._check_end(now)
+
+    def _check_end(self, now: float) -> None:
+        agents, pending = self.agents, self.pending
+        at_rest = all(a.failed or a.at_rest_home() for a in agents.values())
+        if self._state is MissionState.ABORTED:
+            self.done = at_rest
+            return
+        if not pending and self.coordinator.all_closed and at_rest:
+            self.done = True
+            self._state = MissionState.FINISHED
+            return
+        if now >= self.max_duration_s:
+            raise MissionError(timeout_message(now, self.coordinator, agents))
+        if all(a.failed for a in agents.values()):
+            # Nobody is left to fly: once the coordinator has had its heartbeat timeout to
+            # conclude (assume_done closes the tasks in execution), an open task that no pending
+            # cancel will close stays open forever.
+            last_s = max(e.t_s for e in self.log.of_type("agent_failed"))
+            cancels = {e.task_id for e in pending if isinstance(e, CancelTask)}
+            stuck = [
+                f"{r.task.id} ({r.status})"
+                for r in self.coordinator.tasks.values()
+                if not r.closed and r.task.id not in cancels
+            ]
+            if stuck and now >= last_s + self.settings.heartbeat_timeout_s + self.dt_s:
+                raise MissionError(
+                    f"every agent has failed (the last at {last_s:g} s); tasks that cannot be "
+                    "done: " + ", ".join(stuck)
+                )
+
+    def advance(self) -> None:
+        """Move on to the next step: simulated vehicles integrate ``dt_s`` of mission time, and
+        the clock sleeps until the step is due (a virtual clock jumps to it)."""
+        if not self.clock.started:
+            return
+        for vehicle in self.fleet.values():
+            vehicle.advance(self.dt_s)
+        # Steps are due on a fixed schedule; a loop that fell more than a step behind (a
+        # stalled machine) resumes from now rather than rushing through the missed ones.
+        self._next_s = max(self._next_s + self.dt_s, self.clock.now_s() - self.dt_s)
+        self.clock.sleep_until(self._next_s)
+
+    def run(self) -> MissionReport:
+        """Step and advance until :attr:`done`; the report."""
+        while True:
+            self.step()
+            if self.done:
+                return self.report()
+            self.advance()
+
+    def progress(self) -> MissionProgress:
+        return progress_of(self.clock.now_s(), self.coordinator, self.agents, self.tracker)
+
+    def report(self) -> MissionReport:
+        """The report, so far or at the end (the contract of ``run --report``)."""
+        with self._lock:
+            return build_report(
+                duration_s=self.clock.now_s(),
+                mission=self.mission,
+                coordinator=self.coordinator,
+                agents=self.agents,
+                tracker=self.tracker,
+                log=self.log,
+                bytes_exchanged=self.transport.bytes_sent,
+            )
+
+    # -- the operator -------------------------------------------------------------------------
+    def add_task(self, task: Task) -> None:
+        """Add a task now (``Conflict`` for a taken id, ``BadLocation`` off free space)."""
+        with self._lock:
+            operator.add_task(self.coordinator, self.grid, task, self.clock.now_s())
+
+    def edit_task(
+        self,
+        task_id: str,
+        *,
+        location_m: Vec3 | None = None,
+        priority: float | None = None,
+        dwell_s: float | None = None,
+    ) -> Task:
+        """Move a task, or change its priority or dwell, before it starts (else ``Conflict``)."""
+        with self._lock:
+            return operator.edit_task(
+                self.coordinator,
+                self.grid,
+                task_id,
+                self.clock.now_s(),
+                location_m=location_m,
+                priority=priority,
+                dwell_s=dwell_s,
+            )
+
+    def cancel_task(self, task_id: str) -> None:
+        """Cancel a task (``UnknownEntity`` for an unknown id, ``Conflict`` if closed)."""
+        with self._lock:
+            operator.cancel_task(self.coordinator, task_id, self.clock.now_s())
+
+    def command_agent(self, name: str, command: AgentCommand | str) -> None:
+        """Send an operator command to one agent (``return_home``, ``hold``, ``land``, ...)."""
+        with self._lock:
+            operator.command_agent(
+                self.coordinator, name, AgentCommand(command), self.clock.now_s()
+            )
+
+    def pause(self) -> None:
+        """Stop the auction and hold every agent in place (mission time runs on)."""
+        with self._lock:
+            if self._state is not MissionState.RUNNING:
+                return
+            self._state = MissionState.PAUSED
+            self.coordinator.paused = True
+            self.log.append(self.clock.now_s(), "mission_paused")
+            for name in self.agents:
+                self.coordinator.send_command(name, AgentCommand.HOLD)
+
+    def resume(self) -> None:
+        """Start a paused mission, or resume one paused by :meth:`pause`."""
+        with self._lock:
+            if self._state is not MissionState.PAUSED:
+                return
+            self._state = MissionState.RUNNING
+            if not self.coordinator.paused:
+                return  # never started: the first step starts the clock
+            self.coordinator.paused = False
+            self.log.append(self.clock.now_s(), "mission_resumed")
+            for name, view in self.coordinator.views.items():
+                # An agent the operator commanded on its own keeps that command.
+                self.coordinator.send_command(name, view.command or AgentCommand.RESUME)
+            self.coordinator.request_round()
+
+    def abort(self) -> None:
+        """End the auction for good and send every agent home to land."""
+        with self._lock:
+            if self._state in (MissionState.FINISHED, MissionState.ABORTED):
+                return
+            if not self.clock.started:
+                self.clock.start()
+            self._state = MissionState.ABORTED
+            self.coordinator.aborted = True
+            self.log.append(self.clock.now_s(), "mission_aborted")
+            for name in self.agents:
+                operator.command_agent(
+                    self.coordinator, name, AgentCommand.RETURN_HOME, self.clock.now_s()
+                )
+
+    def snapshot(self) -> MissionSnapshot:
+        """The mission now, as the coordinator knows it (through the agents' messages)."""
+        with self._lock:
+            c = self.coordinator
+            agents = []
+            for name, view in c.views.items():
+                names = self._tree_names(name, view.tree_type) if view.tree else ()
+                agents.append(
+                    AgentSnapshot(
+                        name=name,
+                        position_m=view.position_m,
+                        state=view.state,
+                        executing=view.executing,
+                        queue=view.queue,
+                        battery=view.battery,
+                        last_heard_s=view.last_heard_s,
+                        lost=view.lost,
+                        link=self.transport.link_up(name),
+                        command=view.command,
+                        tree=tuple(zip(names, view.tree, strict=False)),
+                    )
+                )
+            return MissionSnapshot(
+                t_s=self.clock.now_s(),
+                state=self._state,
+                rounds=c.rounds,
+                tasks=tuple(TaskSnapshot.of(r) for r in c.tasks.values()),
+                agents=tuple(agents),
+            )
+
+    def _tree_names(self, agent: str, task_type: str) -> tuple[str, ...]:
+        key = (agent, task_type)
+        if key not in self._names:
+            library = self.coordinator.specs[agent].library
+            self._names[key] = root_node_names(library, task_type)
+        return self._names[key]
+
+
+def _fleet(
+    mission: Mission, grid: VoxelMap, vehicles: Mapping[str, VehicleBackend] | None
+) -> dict[str, VehicleBackend]:
+    from missionctl.vehicles.sim import SimVehicle
+
+    fleet: dict[str, VehicleBackend] = {}
+    for a in mission.agents:
+        if vehicles is not None:
+            if a.name not in vehicles:
+                raise MissionError(f"no vehicle backend given for agent '{a.name}'")
+            fleet[a.name] = vehicles[a.name]
+        else:
+            fleet[a.name] = SimVehicle(
+                a.name,
+                start_m=a.start_m,
+                grid=grid,
+                speed_mps=a.speed_mps,
+                vertical_speed_mps=a.vertical_speed_mps,
+            )
+    return fleet

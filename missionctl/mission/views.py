@@ -1,0 +1,140 @@
+"""What the coordinator knows of the fleet and the task pool, and the snapshots it hands out.
+
+:class:`TaskRecord` and :class:`AgentView` are the coordinator's live (mutable) state;
+:class:`AgentSnapshot` and :class:`MissionSnapshot` are frozen copies for an operator API.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+from missionctl.protocol import AgentCommand
+from missionctl.spec.model import Task, Vec3
+
+__all__ = [
+    "CLOSED",
+    "AgentSnapshot",
+    "AgentView",
+    "MissionSnapshot",
+    "MissionState",
+    "TaskRecord",
+    "TaskSnapshot",
+]
+
+#: The statuses of a task that is done with: never announced again.
+CLOSED = frozenset({"finished", "cancelled", "assumed_done"})
+
+
+class MissionState(StrEnum):
+    """Where a mission is in its life."""
+
+    PAUSED = "paused"
+    """Not started yet, or paused by the operator: no rounds, every agent holds."""
+    RUNNING = "running"
+    FINISHED = "finished"
+    """Every task closed and every agent at rest at home (or failed)."""
+    ABORTED = "aborted"
+    """The operator aborted: no rounds, every agent goes home and lands."""
+
+
+@dataclass
+class TaskRecord:
+    """The coordinator's view of one task (mutable: it is the live pool)."""
+
+    task: Task
+    added_s: float
+    status: str = "open"  # open | queued | executing | finished | cancelled | assumed_done
+    agent: str | None = None
+    assigned_s: float | None = None
+    finished_s: float | None = None
+    reassign_at_s: float | None = None
+
+    @property
+    def closed(self) -> bool:
+        return self.status in CLOSED
+
+
+@dataclass
+class AgentView:
+    """The coordinator's view of one agent, from the messages it heard."""
+
+    position_m: Vec3
+    last_heard_s: float = 0.0
+    executing: str | None = None
+    queue: tuple[str, ...] = ()
+    lost: bool = False
+    state: str = "unknown"
+    battery: float | None = None
+    tree_type: str = ""
+    tree: str = ""
+    command: AgentCommand | None = None
+    """What the operator commanded (None: the agent takes part in the auction)."""
+    seq: int = 0
+    """The last sequence number sent to the agent (awards, cancels, commands)."""
+
+
+@dataclass(frozen=True)
+class TaskSnapshot:
+    """One task, as an operator sees it."""
+
+    id: str
+    location_m: Vec3
+    type: str
+    dwell_s: float
+    priority: float
+    requires: str | None
+    status: str
+    agent: str | None
+    added_s: float
+    assigned_s: float | None
+    finished_s: float | None
+
+    @classmethod
+    def of(cls, rec: TaskRecord) -> TaskSnapshot:
+        t = rec.task
+        return cls(
+            id=t.id,
+            location_m=t.location_m,
+            type=t.type,
+            dwell_s=t.dwell_s,
+            priority=t.priority,
+            requires=t.requires,
+            status=rec.status,
+            agent=rec.agent,
+            added_s=rec.added_s,
+            assigned_s=rec.assigned_s,
+            finished_s=rec.finished_s,
+        )
+
+
+@dataclass(frozen=True)
+class AgentSnapshot:
+    """One agent as the coordinator last heard it.
+
+    ``tree`` pairs every node of the agent's root tree with its status letter (``S``, ``F``,
+    ``R``, ``-``), in pre-order; ``link`` is whether its transport can reach it now.
+    """
+
+    name: str
+    position_m: Vec3
+    state: str
+    executing: str | None
+    queue: tuple[str, ...]
+    battery: float | None
+    last_heard_s: float
+    lost: bool
+    link: bool
+    command: AgentCommand | None
+    tree: tuple[tuple[str, str], ...] = field(default=())
+
+
+@dataclass(frozen=True)
+class MissionSnapshot:
+    """The mission at one instant: clock, state, rounds, tasks and agents."""
+
+    t_s: float
+    state: MissionState
+    rounds: int
+    tasks: tuple[TaskSnapshot, ...]
+    agents: tuple[AgentSnapshot, ...]

@@ -1,0 +1,276 @@
+"""The one encoding of every message: a MessagePack array ``[version, kind, field...]``.
+
+Fields follow in the order of the message's dataclass (``docs/protocol.md`` has the table). A
+:class:`~missionctl.protocol.messages.TaskInfo` is the array ``[id, [x, y, z], type, dwell_s,
+requires, priority]``; a heartbeat's tree is ``[count, bytes]``, two bits per node (``-`` 0,
+``S`` 1, ``F`` 2, ``R`` 3; four nodes to a byte, the first in the low bits). Floats travel as
+IEEE doubles, so a decoded message equals the one sent. :func:`decode` checks the version, the
+kind and every field's type, and raises :class:`~missionctl.errors.ProtocolError` naming what is
+wrong; it never raises anything else.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import msgpack
+
+from missionctl.errors import ProtocolError
+from missionctl.protocol.messages import (
+    PROTOCOL_VERSION,
+    AgentCommand,
+    Announce,
+    Award,
+    Bid,
+    Cancel,
+    Command,
+    Finished,
+    Heartbeat,
+    Message,
+    Started,
+    TaskInfo,
+)
+from missionctl.spec.model import Vec3
+
+__all__ = ["KINDS", "decode", "encode"]
+
+#: The kind number of each message type on the wire (never reuse a number).
+KINDS: dict[type, int] = {
+    Announce: 1,
+    Bid: 2,
+    Award: 3,
+    Cancel: 4,
+    Command: 5,
+    Started: 6,
+    Finished: 7,
+    Heartbeat: 8,
+}
+
+
+_CODE = {"-": 0, "S": 1, "F": 2, "R": 3}
+_LETTER = "-SFR"
+
+
+def _pack_tree(letters: str) -> list[Any]:
+    """Status letters as 2-bit codes, four to a byte: ``[count, bytes]``."""
+    out = bytearray((len(letters) + 3) // 4)
+    for i, ch in enumerate(letters):
+        out[i // 4] |= _CODE[ch] << (2 * (i % 4))
+    return [len(letters), bytes(out)]
+
+
+def _unpack_tree(v: Any) -> str:
+    f = _list(v, "tree")
+    if len(f) != 2 or not isinstance(f[1], bytes):
+        raise ProtocolError("tree must be [count, bytes]")
+    n, packed = _int(f[0], "tree count"), f[1]
+    if not 0 <= n <= 4 * len(packed) or len(packed) != (n + 3) // 4:
+        raise ProtocolError(f"tree: {len(packed)} bytes cannot hold {n} statuses")
+    return "".join(_LETTER[(packed[i // 4] >> (2 * (i % 4))) & 3] for i in range(n))
+
+
+def _task(t: TaskInfo) -> list[Any]:
+    return [t.id, list(t.location_m), t.type, t.dwell_s, t.requires, t.priority]
+
+
+def _fields(m: Message) -> list[Any]:
+    if isinstance(m, Heartbeat):
+        return [
+            m.agent,
+            m.t_s,
+            list(m.position_m),
+            m.state,
+            m.executing,
+            list(m.queue),
+            m.battery,
+            m.tree_type,
+            _pack_tree(m.tree),
+            None if m.command is None else m.command.value,
+        ]
+    if isinstance(m, Announce):
+        return [m.round, [_task(t) for t in m.tasks]]
+    if isinstance(m, Bid):
+        return [m.round, m.agent, m.lengths_m]
+    if isinstance(m, Award):
+        return [m.agent, m.seq, m.round, [_task(t) for t in m.queue]]
+    if isinstance(m, Cancel):
+        return [m.agent, m.seq, m.task, m.reason]
+    if isinstance(m, Command):
+        return [m.agent, m.seq, m.command.value]
+    return [m.agent, m.task, m.t_s]  # Started, Finished
+
+
+def encode(message: Message) -> bytes:
+    """The bytes of ``message``: ``[PROTOCOL_VERSION, kind, field...]`` in MessagePack."""
+    return msgpack.packb([PROTOCOL_VERSION, KINDS[type(message)], *_fields(message)])
+
+
+# -- decoding: every value is checked, so a malformed message is a ProtocolError, not a crash ----
+
+
+def _str(v: Any, what: str) -> str:
+    if not isinstance(v, str):
+        raise ProtocolError(f"{what} must be a string, not {type(v).__name__}")
+    return v
+
+
+def _opt_str(v: Any, what: str) -> str | None:
+    return None if v is None else _str(v, what)
+
+
+def _int(v: Any, what: str) -> int:
+    if not isinstance(v, int) or isinstance(v, bool):
+        raise ProtocolError(f"{what} must be an integer, not {type(v).__name__}")
+    return v
+
+
+def _num(v: Any, what: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise ProtocolError(f"{what} must be a number, not {type(v).__name__}")
+    return float(v)
+
+
+def _finite(v: Any, what: str) -> float:
+    x = _num(v, what)
+    if not math.isfinite(x):
+        raise ProtocolError(f"{what} must be finite, not {x}")
+    return x
+
+
+def _opt_num(v: Any, what: str) -> float | None:
+    return None if v is None else _finite(v, what)
+
+
+def _list(v: Any, what: str) -> list[Any]:
+    if not isinstance(v, list):
+        raise ProtocolError(f"{what} must be an array, not {type(v).__name__}")
+    return v
+
+
+def _vec(v: Any, what: str) -> Vec3:
+    items = _list(v, what)
+    if len(items) != 3:
+        raise ProtocolError(f"{what} must have 3 coordinates, not {len(items)}")
+    return (_finite(items[0], what), _finite(items[1], what), _finite(items[2], what))
+
+
+def _strs(v: Any, what: str) -> tuple[str, ...]:
+    return tuple(_str(x, what) for x in _list(v, what))
+
+
+def _command(v: Any, what: str) -> AgentCommand:
+    try:
+        return AgentCommand(_str(v, what))
+    except ValueError:
+        raise ProtocolError(f"{what}: unknown command {v!r}") from None
+
+
+def _task_info(v: Any) -> TaskInfo:
+    f = _list(v, "task")
+    if len(f) != 6:
+        raise ProtocolError(f"a task has 6 fields, not {len(f)}")
+    return TaskInfo(
+        id=_str(f[0], "task id"),
+        location_m=_vec(f[1], "task location_m"),
+        type=_str(f[2], "task type"),
+        dwell_s=_finite(f[3], "task dwell_s"),
+        requires=_opt_str(f[4], "task requires"),
+        priority=_finite(f[5], "task priority"),
+    )
+
+
+def _lengths(v: Any) -> dict[str, float]:
+    if not isinstance(v, dict):
+        raise ProtocolError(f"bid lengths_m must be a map, not {type(v).__name__}")
+    return {_str(k, "bid task id"): _finite(x, "bid length") for k, x in v.items()}
+
+
+def _heartbeat(f: list[Any]) -> Heartbeat:
+    return Heartbeat(
+        agent=_str(f[0], "agent"),
+        t_s=_finite(f[1], "t_s"),
+        position_m=_vec(f[2], "position_m"),
+        state=_str(f[3], "state"),
+        executing=_opt_str(f[4], "executing"),
+        queue=_strs(f[5], "queue"),
+        battery=_opt_num(f[6], "battery"),
+        tree_type=_str(f[7], "tree_type"),
+        tree=_unpack_tree(f[8]),
+        command=None if f[9] is None else _command(f[9], "command"),
+    )
+
+
+_DECODERS: dict[int, tuple[str, int, Callable[[list[Any]], Message]]] = {
+    1: (
+        "announce",
+        2,
+        lambda f: Announce(_int(f[0], "round"), tuple(map(_task_info, _list(f[1], "tasks")))),
+    ),
+    2: ("bid", 3, lambda f: Bid(_int(f[0], "round"), _str(f[1], "agent"), _lengths(f[2]))),
+    3: (
+        "award",
+        4,
+        lambda f: Award(
+            _str(f[0], "agent"),
+            _int(f[1], "seq"),
+            _int(f[2], "round"),
+            tuple(map(_task_info, _list(f[3], "queue"))),
+        ),
+    ),
+    4: (
+        "cancel",
+        4,
+        lambda f: Cancel(
+            _str(f[0], "agent"), _int(f[1], "seq"), _str(f[2], "task"), _str(f[3], "reason")
+        ),
+    ),
+    5: (
+        "command",
+        3,
+        lambda f: Command(_str(f[0], "agent"), _int(f[1], "seq"), _command(f[2], "command")),
+    ),
+    6: (
+        "started",
+        3,
+        lambda f: Started(_str(f[0], "agent"), _str(f[1], "task"), _finite(f[2], "t_s")),
+    ),
+    7: (
+        "finished",
+        3,
+        lambda f: Finished(_str(f[0], "agent"), _str(f[1], "task"), _finite(f[2], "t_s")),
+    ),
+    8: ("heartbeat", 10, _heartbeat),
+}
+
+
+def decode(data: bytes) -> Message:
+    """The message encoded in ``data``.
+
+    Raises
+    ------
+    ProtocolError
+        The bytes are not MessagePack, not an array ``[version, kind, ...]``, of another protocol
+        version, of an unknown kind, or a field is missing, extra or of the wrong type.
+    """
+    try:
+        items = msgpack.unpackb(data, strict_map_key=True)
+    except Exception as exc:  # msgpack raises several unrelated types for garbage
+        raise ProtocolError(f"not a MessagePack message ({type(exc).__name__}: {exc})") from None
+    if not isinstance(items, list) or len(items) < 2:
+        raise ProtocolError("a message is an array [version, kind, field...]")
+    version, kind = items[0], items[1]
+    if version != PROTOCOL_VERSION:
+        raise ProtocolError(f"protocol version {version!r}; this side speaks {PROTOCOL_VERSION}")
+    entry = _DECODERS.get(kind) if isinstance(kind, int) else None
+    if entry is None:
+        raise ProtocolError(f"unknown message kind {kind!r}")
+    name, count, build = entry
+    fields = items[2:]
+    if len(fields) != count:
+        raise ProtocolError(f"a {name} message has {count} fields, not {len(fields)}")
+    try:
+        return build(fields)
+    except ProtocolError as exc:
+        raise ProtocolError(f"{name}: {exc}") from None

@@ -1,0 +1,170 @@
+"""The typed messages of a mission, version :data:`PROTOCOL_VERSION`.
+
+From the coordinator to the agents: :class:`Announce` (broadcast), :class:`Award`,
+:class:`Cancel` and :class:`Command` (each to one agent). From an agent to the coordinator:
+:class:`Bid`, :class:`Started`, :class:`Finished` and :class:`Heartbeat`. Every field is
+documented in ``docs/protocol.md``; positions are ENU world metres, times mission seconds.
+
+Awards, cancels and commands carry ``seq``, a number that grows by one with every such message to
+the same agent, so that an agent can apply each once and ignore a repeated or late one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+from missionctl.spec.model import Task, Vec3
+
+__all__ = [
+    "COORDINATOR",
+    "PROTOCOL_VERSION",
+    "AgentCommand",
+    "Announce",
+    "Award",
+    "Bid",
+    "Cancel",
+    "Command",
+    "Finished",
+    "Heartbeat",
+    "Message",
+    "Started",
+    "TaskInfo",
+]
+
+#: The version every encoded message carries; a receiver refuses any other.
+PROTOCOL_VERSION = 1
+#: The address of the coordinator on a transport (agents are addressed by their names).
+COORDINATOR = "coordinator"
+
+
+class AgentCommand(StrEnum):
+    """What the operator can tell one agent to do."""
+
+    RETURN_HOME = "return_home"
+    """Drop the task and queue (they go back to the auction), fly home and land."""
+    HOLD = "hold"
+    """Hover in place and keep the task and queue; no new awards until ``resume``."""
+    LAND = "land"
+    """Drop the task and queue and land where it is."""
+    RESUME = "resume"
+    """Undo ``return_home``, ``hold``, ``land`` or ``exclude``: back in the auction."""
+    EXCLUDE = "exclude"
+    """Leave the auction: the queue goes back to the pool, the task in execution is finished."""
+
+
+@dataclass(frozen=True)
+class TaskInfo:
+    """A task as it travels: where, what, how long, who may do it, how urgent."""
+
+    id: str
+    location_m: Vec3
+    type: str = "inspect"
+    dwell_s: float = 0.0
+    requires: str | None = None
+    priority: float = 0.0
+
+    @classmethod
+    def of(cls, task: Task) -> TaskInfo:
+        return cls(
+            id=task.id,
+            location_m=task.location_m,
+            type=task.type,
+            dwell_s=task.dwell_s,
+            requires=task.requires,
+            priority=task.priority,
+        )
+
+
+@dataclass(frozen=True)
+class Announce:
+    """Round ``round`` is open: bid on these tasks."""
+
+    round: int
+    tasks: tuple[TaskInfo, ...]
+
+
+@dataclass(frozen=True)
+class Bid:
+    """An agent's answer to an announce: path lengths [m] to the tasks it can reach and do.
+
+    An agent answers every announce it hears, with no lengths if it can do none of the tasks, so
+    that the coordinator knows it took part. The coordinator scales lengths into bids.
+    """
+
+    round: int
+    agent: str
+    lengths_m: dict[str, float] = field(hash=False)
+
+
+@dataclass(frozen=True)
+class Award:
+    """The agent's whole new queue, head first (its task in execution, if kept, at the head)."""
+
+    agent: str
+    seq: int
+    round: int
+    queue: tuple[TaskInfo, ...]
+
+
+@dataclass(frozen=True)
+class Cancel:
+    """Drop this task: the operator cancelled or edited it, or another agent finished it."""
+
+    agent: str
+    seq: int
+    task: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class Command:
+    """An operator command to one agent."""
+
+    agent: str
+    seq: int
+    command: AgentCommand
+
+
+@dataclass(frozen=True)
+class Started:
+    """The agent took the head of its queue and began flying to it at ``t_s``."""
+
+    agent: str
+    task: str
+    t_s: float
+
+
+@dataclass(frozen=True)
+class Finished:
+    """The agent finished its dwell at the task at ``t_s`` (reported late if out of contact)."""
+
+    agent: str
+    task: str
+    t_s: float
+
+
+@dataclass(frozen=True)
+class Heartbeat:
+    """The agent's whole state, sent every step while in contact.
+
+    ``tree`` is the root tree of the task type ``tree_type`` as one status letter per node in
+    pre-order (``S`` success, ``F`` failure, ``R`` running, ``-`` not ticked); the node names
+    follow from the agent's capability library, which both sides hold
+    (:func:`missionctl.bt.mission_trees.root_node_names`), so they never cross the radio.
+    ``battery`` is the remaining charge in [0, 1], or None when the vehicle does not say.
+    """
+
+    agent: str
+    t_s: float
+    position_m: Vec3
+    state: str
+    executing: str | None
+    queue: tuple[str, ...]
+    battery: float | None
+    tree_type: str
+    tree: str
+    command: AgentCommand | None = None
+
+
+Message = Announce | Bid | Award | Cancel | Command | Started | Finished | Heartbeat

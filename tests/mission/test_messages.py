@@ -1,0 +1,98 @@
+"""Coordinator and agents speak only in messages, encoded to bytes and decoded back.
+
+The field demo flown through the simulated mesh, where every message crosses as the bytes of
+``missionctl.protocol.encode``, gives the very report that missionctl wrote before the messages
+existed (``reports/``, commit d2c7a7a), byte for byte apart from ``bytes_exchanged``.
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+
+from missionctl.mission import MissionRun
+from missionctl.mission.scripting import (
+    parse_add_task,
+    parse_cancel_task,
+    parse_comm_loss,
+    parse_fail,
+)
+from missionctl.protocol import decode
+from missionctl.report import report_json
+from missionctl.spec import Mission
+from tests.conftest import ROOT
+from tests.mission.conftest import RunFn
+
+REPORTS = Path(__file__).parent / "reports"
+
+
+def _without_bytes(text: str) -> list[str]:
+    return [line for line in text.splitlines() if '"bytes_exchanged"' not in line]
+
+
+def _same_as_before(text: str, name: str) -> None:
+    before = (REPORTS / name).read_text()
+    assert _without_bytes(text) == _without_bytes(before)
+    assert json.loads(text)["bytes_exchanged"] > json.loads(before)["bytes_exchanged"] > 0
+
+
+def test_the_field_demo_gives_the_report_of_before_the_messages(
+    field_mission: Mission, field_map: object, field_planner: object
+) -> None:
+    run = MissionRun(field_mission, voxel_map=field_map, planner=field_planner)  # type: ignore[arg-type]
+    decoded: list[str] = []
+    coordinator_in = run.transport.endpoint("coordinator")
+    deliver = coordinator_in._deliver
+
+    def spy(data: bytes) -> None:  # every message the coordinator gets is bytes that decode
+        decoded.append(type(decode(data)).__name__)
+        deliver(data)
+
+    coordinator_in._deliver = spy  # type: ignore[method-assign]
+    report = run.run()
+    _same_as_before(report_json(report), "field_demo.json")
+    assert {"Bid", "Started", "Finished", "Heartbeat"} <= set(decoded)
+    kinds = run.transport.bytes_by_kind
+    assert set(kinds) == {"announce", "bid", "award", "started", "finished", "heartbeat"}
+    assert sum(kinds.values()) == report.bytes_exchanged
+
+
+def test_faults_and_operator_events_give_the_report_of_before(
+    field_mission: Mission, run_field: RunFn
+) -> None:
+    adds = (parse_add_task("X1:30,30,2@40", field_mission),)
+    report = run_field(
+        field_mission,
+        faults=[parse_fail("uav2@80", field_mission), parse_comm_loss("uav1@50-90", field_mission)],
+        operator_events=[*adds, parse_cancel_task("T6@60", field_mission, adds)],
+    )
+    _same_as_before(report_json(report), "field_demo_faults.json")
+
+
+def test_preemption_gives_the_report_of_before(field_mission: Mission, run_field: RunFn) -> None:
+    auction = dataclasses.replace(field_mission.auction, preempt=True)
+    report = run_field(dataclasses.replace(field_mission, auction=auction))
+    _same_as_before(report_json(report), "field_demo_preempt.json")
+
+
+@pytest.mark.parametrize("module", ["coordinator", "agent"])
+def test_coordinator_and_agent_know_each_other_only_through_messages(module: str) -> None:
+    path = ROOT / "missionctl" / "mission" / f"{module}.py"
+    imported: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            imported.add(node.module)
+        elif isinstance(node, ast.Import):
+            imported.update(a.name for a in node.names)
+    other = "agent" if module == "coordinator" else "coordinator"
+    assert f"missionctl.mission.{other}" not in imported
+    # The transport's interface only, never an implementation.
+    assert not {
+        m
+        for m in imported
+        if m.startswith("missionctl.transport.") and m != "missionctl.transport.base"
+    }

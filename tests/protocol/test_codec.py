@@ -1,0 +1,122 @@
+"""Every message survives its encoding exactly; anything else is a ProtocolError, never a crash."""
+
+from __future__ import annotations
+
+import math
+
+import msgpack
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from missionctl.errors import ProtocolError
+from missionctl.protocol import (
+    PROTOCOL_VERSION,
+    AgentCommand,
+    Announce,
+    Award,
+    Bid,
+    Cancel,
+    Command,
+    Finished,
+    Heartbeat,
+    Started,
+    TaskInfo,
+    decode,
+    encode,
+)
+from missionctl.protocol.codec import KINDS
+
+names = st.text(min_size=1, max_size=12)
+coords = st.floats(allow_nan=False, allow_infinity=False, width=64)
+vec3 = st.tuples(coords, coords, coords)
+times = st.floats(min_value=0, max_value=1e6, allow_nan=False)
+seqs = st.integers(min_value=0, max_value=2**62)
+tasks = st.builds(
+    TaskInfo,
+    id=names,
+    location_m=vec3,
+    type=names,
+    dwell_s=times,
+    requires=st.none() | names,
+    priority=times,
+)
+messages = st.one_of(
+    st.builds(Announce, round=seqs, tasks=st.tuples(tasks) | st.tuples(tasks, tasks)),
+    st.builds(Bid, round=seqs, agent=names, lengths_m=st.dictionaries(names, times, max_size=5)),
+    st.builds(Award, agent=names, seq=seqs, round=seqs, queue=st.tuples() | st.tuples(tasks)),
+    st.builds(Cancel, agent=names, seq=seqs, task=names, reason=names),
+    st.builds(Command, agent=names, seq=seqs, command=st.sampled_from(AgentCommand)),
+    st.builds(Started, agent=names, task=names, t_s=times),
+    st.builds(Finished, agent=names, task=names, t_s=times),
+    st.builds(
+        Heartbeat,
+        agent=names,
+        t_s=times,
+        position_m=vec3,
+        state=names,
+        executing=st.none() | names,
+        queue=st.lists(names, max_size=4).map(tuple),
+        battery=st.none() | st.floats(0, 1),
+        tree_type=names,
+        tree=st.text(alphabet="SFR-", max_size=30),
+        command=st.none() | st.sampled_from(AgentCommand),
+    ),
+)
+
+
+@given(messages)
+def test_a_message_decodes_to_itself(message: object) -> None:
+    assert decode(encode(message)) == message  # type: ignore[arg-type]
+
+
+@given(st.binary(max_size=64))
+def test_garbage_is_a_protocol_error(data: bytes) -> None:
+    try:
+        message = decode(data)
+    except ProtocolError:
+        return  # refused by name; anything else raised fails the test
+    assert type(message) in KINDS
+
+
+@given(messages, st.integers(min_value=0, max_value=200), st.integers(min_value=0, max_value=255))
+def test_a_corrupted_message_decodes_or_is_a_protocol_error(
+    message: object, where: int, byte: int
+) -> None:
+    data = bytearray(encode(message))  # type: ignore[arg-type]
+    data[where % len(data)] = byte
+    try:
+        decoded = decode(bytes(data))
+    except ProtocolError:
+        return
+    assert type(decoded) in KINDS
+
+
+def test_a_heartbeat_is_compact() -> None:
+    hb = Heartbeat(
+        "uav1", 123.4, (12.5, 30.25, 2.0), "to task", "T4", ("T6",), None, "inspect", "S" * 27
+    )
+    assert len(encode(hb)) < 110
+
+
+@pytest.mark.parametrize(
+    ("items", "message"),
+    [
+        ([2, 6, "a", "T1", 1.0], f"protocol version 2; this side speaks {PROTOCOL_VERSION}"),
+        ([PROTOCOL_VERSION, 99, "a"], "unknown message kind 99"),
+        ([PROTOCOL_VERSION, 6, "a", "T1"], "a started message has 3 fields, not 2"),
+        ([PROTOCOL_VERSION, 6, "a", 7, 1.0], "started: task must be a string, not int"),
+        ([PROTOCOL_VERSION, 7, "a", "T1", math.nan], "finished: t_s must be finite, not nan"),
+        ([PROTOCOL_VERSION, 5, "a", 1, "fly"], "command: command: unknown command 'fly'"),
+        ({"v": 1}, "a message is an array [version, kind, field...]"),
+    ],
+)
+def test_a_malformed_message_is_named(items: object, message: str) -> None:
+    with pytest.raises(ProtocolError) as info:
+        decode(msgpack.packb(items))
+    assert str(info.value) == message
+
+
+def test_bytes_that_are_not_messagepack_are_named() -> None:
+    with pytest.raises(ProtocolError, match="not a MessagePack message"):
+        decode(b"\xc1")
