@@ -137,7 +137,6 @@ def run(
                     session.mission,
                     vehicles=session.vehicles,
                     clock=session.clock,
-                    dt_s=session.dt_s,
                 )
         else:
             result = fly(mission)

@@ -29,8 +29,6 @@ def test_field_demo_over_mavlink() -> None:
             vehicles=vehicles,
             clock=clock,
             voxel_map=grid,
-            # The loop sleeps dt_s of wall time on a clock it does not own: 0.2 s of PX4 time.
-            dt_s=session.dt_s,
             max_duration_s=900.0,
         )
         # The mission ends once every vehicle is on the ground; PX4 disarms 2 s later.

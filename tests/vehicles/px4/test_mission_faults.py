@@ -46,7 +46,7 @@ def fly(policy: str, faults: FaultPlan) -> dict[str, object]:
         free_ports=True,
     ) as s:  # fmt: skip
         report = run_mission(
-            s.mission, vehicles=s.vehicles, clock=s.clock, voxel_map=grid, dt_s=s.dt_s,
+            s.mission, vehicles=s.vehicles, clock=s.clock, voxel_map=grid,
             max_duration_s=600.0,
         )  # fmt: skip
     doc: dict[str, object] = json.loads(report_json(report))

@@ -1,0 +1,50 @@
+"""Mission time counts from the first step, whatever the clock underneath read before."""
+
+from __future__ import annotations
+
+from missionctl.maps import VoxelMap
+from missionctl.mission import AddTask, MissionClock, VirtualClock, run_mission
+from missionctl.planning import Planner
+from missionctl.spec import Mission, Task
+from missionctl.vehicles.sim import SimVehicle
+
+
+class _LateClock(VirtualClock):
+    """A rehearsal's clock: 109 s went by starting emulators and connecting before the loop."""
+
+    def __init__(self) -> None:
+        super().__init__(start_s=109.0)
+
+
+def test_scripted_events_fire_at_their_mission_times_on_a_clock_that_started_early(
+    field_mission: Mission, field_map: VoxelMap, field_planner: Planner
+) -> None:
+    vehicles = {
+        a.name: SimVehicle(a.name, start_m=a.start_m, grid=field_map, speed_mps=a.speed_mps)
+        for a in field_mission.agents
+    }
+    extra = AddTask(30.0, Task(id="X1", location_m=(30.0, 30.0, 2.0), dwell_s=5.0))
+    report = run_mission(
+        field_mission,
+        vehicles=vehicles,
+        clock=_LateClock(),
+        voxel_map=field_map,
+        planner=field_planner,
+        operator_events=[extra],
+    )
+    first = report.events[0]
+    assert first.t_s == 0.0
+    added = {e.task: e.t_s for e in report.events if e.type == "task_added"}
+    assert added["X1"] == 30.0 and added["T7"] == 116.0
+    assert report.duration_s < 400.0
+
+
+def test_a_mission_clock_is_an_offset_view_of_its_base() -> None:
+    base = VirtualClock(start_s=50.0)
+    clock = MissionClock(base)
+    assert clock.now_s() == 0.0 and not clock.started
+    clock.start()
+    base.sleep_until(52.5)
+    assert clock.now_s() == 2.5
+    clock.sleep_until(4.0)
+    assert base.now_s() == 54.0 and clock.now_s() == 4.0
