@@ -1,6 +1,16 @@
-"""Planning benchmark: risk field, cost-to-go fields, bids and paths against the goals of issue 4.
+"""Planning benchmark: map import (issue 10), risk field, fields, bids and paths (issue 4).
 
-Run as ``python benchmarks/planning.py`` from the repository root. Maps:
+Run as ``python benchmarks/planning.py`` from the repository root (``--only import`` runs the
+import part alone).
+
+Import: a generated open-top STL of 14,306 triangles (``tests/maps/scans.py``: a 160 x 110 m
+room-and-pillar panel with 4 m walls; the outer walls cut into strips 110 and 160 m long and
+0.33 m tall, the pillars' into 32 rows) is imported at 0.5 m in a child process by today's
+importer, and by today's labelling after the sampler of before issue 10
+(``benchmarks/reference_sampler.py``) in another, in the same run. Time and peak RSS are the
+child's own (``os.wait4``); the two occupied grids are compared voxel by voxel.
+
+Planning maps:
 
 - the LTU cave (``tests/data/cave_ltu/cave_world1_0p5m.npz``, 2.3 M voxels, 75,666 free);
 - a generated mine, ``generate_tunnels(seed=1, size_m=(210, 100, 6))``: 1.008 M voxels, 95,357 free.
@@ -17,10 +27,12 @@ process that does nothing else: generate the 1 M-voxel map, build the planner, c
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 import tracemalloc
 from collections.abc import Callable
@@ -91,12 +103,112 @@ def memory_child() -> None:
     print(f"{peak} {rss_kib * 1024}")
 
 
-def main() -> None:
+IMPORT_RES_M = 0.5
+
+
+def import_child(which: str, stl: str, out: str) -> None:
+    """Import ``stl`` with today's importer (``new``) or the old sampler (``old``); print time."""
+    from missionctl.maps import OCCUPIED
+    from missionctl.maps.importers import import_map
+
+    t0 = time.perf_counter()
+    if which == "new":
+        vm = import_map(Path(stl), resolution_m=IMPORT_RES_M)
+        occupied = vm.state == OCCUPIED
+    else:
+        from benchmarks.reference_sampler import sample_triangles
+        from missionctl.maps.labelling import label_free_space
+        from missionctl.maps.surface import grid_for_bounds, occupied_from_points, read_mesh
+
+        vertices, triangles = read_mesh(Path(stl))
+        origin, shape = grid_for_bounds(vertices.min(0), vertices.max(0), IMPORT_RES_M, 3)
+        points = sample_triangles(vertices, triangles, IMPORT_RES_M / 4)
+        occupied = occupied_from_points(points, origin, shape, IMPORT_RES_M)
+        del points
+        vm = label_free_space(occupied, origin_m=origin, resolution_m=IMPORT_RES_M)
+    elapsed = time.perf_counter() - t0
+    np.save(out, occupied)
+    print(f"{elapsed} {vm.counts()['free']}")
+
+
+def _child(args: list[str]) -> tuple[str, float]:
+    """Run this script with ``args`` in a child; its stdout and its own peak RSS [bytes]."""
+    with tempfile.TemporaryFile() as out:
+        proc = subprocess.Popen([sys.executable, __file__, *args], stdout=out)
+        _, status, usage = os.wait4(proc.pid, 0)
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        if proc.returncode != 0:
+            raise RuntimeError(f"child {args} exited {proc.returncode}")
+        out.seek(0)
+        return out.read().decode(), usage.ru_maxrss * 1024.0
+
+
+def import_rows(row: Callable[[str, str, str, str, bool | None], None]) -> None:
+    """Today's importer against the sampler of before issue 10, each in its own process."""
+    from missionctl.maps.surface import triangle_segments
+    from tests.maps.scans import room_and_pillar, write_stl
+
+    scan = room_and_pillar(
+        size_m=(160.0, 110.0),
+        pillar_m=6.0,
+        spacing_m=16.0,
+        wall_height_m=4.0,
+        strips=12,
+        pillar_strips=32,
+    )
+    tris = scan.triangles
+    edges = np.linalg.norm(tris - np.roll(tris, 1, axis=1), axis=2).max(axis=1)
+    flat = np.arange(3 * len(tris)).reshape(-1, 3)
+    _, _, steps = triangle_segments(tris.reshape(-1, 3), flat, IMPORT_RES_M / 4)
+    old_points = float(
+        (
+            ((np.maximum(1, np.ceil(edges / (IMPORT_RES_M / 4)))) + 1)
+            * (np.maximum(1, np.ceil(edges / (IMPORT_RES_M / 4))) + 2)
+            / 2
+        ).sum()
+    )
+    where = f"{len(tris):,} triangles, {int((edges >= 100).sum())} of them >= 100 m long"
+    with tempfile.TemporaryDirectory() as tmp:
+        stl = write_stl(Path(tmp) / "panel.stl", tris)
+        results = {}
+        for which in ("new", "old"):
+            grid = str(Path(tmp) / f"{which}.npy")
+            text, rss = _child(["--import-child", which, str(stl), grid])
+            seconds, free = text.split()
+            results[which] = (float(seconds), rss, int(free), np.load(grid))
+    new_s, new_rss, new_free, new_occ = results["new"]
+    old_s, old_rss, old_free, old_occ = results["old"]
+    row(
+        "import at 0.5 m (today)",
+        where,
+        "<= 10 s, <= 1 GB RSS",
+        f"{new_s:.2f} s, {new_rss / 2**20:.0f} MiB max RSS, {(steps + 1).sum() / 1e6:.1f} M "
+        f"samples, {new_free:,} free",
+        new_s <= 10.0 and new_rss <= 2**30,
+    )
+    row(
+        "reference: import with the sampler before issue 10",
+        where,
+        "-",
+        f"{old_s:.2f} s, {old_rss / 2**20:.0f} MiB max RSS, {old_points / 1e6:.1f} M samples, "
+        f"{old_free:,} free: {old_s / new_s:.1f}x the time, {old_rss / new_rss:.1f}x the memory",
+        None,
+    )
+    same = np.logical_and(new_occ, old_occ).sum() / np.logical_or(new_occ, old_occ).sum()
+    row("occupied voxels, today vs reference", where, "-", f"overlap {same:.4f}", None)
+
+
+def main(only: str | None = None) -> None:
     rng = np.random.default_rng(1)
     rows: list[tuple[str, str, str, str, str]] = []
 
     def row(measure: str, where: str, goal: str, value: str, ok: bool | None) -> None:
         rows.append((measure, where, goal, value, "" if ok is None else ("yes" if ok else "NO")))
+
+    import_rows(row)
+    if only == "import":
+        print_rows(rows)
+        return
 
     gen = generate_tunnels(seed=1, size_m=GEN_SIZE_M)
     ltu = VoxelMap.load(LTU)
@@ -207,6 +319,10 @@ def main() -> None:
         None,
     )
 
+    print_rows(rows)
+
+
+def print_rows(rows: list[tuple[str, str, str, str, str]]) -> None:
     widths = [max(len(r[i]) for r in rows) for i in range(5)]
     header = ("measure", "map", "goal", "measured", "met")
     widths = [max(w, len(h)) for w, h in zip(widths, header, strict=True)]
@@ -219,7 +335,12 @@ def main() -> None:
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--memory-child", action="store_true", help=argparse.SUPPRESS)
-    if parser.parse_args().memory_child:
+    parser.add_argument("--import-child", nargs=3, help=argparse.SUPPRESS)
+    parser.add_argument("--only", choices=["import"], help="Run only this part.")
+    args = parser.parse_args()
+    if args.memory_child:
         memory_child()
+    elif args.import_child:
+        import_child(*args.import_child)
     else:
-        main()
+        main(args.only)

@@ -26,7 +26,7 @@ __all__ = [
     "read_mesh",
     "read_obj",
     "read_points",
-    "sample_segments",
+    "segment_voxels",
     "triangle_segments",
     "voxelize_triangles",
     "y_up_to_z_up",
@@ -100,8 +100,9 @@ def read_points(path: Path) -> FloatArray:
     return np.asarray(cloud.points, dtype=np.float64)
 
 
-#: Samples per chunk of :func:`voxelize_triangles`: about 100 B each while a chunk is binned.
-CHUNK_POINTS = 1_000_000
+#: Samples per chunk of :func:`voxelize_triangles` (about 50 B each while a chunk is binned;
+#: small enough that a chunk's arrays stay in the processor's cache).
+CHUNK_POINTS = 250_000
 
 
 def triangle_segments(
@@ -153,15 +154,34 @@ def triangle_segments(
     return starts, ends, steps
 
 
-def sample_segments(
-    starts: FloatArray, ends: FloatArray, steps: npt.NDArray[np.int64]
-) -> FloatArray:
-    """``steps + 1`` evenly spaced points on each segment, both ends included (vectorized)."""
+def segment_voxels(
+    starts: FloatArray,
+    deltas: FloatArray,
+    steps: npt.NDArray[np.int64],
+    shape: tuple[int, int, int],
+) -> npt.NDArray[np.int64]:
+    """Flat (C-order) indices of the voxels of ``steps + 1`` evenly spaced samples per segment.
+
+    ``starts`` and ``deltas`` (end minus start) are in voxel coordinates, where coordinate ``c``
+    lies in voxel ``round(c)``. One axis at a time, so no (N, 3) array of samples is ever made;
+    samples outside the grid are dropped.
+    """
     counts = steps + 1
-    seg = np.repeat(np.arange(len(steps)), counts)
-    first = np.repeat(np.cumsum(counts) - counts, counts)
-    u = (np.arange(len(seg)) - first) / np.maximum(steps, 1)[seg]
-    return starts[seg] + u[:, None] * (ends[seg] - starts[seg])
+    seg = np.repeat(np.arange(len(steps), dtype=np.int64), counts)
+    u = np.arange(len(seg), dtype=np.float64)
+    u -= np.repeat((np.cumsum(counts) - counts).astype(np.float64), counts)
+    u /= np.repeat(np.maximum(steps, 1).astype(np.float64), counts)
+    flat = np.zeros(len(seg), dtype=np.int64)
+    inside = np.ones(len(seg), dtype=bool)
+    strides = (shape[1] * shape[2], shape[2], 1)
+    for axis in range(3):
+        c = starts[seg, axis]
+        c += u * deltas[seg, axis]
+        c += 0.5
+        np.floor(c, out=c)
+        inside &= (c >= 0) & (c < shape[axis])
+        flat += c.astype(np.int64) * strides[axis]
+    return flat[inside]
 
 
 def voxelize_triangles(
@@ -181,17 +201,21 @@ def voxelize_triangles(
     if len(triangles) == 0:
         return occupied
     starts, ends, steps = triangle_segments(vertices, triangles, resolution_m / 4)
+    # In voxel coordinates from here on: the centre of voxel (i, j, k) is at (i, j, k).
+    starts = (starts - origin_m) / resolution_m
+    deltas = (ends - origin_m) / resolution_m - starts
+    del ends
     counts = steps + 1
     total = int(counts.sum())
     cumulative = np.cumsum(counts)
     stage = f"voxelizing {len(triangles):,} triangles"
+    flat_grid = occupied.reshape(-1)
     done = 0
     lo = 0
     while lo < len(steps):
         # The segments up to the next multiple of CHUNK_POINTS samples (at least one segment).
         hi = max(lo + 1, int(np.searchsorted(cumulative, done + CHUNK_POINTS, side="right")))
-        points = sample_segments(starts[lo:hi], ends[lo:hi], steps[lo:hi])
-        mark_points(occupied, points, origin_m, resolution_m)
+        flat_grid[segment_voxels(starts[lo:hi], deltas[lo:hi], steps[lo:hi], shape)] = True
         done = int(cumulative[hi - 1])
         lo = hi
         if report is not None:

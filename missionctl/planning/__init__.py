@@ -4,6 +4,7 @@ See docs/planning.md for the cost model, the definitions of path cost and length
 shortcut rule.
 """
 
+from missionctl.planning.cache import FleetPlanners, fleet_planners, make_planner
 from missionctl.planning.field import CostToGoField, compute_field, tree_lengths_m
 from missionctl.planning.graph import NEIGHBOUR_OFFSETS, VoxelGraph, build_graph, traversable_mask
 from missionctl.planning.path import PlannedPath, polyline_length_m, segment_voxels, simplify
@@ -13,11 +14,14 @@ __all__ = [
     "DEFAULT_UNKNOWN_REACH_M",
     "NEIGHBOUR_OFFSETS",
     "CostToGoField",
+    "FleetPlanners",
     "PlannedPath",
     "Planner",
     "VoxelGraph",
     "build_graph",
     "compute_field",
+    "fleet_planners",
+    "make_planner",
     "polyline_length_m",
     "segment_voxels",
     "simplify",

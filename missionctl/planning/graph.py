@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from missionctl.maps.ceiling import under_ceiling
+from missionctl.maps.progress import Report, noop
 from missionctl.maps.risk import risk_field
 from missionctl.maps.voxelmap import FREE, UNKNOWN, VoxelMap
 from missionctl.spec.model import RiskParams
@@ -136,6 +137,7 @@ def build_graph(
     *,
     unknown_reach_m: float,
     ceiling_m: float | None = None,
+    report: Report | None = None,
 ) -> VoxelGraph:
     """The planner's graph over a map, vectorized over the 26 neighbour offsets.
 
@@ -146,11 +148,16 @@ def build_graph(
 
     shape = voxel_map.shape
     res = voxel_map.resolution_m
+    note = report or noop
+    stage = "building the planner's graph"
+    note(stage, 0.0)
     trav = traversable_mask(voxel_map, unknown_reach_m, ceiling_m)
     voxels = np.flatnonzero(trav).astype(np.int64)
     n = len(voxels)
     coords = np.stack(np.unravel_index(voxels, shape), axis=1).astype(np.int32)
+    note(stage, 0.2)
     rate = risk_field(voxel_map, risk).reshape(-1)[voxels]
+    note(stage, 0.5)
     # Node ids on the box around the nodes, padded by one voxel of "no node" so that every
     # neighbour lookup stays in bounds. C order inside the box is the order of the sorted flat
     # indices, so node ids follow it.
@@ -188,6 +195,7 @@ def build_graph(
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(valid.sum(axis=1), out=indptr[1:])
     matrix = csr_matrix((data, nbr, indptr), shape=(n, n))
+    note(stage, 1.0)
     return VoxelGraph(
         shape=shape, resolution_m=res, voxels=voxels, coords=coords, rate=rate, matrix=matrix
     )

@@ -74,10 +74,14 @@ def room_and_pillar(
     pillar_m: float = 4.0,
     spacing_m: float = 10.0,
     wall_height_m: float = 5.0,
+    strips: int = 1,
+    pillar_strips: int | None = None,
 ) -> Scan:
     """A rectangular panel walled all round, with square pillars on a grid, and no roof.
 
     The floor is cut out under the pillars, as a scanner sees it: a pillar's inside has no floor.
+    ``strips`` cuts the outer walls into that many rows, strips as long as the panel and
+    ``wall_height_m / strips`` tall; ``pillar_strips`` (default: ``strips``) the pillars' walls.
     """
     lx, ly = size_m
     h = pillar_m / 2
@@ -97,11 +101,11 @@ def room_and_pillar(
                 tris += floor((x0, y0, x1, y1))
     corners = [(0.0, 0.0), (lx, 0.0), (lx, ly), (0.0, ly)]
     for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
-        tris += wall(a, b, wall_height_m)
+        tris += wall(a, b, wall_height_m, strips)
     for x0, y0, x1, y1 in pillars:
         ring = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
         for a, b in zip(ring, ring[1:] + ring[:1], strict=True):
-            tris += wall(a, b, wall_height_m)
+            tris += wall(a, b, wall_height_m, strips if pillar_strips is None else pillar_strips)
     return Scan(np.stack(tris), ((0.0, 0.0, lx, ly),), pillars, wall_height_m)
 
 

@@ -344,3 +344,39 @@ def test_format_errors(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     broken.write_text("v 0 0 0\nv 1 0\n")
     with pytest.raises(MapError, match=r"broken\.obj:2: cannot parse 'v 1 0': a vertex needs x"):
         import_map(broken, resolution_m=0.5)
+
+
+def test_progress_fills_with_a_real_fraction_in_every_stage(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from missionctl.maps import surface
+    from tests.maps.scans import drift_network, write_stl
+
+    monkeypatch.setattr(surface, "CHUNK_POINTS", 5_000)  # many chunks from a small mesh
+    seen: list[tuple[str, float]] = []
+    path = write_stl(tmp_path / "d.stl", drift_network(strips=4).triangles)
+    import_map(path, resolution_m=0.5, report=lambda stage, f: seen.append((stage, f)))
+    stages: dict[str, list[float]] = {}
+    for stage, fraction in seen:
+        stages.setdefault(stage.split(":")[0], []).append(fraction)
+    assert list(stages) == ["reading d.stl", "voxelizing 96 triangles", "labelling free space"]
+    for name, fractions in stages.items():
+        assert fractions == sorted(fractions) and fractions[-1] == 1.0, name
+        assert all(0.0 <= f <= 1.0 for f in fractions), name
+    voxelizing = stages["voxelizing 96 triangles"]
+    assert len(voxelizing) > 10 and len(set(voxelizing)) == len(voxelizing)
+
+
+def test_a_long_thin_strip_is_sampled_by_its_area() -> None:
+    from missionctl.maps.surface import triangle_segments
+
+    # A strip 120 m long and 10 cm wide, at a spacing of 12.5 cm.
+    v = np.array([[0.0, 0.0, 0.0], [120.0, 0.0, 0.0], [120.0, 0.1, 0.0]])
+    starts, ends, steps = triangle_segments(v, np.array([[0, 1, 2]]), 0.125)
+    samples = int((steps + 1).sum())
+    # One row along the strip (its longest edge), the opposite corner and the two other edges,
+    # one of them 120 m long too: about 2 x 960 samples, where a barycentric grid has 460,000.
+    assert 1_900 < samples < 2_000
+    # Every sample is on the triangle, and consecutive samples of a segment are <= 12.5 cm apart.
+    lengths = np.linalg.norm(ends - starts, axis=1)
+    assert np.all(lengths / np.maximum(steps, 1) <= 0.125 + 1e-12)
