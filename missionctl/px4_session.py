@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from missionctl.mavlink import REHEARSAL_MAX_STEP_S, ScaledClock, signing_key_from_env
+from missionctl.mavlink.modes import Profile
 from missionctl.spec.model import Mission
 from missionctl.vehicles.px4.backend import Px4Tuning
 from missionctl.vehicles.px4.fleet import Px4Fleet, connect_fleet
@@ -55,6 +56,9 @@ def px4_session(
     ready_timeout_s: float = 30.0,
     step_s: float = 0.2,
     on_emulator_error: Callable[[str], None] | None = None,
+    profile: Profile = "gps-denied",
+    on_warning: Callable[[str], None] | None = None,
+    accept_failsafe: bool = False,
 ) -> Iterator[Px4Session]:
     """Connect to the mission's PX4s (starting emulated ones first if ``emulate``).
 
@@ -75,6 +79,13 @@ def px4_session(
         MAVLink 2 signing key; default ``$MISSIONCTL_MAVLINK_KEY``, none if unset.
     step_s:
         Mission-time step of the loop.
+    profile:
+        When emulating: ``"gps-denied"`` (the default, as in a mine) or ``"gps"``. The emulated
+        vehicles are set up for a mine (:data:`missionctl.emulator.params.MINE_PARAMS`).
+    on_warning:
+        Hears each failsafe parameter that makes offboard flight unsafe underground.
+    accept_failsafe:
+        Fly even when a vehicle's own failsafe would climb or need GPS (else DispatchError).
     on_emulator_error:
         When emulating, called at once with each error of an emulated vehicle (a message it
         could not handle, a crash); default: logged.
@@ -95,6 +106,7 @@ def px4_session(
         emulators = None
         if emulate:
             from missionctl.emulator import free_udp_ports, start_for_mission
+            from missionctl.emulator.params import MINE_PARAMS
 
             if free_ports:
                 ports = free_udp_ports(len(mission.agents))
@@ -119,6 +131,8 @@ def px4_session(
                     clock=clock,
                     signing_key=key,
                     on_error=on_emulator_error,
+                    profile=profile,
+                    params=MINE_PARAMS,
                 )
             )
         vehicles = stack.enter_context(
@@ -128,6 +142,8 @@ def px4_session(
                 signing_key=key,
                 tuning=tuning,
                 ready_timeout_s=ready_timeout_s,
+                on_warning=on_warning,
+                accept_failsafe=accept_failsafe,
             )
         )
         yield Px4Session(

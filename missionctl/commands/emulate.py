@@ -10,6 +10,7 @@ import typer
 
 from missionctl.commands._output import emit_json, stderr
 from missionctl.errors import MissionctlError
+from missionctl.mavlink.modes import Profile
 
 
 def emulate(
@@ -52,6 +53,10 @@ def emulate(
         float, typer.Option(min=0.01, help="Run PX4 time this many times faster than real time.")
     ] = 1.0,
     seed: Annotated[int, typer.Option(help="Seed of the position noise and packet loss.")] = 0,
+    profile: Annotated[
+        Profile,
+        typer.Option(help="gps-denied: a local position only, as in a mine; gps: with a GNSS fix."),
+    ] = "gps-denied",
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the endpoints as JSON on stdout, then run.")
     ] = False,
@@ -86,6 +91,7 @@ def emulate(
                 count=n,
                 vehicle_ports=own,
                 on_error=stderr,
+                profile=profile,
             )
         else:
             fleet = start_fleet(
@@ -99,6 +105,7 @@ def emulate(
                 seed=seed,
                 signing_key=signing_key_from_env(),
                 on_error=stderr,
+                profile=profile,
             )
     except OSError as exc:
         raise MissionctlError(f"cannot bind the emulator's UDP ports: {exc}") from None

@@ -10,6 +10,7 @@ import typer
 
 from missionctl.commands._output import stderr
 from missionctl.commands._policy import complete_policy, policy_name
+from missionctl.mavlink.modes import Profile
 
 
 def run(
@@ -62,6 +63,17 @@ def run(
     time_scale: Annotated[
         float, typer.Option(min=0.1, help="With --emulate: run the emulated PX4s this much faster.")
     ] = 1.0,
+    profile: Annotated[
+        Profile,
+        typer.Option(help="With --emulate: gps-denied (a local position only) or gps."),
+    ] = "gps-denied",
+    accept_failsafe: Annotated[
+        bool,
+        typer.Option(
+            "--accept-failsafe",
+            help="With --px4: fly even if a vehicle's own failsafe would climb or need GPS.",
+        ),
+    ] = False,
 ) -> None:
     """Run a mission: auction rounds, behaviour trees, faults, report (dry run unless --px4)."""
     import functools
@@ -132,6 +144,9 @@ def run(
                 voxel_map=grid,
                 time_scale=time_scale if emulate else 1.0,
                 on_emulator_error=stderr,
+                profile=profile,
+                on_warning=lambda text: stderr(f"warning: {text}"),
+                accept_failsafe=accept_failsafe,
             ) as session:
                 result = fly(
                     session.mission,

@@ -10,6 +10,7 @@ from types import TracebackType
 from typing import Protocol
 
 from missionctl.emulator.faults import FaultPlan
+from missionctl.emulator.params import Profile
 from missionctl.emulator.server import VehicleServer
 from missionctl.emulator.vehicle import Px4Params
 from missionctl.errors import MissionError
@@ -133,6 +134,7 @@ def start_fleet(
     signing_key: bytes | None = None,
     system_ids: Sequence[int] | None = None,
     on_error: Callable[[str], None] | None = None,
+    profile: Profile = "gps-denied",
 ) -> EmulatorFleet:
     """Start ``n`` emulated PX4 vehicles, instance i with system id ``system_ids[i]`` or i + 1.
 
@@ -140,6 +142,7 @@ def start_fleet(
     (default 0, any free port; ``missionctl emulate`` uses PX4's 14580 + i). ``spawns_enu_m`` puts
     each vehicle's local origin in the world map for collisions (default: 2 m apart along x).
     Pass the dispatcher's ``clock`` (or the same ``time_scale``) so both sides agree on time.
+    ``profile`` is ``"gps-denied"`` (a local position only, as in a mine) or ``"gps"``.
     """
     if n < 1:
         raise ValueError(f"a fleet needs at least one vehicle, not {n}")
@@ -166,6 +169,7 @@ def start_fleet(
                     signing_key=signing_key,
                     spawn_enu_m=spawn,
                     on_error=on_error,
+                    profile=profile,
                 )
             )
     except OSError:
@@ -189,6 +193,8 @@ def start_for_mission(
     count: int | None = None,
     vehicle_ports: Sequence[int] | None = None,
     on_error: Callable[[str], None] | None = None,
+    profile: Profile = "gps-denied",
+    params: Px4Params | None = None,
 ) -> EmulatorFleet:
     """One emulated PX4 per agent (the first ``count``), for a rehearsal of ``mission``.
 
@@ -196,7 +202,8 @@ def start_for_mission(
     agent's ``system_id`` (default i + 1, as :func:`missionctl.vehicles.px4.connect_fleet`
     assumes), starts at the agent's ``start_m`` and sends to the agent's ``udpin:HOST:PORT``
     link (``0.0.0.0`` is reached on 127.0.0.1). ``vehicle_ports`` are the ports the vehicles
-    listen on (default: any free one). ``on_error(text)`` hears each vehicle error at once.
+    listen on (default: any free one). ``on_error(text)`` hears each vehicle error at once;
+    ``profile`` and ``params`` (PX4's defaults if None) as for :func:`start_fleet`.
     """
     agents = mission.agents if count is None else mission.agents[:count]
     ports: list[int] = []
@@ -227,6 +234,8 @@ def start_for_mission(
         signing_key=signing_key,
         system_ids=[a.system_id or i + 1 for i, a in enumerate(agents)],
         on_error=on_error,
+        profile=profile,
+        params=params,
     )
 
 

@@ -4,6 +4,11 @@ Port arrangement, as PX4 SITL's offboard link (``mavlink start -u 14580+i -o 145
 binds its own port (14580+i, or any free port) and *sends* to the GCS port 14540+i on loopback. The
 dispatcher binds that port with ``udpin:127.0.0.1:14540+i`` and answers to whoever talks to it, as
 pymavlink's ``udpin`` does, so both sides work with no further configuration.
+
+Whatever arrives, the vehicle goes on flying: an exception while handling a message is caught,
+reported (``on_error``, else the ``missionctl.emulator`` logger) with the message, and kept in
+:attr:`VehicleServer.errors`; only a bug in the physics or the streams stops the vehicle, which
+then falls silent like a crashed autopilot (:attr:`VehicleServer.error`).
 """
 
 from __future__ import annotations
@@ -23,18 +28,18 @@ from typing import Any
 import numpy as np
 
 from missionctl.emulator.faults import VehicleFaults
-from missionctl.emulator.vehicle import Px4Params, VehicleModel
+from missionctl.emulator.params import Profile
+from missionctl.emulator.services import Services
+from missionctl.emulator.telemetry import Telemetry
+from missionctl.emulator.vehicle import Px4Params, VehicleModel, finite_or, int_param
 from missionctl.mavlink import (
-    LandedState,
     MavAutopilot,
     MavCmd,
-    MavModeFlag,
     MavResult,
-    MavState,
+    MavSeverity,
     MavType,
     MsgId,
     ScaledClock,
-    custom_mode_word,
 )
 from missionctl.mavlink.codec import common
 
@@ -43,15 +48,11 @@ __all__ = ["VehicleServer"]
 log = logging.getLogger("missionctl.emulator")
 #: Errors kept per vehicle (the newest; a flood of bad messages must not grow memory).
 _ERRORS_KEPT = 100
-
-_MSG_LPN, _MSG_ESS, _MSG_HOME = (
-    MsgId.LOCAL_POSITION_NED,
-    MsgId.EXTENDED_SYS_STATE,
-    MsgId.HOME_POSITION,
-)
-_BASE_CUSTOM, _BASE_ARMED = MavModeFlag.CUSTOM_MODE_ENABLED, MavModeFlag.SAFETY_ARMED
-_REBOOT_SILENCE_S = 3.0
-_DEFAULT_RATES_HZ: dict[int, float] = {_MSG_LPN: 30.0, _MSG_ESS: 5.0, _MSG_HOME: 0.5}
+#: Commands kept in :attr:`VehicleServer.commands_seen` (the newest).
+_COMMANDS_KEPT = 1000
+#: A reboot's silence: shorter than the dispatcher's 3 s link timeout, so that the dispatcher
+#: sees the reboot itself (the boot clock going back), not only a lost link.
+_REBOOT_SILENCE_S = 2.0
 
 
 class _Sink:
@@ -81,15 +82,18 @@ class VehicleServer:
         signing_key: bytes | None = None,
         spawn_enu_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
         on_error: Callable[[str], None] | None = None,
+        profile: Profile = "gps-denied",
     ) -> None:
-        self.on_error = on_error
-        """Called at once (on the vehicle's thread) with each error; default: logged."""
         self.system_id = system_id
         self.spawn_enu_m = spawn_enu_m
         self.gcs_address = gcs_address
         self.clock = clock
         self.params = params or Px4Params()
+        """The parameters in force (PARAM_SET changes them; they survive a reboot, as in PX4)."""
         self.faults = faults or VehicleFaults()
+        self.profile: Profile = profile
+        self.on_error = on_error
+        """Called at once (on the vehicle's thread) with each error; default: logged."""
         self._obstacle = obstacle
         self._seed = seed
         self._rng = np.random.default_rng(seed + 7919 * system_id)
@@ -105,13 +109,9 @@ class VehicleServer:
         self._seq = itertools.count()
         self.model = self._new_model(self.clock.now_s())
         self._started_s = self.clock.now_s()
-        self._rates_hz: dict[object, float] = {
-            "heartbeat": 1.0,
-            _MSG_LPN: 30.0,
-            _MSG_ESS: 5.0,
-            _MSG_HOME: 0.5,
-        }
-        self._next_send: dict[Any, float] = {}
+        self._now_s = self._started_s
+        self.telemetry = Telemetry(self._mav, self._send_now)
+        self.services = Services(self._mav, self._send_now, lambda: self.params, self._set_params)
         self._acks_dropped: dict[int, int] = {}
         self._rejected = 0
         self._silent_until_s = -math.inf
@@ -119,13 +119,17 @@ class VehicleServer:
         self._took_off_at_s: float | None = None
         self._mode_changed = False
         self._rebooted = False
+        self.reboots = 0
+        """How many times this vehicle has rebooted (commanded, scripted or by a test)."""
         self.packets_in = self.packets_out = 0
         self.error: str | None = None
         """Why the emulator thread stopped on an exception, if it did."""
         self.errors: collections.deque[str] = collections.deque(maxlen=_ERRORS_KEPT)
-        """Every error so far: messages it could not handle (it goes on) and a crash (it stops)."""
-        #: (MavCmd, confirmation) of every command addressed to this vehicle, in order.
-        self.commands_seen: list[tuple[int, int]] = []
+        """The newest errors: messages it could not handle (it goes on) and a crash (it stops)."""
+        self.commands_seen: collections.deque[tuple[int, int]] = collections.deque(
+            maxlen=_COMMANDS_KEPT
+        )
+        """(MAV_CMD, confirmation) of the newest commands addressed to this vehicle, in order."""
         self._thread = threading.Thread(
             target=self._run, name=f"px4-emulator-{system_id}", daemon=True
         )
@@ -150,6 +154,13 @@ class VehicleServer:
         with self._lock:
             self.faults = faults
 
+    def set_param(self, name: str, value: float) -> None:
+        """Set PX4 parameter ``name`` as a PARAM_SET would (tests and rehearsals)."""
+        from missionctl.emulator.params import write
+
+        with self._lock:
+            self._set_params(write(self.params, name, value))
+
     def reboot(self) -> None:
         """Go silent for a few seconds, then come back freshly booted (disarmed, no position)."""
         with self._lock:
@@ -158,6 +169,10 @@ class VehicleServer:
             self._pending_reboot_s = now + _REBOOT_SILENCE_S
 
     # -- internals ------------------------------------------------------------------------------
+    def _set_params(self, params: Px4Params) -> None:
+        self.params = params
+        self.model.params = params
+
     def _codec(self) -> Any:
         mav = common().MAVLink(_Sink(), srcSystem=self.system_id, srcComponent=1)
         mav.robust_parsing = True
@@ -175,6 +190,7 @@ class VehicleServer:
             params=self.params,
             seed=self._seed + self.system_id,
             obstacle=self._obstacle,
+            profile=self.profile,
         )
 
     def _send(self, msg: Any, now_s: float) -> None:
@@ -184,6 +200,9 @@ class VehicleServer:
         if f.loss_out and self._rng.random() < f.loss_out:
             return
         heapq.heappush(self._queue, (now_s + f.delay_out_s, next(self._seq), "out", data))
+
+    def _send_now(self, msg: Any) -> None:
+        self._send(msg, self._now_s)
 
     def _run(self) -> None:
         # A member of an elastic clock: a starved emulator must not wake to timers run out.
@@ -199,7 +218,7 @@ class VehicleServer:
     def _loop(self) -> None:
         while not self._stop.is_set():
             with self._lock:
-                now = self.clock.now_s()
+                now = self._now_s = self.clock.now_s()
                 self._receive(now)
                 self._flush_queue(now)
                 self._scripted_faults(now)
@@ -214,9 +233,7 @@ class VehicleServer:
                 return
 
     def _next_wake(self, now_s: float) -> float:
-        wake = self.model.now_s + self.params.dt_s
-        if self._next_send:
-            wake = min(wake, *self._next_send.values())
+        wake = min(self.model.now_s + self.params.dt_s, self.telemetry.next_due_s())
         if self._queue:
             wake = min(wake, self._queue[0][0])
         return max(wake, now_s)
@@ -260,7 +277,7 @@ class VehicleServer:
                 self._handle(msg, now_s)
             except Exception as exc:
                 # A message the emulator cannot handle is PX4's "unsupported", never a crash.
-                self._message_error(repr(msg), exc)
+                self._message_error(str(msg), exc)
 
     def _message_error(self, what: str, exc: Exception) -> None:
         self._report(f"{self._thread.name}: {exc!r} handling {what[:300]} (it goes on)")
@@ -283,7 +300,8 @@ class VehicleServer:
             self.model = self._new_model(now_s)
             self.model.pos = pos
             self._pending_reboot_s = None
-            self._next_send.clear()
+            self.reboots += 1
+            self.telemetry.restart()
         if f.reboot_at_s is not None and t >= f.reboot_at_s and not self._rebooted:
             self._rebooted = True
             self.reboot()
@@ -298,67 +316,28 @@ class VehicleServer:
             self._mode_changed = True
             m.inject_mode(f.mode_change_to)
 
-    def _due(self, key: Any, now_s: float) -> bool:
-        rate = self._rates_hz.get(key, 0.0)
-        if rate <= 0:
-            return False
-        nxt = self._next_send.get(key)
-        if nxt is None or now_s >= nxt:
-            # Keep the phase, but never burst to catch up after a stall.
-            base = now_s if nxt is None or now_s - nxt > 1.0 / rate else nxt
-            self._next_send[key] = base + 1.0 / rate
-            return True
-        return False
-
     def _periodic(self, now_s: float) -> None:
-        mav, m = self._mav, self.model
+        m = self.model
         hb_stopped = self.faults.heartbeat_stop_at_s is not None and (
             now_s - self._started_s >= self.faults.heartbeat_stop_at_s
         )
-        if self._due("heartbeat", now_s) and not hb_stopped:
-            base = _BASE_CUSTOM | (_BASE_ARMED if m.armed else 0)
-            status = (
-                MavState.CRITICAL
-                if m.failsafe
-                else (MavState.ACTIVE if m.armed else MavState.STANDBY)
-            )
-            self._send(
-                mav.heartbeat_encode(
-                    MavType.QUADROTOR, MavAutopilot.PX4, base, custom_mode_word(m.mode), status
-                ),
-                now_s,
-            )
-        valid = m.lpos_valid(now_s)
-        if valid and self._due(_MSG_LPN, now_s):
-            x, y, z, vx, vy, vz = m.reported_position()
-            self._send(
-                mav.local_position_ned_encode(m.time_boot_ms(now_s), x, y, z, vx, vy, vz), now_s
-            )
-        if self._due(_MSG_ESS, now_s):
-            landed = m.landed_state if valid else LandedState.UNDEFINED
-            self._send(mav.extended_sys_state_encode(0, landed), now_s)
-        if valid and m.home is None:
-            # PX4 sets a home once the estimator has a position.
-            m.home = (*m.pos, m.yaw)  # type: ignore[assignment]
-            m.wants_home_sent = True
-        if m.home is not None and (self._due(_MSG_HOME, now_s) or m.wants_home_sent):
-            m.wants_home_sent = False
-            hx, hy, hz, hyaw = m.home
-            q = [math.cos(hyaw / 2), 0.0, 0.0, math.sin(hyaw / 2)]
-            self._send(
-                mav.home_position_encode(0, 0, 0, hx, hy, hz, q, 0.0, 0.0, 0.0, int(now_s * 1e6)),
-                now_s,
-            )
+        self.telemetry.periodic(m, now_s, heartbeat=not hb_stopped)
         while m.outbox:
             text = m.outbox.pop(0)
-            self._send(mav.statustext_encode(text.severity, text.text.encode()), now_s)
+            self._send(self._mav.statustext_encode(text.severity, text.text.encode()), now_s)
 
     def _handle(self, msg: Any, now_s: float) -> None:
         kind = msg.get_type()
+        m = self.model
         if kind == "COMMAND_LONG":
-            self._command(msg, now_s)
+            params = tuple(float(getattr(msg, f"param{i}")) for i in range(1, 8))
+            self._command(msg, msg.command, msg.confirmation, params, now_s)
+        elif kind == "COMMAND_INT":
+            # Like COMMAND_LONG, with x, y as integers (degrees * 1e7 in a global frame).
+            params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x, msg.y, msg.z)
+            self._command(msg, msg.command, 0, tuple(float(p) for p in params), now_s)
         elif kind == "SET_POSITION_TARGET_LOCAL_NED":
-            self.model.handle_setpoint(
+            m.handle_setpoint(
                 target_system=msg.target_system,
                 frame=msg.coordinate_frame,
                 type_mask=msg.type_mask,
@@ -367,55 +346,68 @@ class VehicleServer:
                 yaw=msg.yaw,
                 now_s=now_s,
             )
+        elif kind == "MANUAL_CONTROL":
+            m.handle_manual_control(msg.target, now_s)
+        elif kind == "HEARTBEAT":
+            if msg.get_srcSystem() != self.system_id and (
+                msg.type == MavType.GCS or msg.autopilot == MavAutopilot.INVALID
+            ):
+                m.handle_gcs_heartbeat(now_s)
+        else:
+            self.services.handle(msg, self.system_id)
 
-    def _command(self, msg: Any, now_s: float) -> None:
+    def _command(
+        self, msg: Any, command: int, confirmation: int, params: tuple[float, ...], now_s: float
+    ) -> None:
         m, f = self.model, self.faults
         if not m.targets_me(msg.target_system, msg.target_component):
             return  # PX4 does not answer a command meant for someone else
-        self.commands_seen.append((msg.command, msg.confirmation))
-        params = (
-            msg.param1,
-            msg.param2,
-            msg.param3,
-            msg.param4,
-            msg.param5,
-            msg.param6,
-            msg.param7,
-        )
+        self.commands_seen.append((command, confirmation))
         result: int
         if f.reject_first > self._rejected and (
-            not f.reject_commands or msg.command in f.reject_commands
+            not f.reject_commands or command in f.reject_commands
         ):
             self._rejected += 1
             result = MavResult.TEMPORARILY_REJECTED
-            m.say(2, "Command temporarily rejected")
-        elif msg.command == MavCmd.SET_MESSAGE_INTERVAL:
-            result = self._set_interval(int(params[0]), params[1])
-        elif msg.command == MavCmd.PREFLIGHT_REBOOT_SHUTDOWN:
-            reboot = int(params[0]) == 1 and not m.armed
-            result = MavResult.ACCEPTED if reboot else MavResult.DENIED
+            m.say(MavSeverity.CRITICAL, "Command temporarily rejected")
         else:
-            result = m.handle_command(msg.command, params, now_s)
+            result = self._execute(command, params, now_s)
         ack = self._mav.command_ack_encode(
-            msg.command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
+            command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()
         )
-        dropped = self._acks_dropped.get(msg.command, 0)
+        dropped = self._acks_dropped.get(command, 0)
         if dropped < f.ack_lost:
-            self._acks_dropped[msg.command] = dropped + 1
+            self._acks_dropped[command] = dropped + 1
         elif not (f.ack_loss and self._rng.random() < f.ack_loss):
             self._send(ack, now_s)
             if f.ack_duplicate:
                 self._send(ack, now_s)
-        if msg.command == MavCmd.PREFLIGHT_REBOOT_SHUTDOWN and result == MavResult.ACCEPTED:
+        if command == MavCmd.PREFLIGHT_REBOOT_SHUTDOWN and result == MavResult.ACCEPTED:
             self.reboot()
 
-    def _set_interval(self, msg_id: int, interval_us: float) -> int:
-        if msg_id not in (_MSG_LPN, _MSG_ESS, _MSG_HOME):
-            return MavResult.DENIED
-        self._rates_hz[msg_id] = (
-            0.0
-            if interval_us < 0
-            else (_DEFAULT_RATES_HZ[msg_id] if interval_us == 0 else 1e6 / interval_us)
-        )
-        self._next_send.pop(msg_id, None)
-        return MavResult.ACCEPTED
+    def _execute(self, command: int, params: tuple[float, ...], now_s: float) -> int:
+        """The MAV_RESULT of a command for this vehicle (the model's, or the link's own)."""
+        m, t = self.model, self.telemetry
+        p1 = params[0]
+        if command == MavCmd.SET_MESSAGE_INTERVAL:
+            return t.set_interval(int_param(p1, -1), finite_or(params[1], 0.0))
+        if command == MavCmd.GET_MESSAGE_INTERVAL:
+            msg_id = int_param(p1, -1)
+            rate = t.rates_hz.get(msg_id)
+            if rate is None:
+                return MavResult.DENIED
+            interval = -1 if rate <= 0 else int(1e6 / rate)
+            self._send(self._mav.message_interval_encode(msg_id, interval), now_s)
+            return MavResult.ACCEPTED
+        if command == MavCmd.REQUEST_MESSAGE:
+            return t.request(m, int_param(p1, -1), now_s)
+        if command == MavCmd.REQUEST_AUTOPILOT_CAPABILITIES:
+            return t.request(m, MsgId.AUTOPILOT_VERSION, now_s)
+        if command == MavCmd.REQUEST_PROTOCOL_VERSION:
+            return t.request(m, MsgId.PROTOCOL_VERSION, now_s)
+        if command == MavCmd.GET_HOME_POSITION:
+            return t.request(m, MsgId.HOME_POSITION, now_s)
+        if command == MavCmd.PREFLIGHT_REBOOT_SHUTDOWN:
+            reboot = int_param(p1) == 1 and not m.armed
+            return MavResult.ACCEPTED if reboot else MavResult.DENIED
+        return m.handle_command(command, params, now_s)

@@ -1,15 +1,20 @@
-"""The PX4-like vehicle: commander rules, offboard failsafe, land detector and point-mass motion.
+"""The PX4-like vehicle: commands, commander rules and failsafes on a point-mass quadrotor.
 
 This is a pure state machine stepped with explicit times (seconds of the emulator's clock), so its
 rules can be tested without sockets. :mod:`missionctl.emulator.server` wraps it in a UDP MAVLink
 endpoint. Like PX4 it lives in its own local NED frame, origin where it booted, z down; the only
 contact with the ENU world is the optional ``obstacle`` callable, which the server builds from the
-map and the vehicle's spawn point.
+map and the vehicle's spawn point. The motion (controllers, land detector) is in
+:mod:`missionctl.emulator.motion`; which modes can run, and how failsafes fall back, in
+:mod:`missionctl.emulator.commander`.
 
-The rules follow PX4 v1.14 defaults (parameter names in :class:`Px4Params`):
-arming needs a local position; auto-disarm after ``COM_DISARM_PRFLT`` without takeoff and
-``COM_DISARM_LAND`` after landing; OFFBOARD needs setpoints younger than ``COM_OF_LOSS_T``; losing
-them holds for ``COM_FAIL_ACT_T`` and then takes the ``COM_OBL_RC_ACT`` action.
+The rules follow PX4 v1.14 with the parameters of :class:`Px4Params` (PX4's names and defaults):
+arming needs a local position and a mode that can run and allows arming; auto-disarm after
+``COM_DISARM_PRFLT`` without takeoff and ``COM_DISARM_LAND`` after landing; OFFBOARD needs
+setpoints younger than ``COM_OF_LOSS_T``; losing them holds for ``COM_FAIL_ACT_T`` (where Hold
+can run) and then takes the ``COM_OBL_RC_ACT`` action; a silent GCS for ``COM_DL_LOSS_T`` takes
+``NAV_DLL_ACT``. The ``gps-denied`` profile (the default) has a local position only, so Hold,
+Return and Mission cannot run and every failsafe lands; the ``gps`` profile has a global one.
 """
 
 from __future__ import annotations
@@ -17,18 +22,22 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
 
+from missionctl.emulator import commander
+from missionctl.emulator.commander import Sensors
+from missionctl.emulator.geo import ORIGIN_ALT_M
+from missionctl.emulator.motion import Motion
+from missionctl.emulator.params import DataLinkLossAction, Profile, Px4Params, RcInMode
 from missionctl.mavlink import (
     FORCE_DISARM_MAGIC,
     LandedState,
     MavCmd,
     MavFrame,
+    MavModeFlag,
     MavResult,
     MavSeverity,
-    MsgId,
     Ned,
     PositionTargetMask,
     Px4Mode,
@@ -37,41 +46,35 @@ from missionctl.mavlink import (
 __all__ = ["Px4Params", "Statustext", "VehicleModel"]
 
 _CRITICAL, _WARNING, _INFO = MavSeverity.CRITICAL, MavSeverity.WARNING, MavSeverity.INFO
+_JOYSTICK_MODES = (
+    RcInMode.JOYSTICK_ONLY,
+    RcInMode.RC_AND_JOYSTICK_FALLBACK,
+    RcInMode.RC_OR_JOYSTICK_KEEP_FIRST,
+)
+#: PX4's names of the modes, as its messages say them.
+_NAMES = {
+    Px4Mode.MANUAL: "Manual",
+    Px4Mode.ALTCTL: "Altitude",
+    Px4Mode.POSCTL: "Position",
+    Px4Mode.AUTO_TAKEOFF: "Takeoff",
+    Px4Mode.AUTO_LOITER: "Hold",
+    Px4Mode.AUTO_MISSION: "Mission",
+    Px4Mode.AUTO_RTL: "Return",
+    Px4Mode.AUTO_LAND: "Land",
+    Px4Mode.OFFBOARD: "Offboard",
+    Px4Mode.STABILIZED: "Stabilized",
+    Px4Mode.ACRO: "Acro",
+}
 
 
-@dataclass(frozen=True)
-class Px4Params:
-    """The PX4 parameters the emulator honours (seconds, metres, m/s), with PX4's defaults."""
+def finite_or(value: float, default: float) -> float:
+    """MAVLink's NaN (and any non-finite number) in a command parameter means "the default"."""
+    return value if math.isfinite(value) else default
 
-    com_of_loss_t_s: float = 1.0
-    """COM_OF_LOSS_T: offboard setpoints older than this are lost."""
-    com_fail_act_t_s: float = 5.0
-    """COM_FAIL_ACT_T: hold this long before the failsafe action."""
-    com_obl_rc_act: Literal["position", "return", "land", "hold"] = "position"
-    """COM_OBL_RC_ACT: action on offboard loss. Position mode without RC falls back to return."""
-    com_disarm_prflt_s: float = 10.0
-    """COM_DISARM_PRFLT: disarm when no takeoff follows arming within this time."""
-    com_disarm_land_s: float = 2.0
-    """COM_DISARM_LAND: disarm this long after landing."""
-    ekf_init_s: float = 2.0
-    """Time after boot until the estimator gives a local position."""
-    xy_vel_max_mps: float = 5.0
-    """MPC_XY_CRUISE: horizontal speed limit."""
-    z_vel_max_up_mps: float = 3.0
-    """MPC_Z_VEL_MAX_UP."""
-    z_vel_max_dn_mps: float = 1.5
-    """MPC_Z_VEL_MAX_DN."""
-    acc_max_mps2: float = 3.0
-    """MPC_ACC_HOR: acceleration limit (used on all axes)."""
-    land_speed_mps: float = 0.7
-    """MPC_LAND_SPEED."""
-    pos_gain: float = 1.0
-    """MPC_XY_P / MPC_Z_P: position error to velocity [1/s]."""
-    yaw_rate_max_rps: float = math.radians(90.0)
-    noise_m: float = 0.01
-    """Standard deviation of the reported position [m] (centimetre noise)."""
-    dt_s: float = 0.02
-    """Physics step."""
+
+def int_param(value: float, default: int = 0) -> int:
+    """A command parameter read as an integer, as PX4 casts it; NaN or inf gives ``default``."""
+    return int(value) if math.isfinite(value) and abs(value) < 2**31 else default
 
 
 @dataclass(frozen=True)
@@ -89,7 +92,7 @@ class _Failsafe:
 
 
 @dataclass
-class VehicleModel:
+class VehicleModel(Motion):
     """One PX4 quadrotor. Call :meth:`step` at the physics rate with the emulator time."""
 
     system_id: int
@@ -98,6 +101,7 @@ class VehicleModel:
     seed: int = 0
     obstacle: Callable[[Ned], bool] | None = None
     """True where the vehicle would hit rock (the server maps NED to the ENU world map)."""
+    profile: Profile = "gps-denied"
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
@@ -114,14 +118,20 @@ class VehicleModel:
         self.landed_at_s: float | None = None
         self.mode = Px4Mode.AUTO_LOITER
         self.home: tuple[float, float, float, float] | None = None
+        """Local NED home and heading. PX4 keeps one without GPS too, but says so only with."""
         self.setpoint_pos: Ned | None = None
         self.setpoint_vel: Ned | None = None
         self.setpoint_yaw: float | None = None
         self.last_setpoint_s = -math.inf
+        self.last_manual_control_s = -math.inf
+        self.last_gcs_heartbeat_s: float | None = None
+        self.data_link_lost = False
         self.hold_pos: Ned = (0.0, 0.0, 0.0)
+        self.takeoff_z: float | None = None
         self.failsafe: _Failsafe | None = None
-        self.rtl_phase: Literal["return", "land"] = "return"
+        self.rtl_phase = "climb"
         self.collided = False
+        self.consumed_mah = 0.0
         self.outbox: list[Statustext] = []
         self.wants_home_sent = False
         self.now_s = self.boot_s
@@ -129,6 +139,32 @@ class VehicleModel:
     # -- sensed state ---------------------------------------------------------------------------
     def lpos_valid(self, now_s: float) -> bool:
         return now_s - self.boot_s >= self.params.ekf_init_s
+
+    def gpos_valid(self, now_s: float) -> bool:
+        return self.profile == "gps" and self.lpos_valid(now_s)
+
+    def home_valid(self) -> bool:
+        """What PX4 reports: a home with a global position (never in the gps-denied profile)."""
+        return self.home is not None and self.profile == "gps"
+
+    def manual_control_ok(self, now_s: float) -> bool:
+        """A joystick (MANUAL_CONTROL) heard within COM_RC_LOSS_T, where COM_RC_IN_MODE allows."""
+        p = self.params
+        fresh = now_s - self.last_manual_control_s < p.com_rc_loss_t_s
+        return p.com_rc_in_mode in _JOYSTICK_MODES and fresh
+
+    def sensors(self, now_s: float) -> Sensors:
+        return Sensors(
+            local_position=self.lpos_valid(now_s),
+            global_position=self.gpos_valid(now_s),
+            home=self.home is not None,
+            manual_control=self.manual_control_ok(now_s),
+            offboard_signal=self.offboard_signal_ok(now_s),
+        )
+
+    def can_arm(self, now_s: float) -> bool:
+        """PX4's pre-arm check for the current mode (SYS_STATUS's PREARM_CHECK health bit)."""
+        return self._arming_refusal(now_s) is None
 
     def time_boot_ms(self, now_s: float) -> int:
         return int(max(now_s - self.boot_s, 0.0) * 1000) & 0xFFFFFFFF
@@ -142,45 +178,46 @@ class VehicleModel:
         """PX4's proof of life: a valid setpoint younger than COM_OF_LOSS_T."""
         return now_s - self.last_setpoint_s < self.params.com_of_loss_t_s
 
+    def battery_remaining(self) -> float:
+        """The battery's charge left, 0..1."""
+        capacity = self.params.bat_capacity_mah
+        return 1.0 if capacity <= 0 else max(0.0, 1.0 - self.consumed_mah / capacity)
+
     # -- inputs ---------------------------------------------------------------------------------
     def targets_me(self, target_system: int, target_component: int) -> bool:
         """A COMMAND must name this system exactly (0 is not accepted) and the autopilot or all."""
         return target_system == self.system_id and target_component in (0, 1)
 
     def handle_command(self, command: int, params: tuple[float, ...], now_s: float) -> int:
-        """Apply a COMMAND_LONG addressed to this vehicle; return the MavResult to ACK."""
+        """Apply a COMMAND_LONG or COMMAND_INT addressed to this vehicle; return the MAV_RESULT.
+
+        NaN (MAVLink's "unused") in a parameter means its default, as in PX4.
+        """
         p1, p2, p3 = params[0], params[1], params[2]
+        self._auto_home(now_s)
         if command == MavCmd.COMPONENT_ARM_DISARM:
-            if p1 >= 0.5:
+            if finite_or(p1, 0.0) >= 0.5:
                 return self._arm(now_s)
-            return self._disarm(now_s, forced=int(p2) == FORCE_DISARM_MAGIC)
+            return self._disarm(now_s, forced=int_param(p2) == FORCE_DISARM_MAGIC)
         if command == MavCmd.DO_SET_MODE:
-            return self._set_mode(int(p1), p2, p3, now_s)
+            return self._set_mode(int_param(p1), int_param(p2), int_param(p3), now_s)
+        if command == MavCmd.NAV_TAKEOFF:
+            return self._takeoff(finite_or(params[6], math.nan), now_s)
         if command == MavCmd.NAV_LAND:
-            if not self.lpos_valid(now_s):
-                return self._reject("Land denied: no local position")
-            self._enter(Px4Mode.AUTO_LAND)
-            return MavResult.ACCEPTED
+            return self._switch(Px4Mode.AUTO_LAND, now_s)
         if command == MavCmd.NAV_RETURN_TO_LAUNCH:
-            if self.home is None:
-                return self._reject("Return denied: no home position")
-            self._enter(Px4Mode.AUTO_RTL)
-            return MavResult.ACCEPTED
+            return self._switch(Px4Mode.AUTO_RTL, now_s)
+        if command == MavCmd.NAV_LOITER_UNLIM:
+            return self._switch(Px4Mode.AUTO_LOITER, now_s)
+        if command == MavCmd.MISSION_START:
+            return self._switch(Px4Mode.AUTO_MISSION, now_s)
         if command == MavCmd.DO_SET_HOME:
-            if p1 < 0.5:
-                return MavResult.DENIED  # a global home needs GPS, which a mine has not
+            if finite_or(p1, 0.0) < 0.5 and self.profile != "gps":
+                return MavResult.DENIED  # a home at a global position needs one
             if not self.lpos_valid(now_s):
-                return self._reject("Set home denied: no local position")
-            self.home = (*self.pos, self.yaw)  # type: ignore[assignment]
-            self.wants_home_sent = True
+                return self._reject("Set home denied: No valid local position estimate")
+            self._set_home()
             return MavResult.ACCEPTED
-        if command == MavCmd.REQUEST_MESSAGE:
-            if int(p1) == MsgId.HOME_POSITION:
-                if self.home is None:
-                    return MavResult.FAILED
-                self.wants_home_sent = True
-                return MavResult.ACCEPTED
-            return MavResult.DENIED
         return MavResult.UNSUPPORTED
 
     def handle_setpoint(
@@ -196,7 +233,9 @@ class VehicleModel:
     ) -> bool:
         """Apply SET_POSITION_TARGET_LOCAL_NED; True if it counted as a valid setpoint.
 
-        Unlike a COMMAND, a setpoint to target system 0 is obeyed, as PX4's receiver does.
+        Unlike a COMMAND, a setpoint to target system 0 is obeyed, as PX4's receiver does. One
+        with a NaN or infinite value where it asks to be followed is not a setpoint at all: it
+        neither moves the vehicle nor keeps OFFBOARD alive.
         """
         if target_system not in (0, self.system_id):
             return False
@@ -204,7 +243,11 @@ class VehicleModel:
             return False
         use_pos = not type_mask & PositionTargetMask.POSITION
         use_vel = not type_mask & PositionTargetMask.VELOCITY
+        use_yaw = not type_mask & PositionTargetMask.YAW_IGNORE
         if not (use_pos or use_vel):
+            return False
+        used = [*(position if use_pos else ()), *(velocity if use_vel else ())]
+        if not all(math.isfinite(v) for v in used) or (use_yaw and not math.isfinite(yaw)):
             return False
         if frame == MavFrame.BODY_NED:
             # Body frame: rotated by the current heading; positions are offsets from here.
@@ -221,9 +264,20 @@ class VehicleModel:
             )
         self.setpoint_pos = position if use_pos else None
         self.setpoint_vel = velocity if (use_vel and not use_pos) else None
-        self.setpoint_yaw = None if type_mask & PositionTargetMask.YAW_IGNORE else yaw
+        self.setpoint_yaw = yaw if use_yaw else None
         self.last_setpoint_s = now_s
         return True
+
+    def handle_manual_control(self, target_system: int, now_s: float) -> None:
+        """A MANUAL_CONTROL (joystick) message: manual control while it keeps coming."""
+        if target_system == self.system_id:
+            self.last_manual_control_s = now_s
+
+    def handle_gcs_heartbeat(self, now_s: float) -> None:
+        self.last_gcs_heartbeat_s = now_s
+        if self.data_link_lost:
+            self.data_link_lost = False
+            self.say(_INFO, "Data link regained")
 
     def inject_mode(self, mode: Px4Mode, reason: str = "") -> None:
         """A mode change nobody asked for (an RC switch, a failsafe of another cause)."""
@@ -234,27 +288,40 @@ class VehicleModel:
     def say(self, severity: int, text: str) -> None:
         self.outbox.append(Statustext(severity, text[:50]))
 
+    def base_mode(self) -> int:
+        return MavModeFlag.CUSTOM_MODE_ENABLED | (MavModeFlag.SAFETY_ARMED if self.armed else 0)
+
     # -- commander ------------------------------------------------------------------------------
-    def _reject(self, text: str) -> int:
+    def _reject(self, text: str, why: str | None = None) -> int:
         self.say(_CRITICAL, text)
+        if why:
+            self.say(_CRITICAL, why)
         return MavResult.TEMPORARILY_REJECTED
+
+    def _arming_refusal(self, now_s: float) -> str | None:
+        s = self.sensors(now_s)
+        if not s.local_position:
+            return "No valid local position estimate"
+        return commander.arming_refusal(self.mode, s)
 
     def _arm(self, now_s: float) -> int:
         if self.armed:
             return MavResult.ACCEPTED
-        if not self.lpos_valid(now_s):
-            return self._reject("Arming denied: no local position")
-        if self.mode is Px4Mode.OFFBOARD and not self.offboard_signal_ok(now_s):
-            return self._reject("Arming denied: no offboard signal")
+        if (why := self._arming_refusal(now_s)) is not None:
+            return self._reject(f"Arming denied: {why}")
         self.armed, self.armed_at_s, self.took_off, self.airborne = True, now_s, False, False
         self.landed_at_s = None
-        if self.home is None or self.landed_state == LandedState.ON_GROUND:
-            # PX4 sets home where it arms.
-            self.home = (*self.pos, self.yaw)  # type: ignore[assignment]
-            self.wants_home_sent = True
+        if self.landed_state == LandedState.ON_GROUND:
+            self._set_home()  # PX4 sets home where it arms
         self.hold_pos = tuple(self.pos)  # type: ignore[assignment]
+        if self.mode is Px4Mode.AUTO_TAKEOFF:
+            self._start_takeoff(math.nan)
         self.say(_INFO, "Armed by external command")
         return MavResult.ACCEPTED
+
+    def _set_home(self) -> None:
+        self.home = (*self.pos, self.yaw)  # type: ignore[assignment]
+        self.wants_home_sent = True
 
     def _disarm(self, now_s: float, *, forced: bool) -> int:
         if not self.armed:
@@ -268,158 +335,117 @@ class VehicleModel:
         self.armed = False
         self.vel = [0.0, 0.0, 0.0]
         self.failsafe = None
+        self.takeoff_z = None
         self.say(_INFO, text)
 
-    def _set_mode(self, base_mode: int, p2: float, p3: float, now_s: float) -> int:
-        if not base_mode & 1:  # MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    def _set_mode(self, base_mode: int, main: int, sub: int, now_s: float) -> int:
+        if not base_mode & MavModeFlag.CUSTOM_MODE_ENABLED:
             return MavResult.ACCEPTED
         # PX4 casts the floats to uint8: a packed mode word (6 << 16) becomes main mode 0, which
         # matches no mode, and the command is ACCEPTED with nothing changed.
-        main, sub = int(p2) & 0xFF, int(p3) & 0xFF
-        wanted = Px4Mode.from_pair(main, sub)
+        wanted = Px4Mode.from_pair(main & 0xFF, sub & 0xFF)
         if wanted is None:
             return MavResult.ACCEPTED
-        if wanted is Px4Mode.OFFBOARD and not self.offboard_signal_ok(now_s):
-            return self._reject("Switching to Offboard is currently not available")
-        if wanted is not Px4Mode.MANUAL and not self.lpos_valid(now_s):
-            return self._reject(f"Switching to {wanted.name} denied: no local position")
+        if wanted is Px4Mode.AUTO_TAKEOFF:
+            return self._takeoff(math.nan, now_s)
+        return self._switch(wanted, now_s)
+
+    def _switch(self, wanted: Px4Mode, now_s: float) -> int:
+        """Switch to ``wanted`` if it can run now (PX4's "currently not available" otherwise)."""
+        why = commander.missing_for(wanted, self.sensors(now_s))
+        if why is not None:
+            if wanted is Px4Mode.OFFBOARD:
+                return self._reject("Switching to Offboard is currently not available")
+            return self._reject(f"Switching to {_NAMES[wanted]} is currently not available", why)
         if wanted is not self.mode:
             self._enter(wanted)
         self.failsafe = None
         return MavResult.ACCEPTED
 
+    def _takeoff(self, amsl_m: float, now_s: float) -> int:
+        """NAV_TAKEOFF, or a switch to TAKEOFF mode: climb to MIS_TAKEOFF_ALT once armed."""
+        result = self._switch(Px4Mode.AUTO_TAKEOFF, now_s)
+        if result == MavResult.ACCEPTED and self.armed:
+            self._start_takeoff(amsl_m)
+        return result
+
+    def _start_takeoff(self, amsl_m: float) -> None:
+        base = self.home[2] if self.home is not None else self.pos[2]
+        height = self.params.mis_takeoff_alt_m
+        if math.isfinite(amsl_m) and self.profile == "gps":
+            height = amsl_m - self.home_amsl_m()
+        self.takeoff_z = min(self.pos[2], base - max(height, 0.0))
+        self.hold_pos = (self.pos[0], self.pos[1], self.takeoff_z)
+
+    def home_amsl_m(self) -> float:
+        """Home's altitude above mean sea level (the gps profile's origin is at ORIGIN_ALT_M)."""
+        return ORIGIN_ALT_M - (self.home[2] if self.home is not None else 0.0)
+
     def _enter(self, mode: Px4Mode) -> None:
         self.mode = mode
         self.hold_pos = tuple(self.pos)  # type: ignore[assignment]
-        self.rtl_phase = "return"
+        self.rtl_phase = "climb"
+        if mode is not Px4Mode.AUTO_TAKEOFF:
+            self.takeoff_z = None
+
+    def _failsafe_to(self, mode: Px4Mode | None, cause: str) -> None:
+        """Take a failsafe action: fly ``mode``, or (None) cut the motors."""
+        if mode is None:
+            self._do_disarm(f"Failsafe: {cause}, disarming")
+            return
+        self._enter(mode)
+        self.say(_CRITICAL, f"Failsafe: {cause}, {_NAMES.get(mode, mode.name)}")
+
+    def takeoff_done(self, now_s: float) -> None:
+        """TAKEOFF reached its height: PX4 goes to Hold, which without GPS falls back to Land."""
+        hold = commander.fallback(Px4Mode.AUTO_LOITER, self.sensors(now_s))
+        self._enter(hold)
+        if hold is not Px4Mode.AUTO_LOITER:
+            self.say(_CRITICAL, "Failsafe: Hold not available, Land")
+
+    def _auto_home(self, now_s: float) -> None:
+        if self.home is None and self.lpos_valid(now_s):
+            self._set_home()  # PX4 sets a home once the estimator has a position
+
+    def check_failsafes(self, now_s: float) -> None:
+        self._auto_home(now_s)
+        self._check_offboard(now_s)
+        self._check_data_link(now_s)
 
     def _check_offboard(self, now_s: float) -> None:
         p = self.params
+        s = self.sensors(now_s)
         if self.failsafe is not None:
-            if self.offboard_signal_ok(now_s) and now_s < self.failsafe.action_at_s:
+            if s.offboard_signal and now_s < self.failsafe.action_at_s:
                 self.failsafe = None
                 self.mode = Px4Mode.OFFBOARD
                 self.say(_INFO, "Offboard signal regained")
             elif now_s >= self.failsafe.action_at_s:
                 self.failsafe = None
-                action = {
-                    "position": Px4Mode.AUTO_RTL,
-                    "return": Px4Mode.AUTO_RTL,
-                    "land": Px4Mode.AUTO_LAND,
-                    "hold": Px4Mode.AUTO_LOITER,
-                }[p.com_obl_rc_act]
-                self._enter(action)
-                self.say(_CRITICAL, f"Failsafe: offboard lost, {action.name}")
+                self._failsafe_to(commander.offboard_loss_mode(p.com_obl_rc_act, s), "no offboard")
             return
-        if self.mode is not Px4Mode.OFFBOARD or self.offboard_signal_ok(now_s):
+        if self.mode is not Px4Mode.OFFBOARD or s.offboard_signal:
             return
         if not self.armed:
             self._enter(Px4Mode.AUTO_LOITER)
             return
-        self._enter(Px4Mode.AUTO_LOITER)
-        self.failsafe = _Failsafe(now_s, now_s + p.com_fail_act_t_s)
-        self.say(_CRITICAL, "Failsafe: offboard signal lost, holding")
-
-    # -- dynamics -------------------------------------------------------------------------------
-    def step(self, now_s: float) -> None:
-        """Advance to ``now_s`` in physics steps of ``params.dt_s``."""
-        while self.now_s + self.params.dt_s <= now_s:
-            self.now_s += self.params.dt_s
-            self._step_once(self.now_s)
-
-    def _targets(self) -> tuple[Ned | None, Ned | None, bool]:
-        """(position target, velocity target, landing) for the current mode."""
-        if self.mode is Px4Mode.OFFBOARD:
-            return self.setpoint_pos, self.setpoint_vel, False
-        if self.mode is Px4Mode.AUTO_LAND:
-            return self.hold_pos, None, True
-        if self.mode is Px4Mode.AUTO_RTL and self.home is not None:
-            home = (self.home[0], self.home[1], self.hold_pos[2])
-            if self.rtl_phase == "return" and math.dist(self.pos[:2], home[:2]) < 0.3:
-                self.rtl_phase = "land"
-                self.hold_pos = home
-            return (
-                (self.hold_pos if self.rtl_phase == "land" else home),
-                None,
-                self.rtl_phase == "land",
-            )
-        return self.hold_pos, None, False
-
-    def _desired_velocity(self) -> list[float]:
-        p = self.params
-        target, vel_sp, landing = self._targets()
-        if target is not None:
-            v = [p.pos_gain * (t - c) for t, c in zip(target, self.pos, strict=True)]
-        elif vel_sp is not None:
-            v = list(vel_sp)
-        else:
-            v = [0.0, 0.0, 0.0]
-        if landing:
-            v[2] = p.land_speed_mps
-        h = math.hypot(v[0], v[1])
-        if h > p.xy_vel_max_mps:
-            v[0], v[1] = v[0] * p.xy_vel_max_mps / h, v[1] * p.xy_vel_max_mps / h
-        v[2] = min(max(v[2], -p.z_vel_max_up_mps), p.z_vel_max_dn_mps)
-        return v
-
-    def _step_once(self, now_s: float) -> None:
-        p = self.params
-        self._check_offboard(now_s)
-        if self.armed:
-            want = self._desired_velocity()
-            dv = [w - v for w, v in zip(want, self.vel, strict=True)]
-            n = math.sqrt(sum(d * d for d in dv))
-            limit = p.acc_max_mps2 * p.dt_s
-            if n > limit:
-                dv = [d * limit / n for d in dv]
-            self.vel = [v + d for v, d in zip(self.vel, dv, strict=True)]
-            if self.setpoint_yaw is not None and self.mode is Px4Mode.OFFBOARD:
-                err = math.remainder(self.setpoint_yaw - self.yaw, math.tau)
-                step = p.yaw_rate_max_rps * p.dt_s
-                self.yaw = math.remainder(self.yaw + max(-step, min(step, err)), math.tau)
-        else:
-            # Motors off: gravity brings it down (a hard landing if it was in the air).
-            self.vel = [0.0, 0.0, p.z_vel_max_dn_mps * 2 if self.pos[2] < 0 else 0.0]
-        new = [c + v * p.dt_s for c, v in zip(self.pos, self.vel, strict=True)]
-        if new[2] > 0.0:  # the ground of the local frame
-            new[2], self.vel[2] = 0.0, 0.0
-        if self.obstacle is not None and self.obstacle((new[0], new[1], new[2])):
-            if not self.collided:
-                self.say(_CRITICAL, "Collision: vehicle stopped")
-            self.collided = True
-            self.vel = [0.0, 0.0, 0.0]
-        else:
-            self.pos = new
-        self._land_detector(now_s)
-
-    def _land_detector(self, now_s: float) -> None:
-        p = self.params
-        height, climb = -self.pos[2], -self.vel[2]
-        _, _, landing = self._targets() if self.armed else (None, None, False)
-        if height < 0.05 and (not self.armed or climb < 0.1):
-            state = LandedState.ON_GROUND
-        elif landing or (self.took_off and climb < -0.2 and height < 0.5):
-            state = LandedState.LANDING
-        elif not self.took_off and height < 0.5:
-            state = LandedState.TAKEOFF
-        else:
-            state = LandedState.IN_AIR
-            self.took_off = True
-        if state == LandedState.ON_GROUND and self.landed_state != LandedState.ON_GROUND:
-            self.landed_at_s = now_s
-        self.landed_state = state
-        if not self.armed:
+        if commander.can_run(Px4Mode.AUTO_LOITER, s) and p.com_fail_act_t_s > 0:
+            self._enter(Px4Mode.AUTO_LOITER)
+            self.failsafe = _Failsafe(now_s, now_s + p.com_fail_act_t_s)
+            self.say(_CRITICAL, "Failsafe: offboard signal lost, holding")
             return
-        if state != LandedState.ON_GROUND:
-            # PX4's commander: "Takeoff detected" as soon as the land detector says not landed.
-            # From then on only COM_DISARM_LAND applies: a climbing vehicle is never disarmed.
-            self.airborne = True
-        if not self.airborne and now_s - self.armed_at_s > p.com_disarm_prflt_s:
-            self._do_disarm("Disarmed by auto preflight disarming")
-        elif (
-            self.airborne
-            and state == LandedState.ON_GROUND
-            and self.landed_at_s is not None
-            and now_s - self.landed_at_s > p.com_disarm_land_s
-        ):
-            self._do_disarm("Disarmed by landing")
+        # Hold cannot run without a global position: PX4 skips the delay and acts at once.
+        self._failsafe_to(commander.offboard_loss_mode(p.com_obl_rc_act, s), "no offboard")
+
+    def _check_data_link(self, now_s: float) -> None:
+        p, last = self.params, self.last_gcs_heartbeat_s
+        if last is None or self.data_link_lost or now_s - last <= p.com_dl_loss_t_s:
+            return
+        self.data_link_lost = True
+        if p.nav_dll_act is DataLinkLossAction.DISABLED or not self.armed:
+            return
+        if self.mode is Px4Mode.AUTO_LAND:
+            return  # PX4 lets a landing finish
+        self._failsafe_to(
+            commander.data_link_loss_mode(p.nav_dll_act, self.sensors(now_s)), "no GCS link"
+        )

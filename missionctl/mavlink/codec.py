@@ -7,11 +7,20 @@ keeps ``missionctl --help``, tree building and dry runs free of it.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 from types import ModuleType
+from typing import Any, ClassVar
 
-__all__ = ["SIGNING_KEY_ENV", "common", "mavutil", "signing_key_from_env", "signing_key_from_text"]
+__all__ = [
+    "SIGNING_KEY_ENV",
+    "common",
+    "mavutil",
+    "protocol_version_message",
+    "signing_key_from_env",
+    "signing_key_from_text",
+]
 
 #: Environment variable with the MAVLink 2 signing secret (64 hex digits or a passphrase).
 SIGNING_KEY_ENV = "MISSIONCTL_MAVLINK_KEY"
@@ -51,3 +60,77 @@ def signing_key_from_env(variable: str = SIGNING_KEY_ENV) -> bytes | None:
     """The signing key from the environment variable (``$MISSIONCTL_MAVLINK_KEY``), or None."""
     secret = os.environ.get(variable, "")
     return signing_key_from_text(secret) if secret.strip() else None
+
+
+def protocol_version_message(mav: Any, version: int = 200) -> Any:
+    """A PROTOCOL_VERSION (id 300) for ``mav`` to send: MAVLink 2.0, as PX4 answers it.
+
+    pymavlink 2.4.50's ``common`` dialect lacks this message (MAVLink's common.xml has it), so
+    its class is made here, the way pymavlink generates them, and registered so that a
+    pymavlink peer decodes it too.
+    """
+    cls = _protocol_version_class()
+    return cls(version, 100, version, [0] * 8, [0] * 8)
+
+
+@functools.cache
+def _protocol_version_class() -> type:
+    import struct
+
+    dialect = common()
+
+    class ProtocolVersion(dialect.MAVLink_message):  # type: ignore[name-defined]
+        id = 300
+        msgname = "PROTOCOL_VERSION"
+        fieldnames: ClassVar[list[str]] = [
+            "version",
+            "min_version",
+            "max_version",
+            "spec_version_hash",
+            "library_version_hash",
+        ]
+        ordered_fieldnames = fieldnames
+        fieldtypes: ClassVar[list[str]] = ["uint16_t", "uint16_t", "uint16_t", "uint8_t", "uint8_t"]
+        fielddisplays_by_name: ClassVar[dict[str, str]] = {}
+        fieldenums_by_name: ClassVar[dict[str, str]] = {}
+        fieldunits_by_name: ClassVar[dict[str, str]] = {}
+        native_format = bytearray(b"<HHHBB")
+        orders: ClassVar[list[int]] = [0, 1, 2, 3, 4]
+        lengths: ClassVar[list[int]] = [1, 1, 1, 8, 8]
+        array_lengths: ClassVar[list[int]] = [0, 0, 0, 8, 8]
+        # x25 CRC of the message's name and fields, as mavgen computes it.
+        crc_extra = 217
+        unpacker = struct.Struct("<HHH8B8B")
+        instance_field = None
+        instance_offset = -1
+
+        def __init__(
+            self,
+            version: int,
+            min_version: int,
+            max_version: int,
+            spec_version_hash: list[int],
+            library_version_hash: list[int],
+        ) -> None:
+            dialect.MAVLink_message.__init__(self, self.id, self.msgname)
+            self._fieldnames = self.fieldnames
+            self._instance_field = None
+            self._instance_offset = -1
+            self.version = version
+            self.min_version = min_version
+            self.max_version = max_version
+            self.spec_version_hash = spec_version_hash
+            self.library_version_hash = library_version_hash
+
+        def pack(self, mav: Any, force_mavlink1: bool = False) -> bytes:
+            body = self.unpacker.pack(
+                self.version,
+                self.min_version,
+                self.max_version,
+                *self.spec_version_hash,
+                *self.library_version_hash,
+            )
+            return bytes(self._pack(mav, self.crc_extra, body, force_mavlink1=force_mavlink1))
+
+    dialect.mavlink_map[300] = ProtocolVersion
+    return ProtocolVersion

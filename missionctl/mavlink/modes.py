@@ -8,8 +8,10 @@ param3 (PX4 casts each to a byte, so the packed word there names no mode at all)
 from __future__ import annotations
 
 from enum import Enum, IntEnum
+from typing import Literal
 
 __all__ = [
+    "Profile",
     "Px4AutoMode",
     "Px4MainMode",
     "Px4Mode",
@@ -17,6 +19,12 @@ __all__ = [
     "mode_from_word",
     "mode_name",
 ]
+
+
+#: What a PX4's estimator has: ``gps-denied``, a local position only (vision or lidar odometry,
+#: as in a mine), so the modes that need a global position (Hold, Return, Mission) cannot run;
+#: or ``gps``, a GNSS fix as well.
+Profile = Literal["gps-denied", "gps"]
 
 
 class Px4MainMode(IntEnum):

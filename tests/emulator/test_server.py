@@ -31,13 +31,14 @@ def wire(request: pytest.FixtureRequest) -> Iterator[tuple[Any, ScaledClock]]:
     """A raw pymavlink GCS socket with one emulated vehicle (system id 1) sending to it.
 
     Both in this process, on a rehearsal's elastic clock: rates are PX4 time, which a stall of
-    the whole process (a loaded machine) pauses rather than skips.
+    the whole process (a loaded machine) pauses rather than skips. ``request.param`` is
+    (time scale, profile).
     """
-    scale = getattr(request, "param", SCALE)
+    scale, profile = getattr(request, "param", (SCALE, "gps-denied"))
     clock = ScaledClock(scale, max_step_s=REHEARSAL_MAX_STEP_S)
     (port,) = free_udp_ports(1)
     conn = mavutil().mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255)
-    fleet = start_fleet(1, clock=clock, gcs_ports=[port])
+    fleet = start_fleet(1, clock=clock, gcs_ports=[port], profile=profile)
     try:
         yield conn, clock
     finally:
@@ -55,7 +56,7 @@ def collect(conn: Any, clock: ScaledClock, seconds: float) -> list[Any]:
     return out
 
 
-@pytest.mark.parametrize("wire", [RATE_SCALE], indirect=True)
+@pytest.mark.parametrize("wire", [(RATE_SCALE, "gps-denied")], indirect=True)
 def test_messages_and_rates(wire: tuple[Any, ScaledClock]) -> None:
     conn, clock = wire
     collect(conn, clock, 2.5)  # the estimator needs 2 s before LOCAL_POSITION_NED flows
@@ -63,7 +64,12 @@ def test_messages_and_rates(wire: tuple[Any, ScaledClock]) -> None:
     count = collections.Counter(m.get_type() for m in msgs)
     assert 3 <= count["HEARTBEAT"] <= 5  # 1 Hz
     assert 90 <= count["LOCAL_POSITION_NED"] <= 150  # 30 Hz
-    assert count["EXTENDED_SYS_STATE"] >= 10 and count["HOME_POSITION"] >= 1
+    assert 60 <= count["ATTITUDE"] <= 100 and 60 <= count["ATTITUDE_QUATERNION"] <= 100  # 20 Hz
+    assert count["EXTENDED_SYS_STATE"] >= 10
+    for once_a_second in ("SYS_STATUS", "BATTERY_STATUS", "SYSTEM_TIME"):
+        assert 3 <= count[once_a_second] <= 5, once_a_second
+    # GPS-denied: no global position, and no HOME_POSITION (PX4's home has no global part).
+    assert count["HOME_POSITION"] == 0 and count["GLOBAL_POSITION_INT"] == 0
     hb = next(m for m in msgs if m.get_type() == "HEARTBEAT")
     assert (hb.get_srcSystem(), hb.get_srcComponent()) == (1, 1)
     assert (hb.type, hb.autopilot) == (2, 12)  # quadrotor, PX4
@@ -71,6 +77,30 @@ def test_messages_and_rates(wire: tuple[Any, ScaledClock]) -> None:
     assert hb.custom_mode == custom_mode_word(Px4Mode.AUTO_LOITER)
     ess = next(m for m in msgs if m.get_type() == "EXTENDED_SYS_STATE")
     assert ess.landed_state == 1  # on ground
+    status = next(m for m in msgs if m.get_type() == "SYS_STATUS")
+    vision, gps, prearm = 128, 32, 1 << 28
+    assert (
+        status.onboard_control_sensors_health & vision
+        and not status.onboard_control_sensors_present & gps
+    )
+    assert status.onboard_control_sensors_present & prearm
+    assert not status.onboard_control_sensors_health & prearm  # no arming in Hold without GPS
+    battery = next(m for m in msgs if m.get_type() == "BATTERY_STATUS")
+    assert battery.voltages[0] > 4000 and 95 <= battery.battery_remaining <= 100
+
+
+@pytest.mark.parametrize("wire", [(RATE_SCALE, "gps")], indirect=True)
+def test_the_gps_profile_has_a_global_position_and_home(wire: tuple[Any, ScaledClock]) -> None:
+    conn, clock = wire
+    collect(conn, clock, 2.5)
+    msgs = collect(conn, clock, 3.0)
+    count = collections.Counter(m.get_type() for m in msgs)
+    assert count["HOME_POSITION"] >= 1 and count["GLOBAL_POSITION_INT"] >= 10
+    home = next(m for m in msgs if m.get_type() == "HOME_POSITION")
+    assert abs(home.latitude / 1e7 - 47.397742) < 1e-4
+    status = next(m for m in msgs if m.get_type() == "SYS_STATUS")
+    healthy = status.onboard_control_sensors_health
+    assert healthy & 32 and healthy & (1 << 28)  # GPS healthy, armable (in Hold)
 
 
 def test_ack_is_addressed_to_the_sender_and_rejections_explain(
@@ -87,7 +117,7 @@ def test_ack_is_addressed_to_the_sender_and_rejections_explain(
     assert "Switching to Offboard is currently not available" in texts
 
 
-@pytest.mark.parametrize("wire", [RATE_SCALE], indirect=True)
+@pytest.mark.parametrize("wire", [(RATE_SCALE, "gps-denied")], indirect=True)
 def test_set_message_interval_changes_a_rate(wire: tuple[Any, ScaledClock]) -> None:
     conn, clock = wire
     collect(conn, clock, 2.5)

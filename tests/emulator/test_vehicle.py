@@ -7,15 +7,17 @@ import math
 import pytest
 
 from missionctl.emulator import Px4Params, VehicleModel
+from missionctl.emulator.params import OffboardLossAction
 from missionctl.mavlink import LandedState, MavCmd, MavResult, Px4Mode, custom_mode_word
+from missionctl.mavlink.modes import Profile
 
 LOCAL_NED, BODY_NED, LOCAL_ENU = 1, 8, 4
 POSITION_YAW = 2552
 
 
-def booted(**params: object) -> VehicleModel:
+def booted(profile: Profile = "gps-denied", **params: object) -> VehicleModel:
     """A vehicle whose estimator has a local position (2 s after boot)."""
-    m = VehicleModel(system_id=1, params=Px4Params(**params))  # type: ignore[arg-type]
+    m = VehicleModel(system_id=1, params=Px4Params(**params), profile=profile)  # type: ignore[arg-type]
     m.step(2.0)
     return m
 
@@ -57,18 +59,18 @@ def test_custom_mode_word_is_sub_main_packed() -> None:
 
 
 def test_arming_is_refused_without_local_position() -> None:
-    m = VehicleModel(system_id=1)
+    m = VehicleModel(system_id=1, profile="gps")
     m.step(1.0)
     assert arm(m, 1.0) == MavResult.TEMPORARILY_REJECTED
     assert not m.armed
-    assert m.outbox[-1].text == "Arming denied: no local position"
+    assert m.outbox[-1].text == "Arming denied: No valid local position estimate"
     m.step(2.5)
     assert arm(m, 2.5) == MavResult.ACCEPTED
     assert m.armed
 
 
 def test_auto_disarm_without_takeoff_after_10_s() -> None:
-    m = booted()
+    m = booted("gps")
     arm(m, 2.0)
     m.step(11.9)
     assert m.armed
@@ -180,7 +182,7 @@ def test_commands_need_the_exact_target_system() -> None:
 
 
 def test_offboard_loss_holds_5_s_then_returns_to_launch() -> None:
-    m = booted()
+    m = booted("gps", rtl_return_alt_m=3.0)
     t = fly_up(m)
     # Stream stops at t. Lost after 1 s: hold; 5 s later: the default action, RTL.
     m.step(t + 0.9)
@@ -191,20 +193,24 @@ def test_offboard_loss_holds_5_s_then_returns_to_launch() -> None:
     assert m.mode is Px4Mode.AUTO_LOITER
     m.step(t + 6.3)
     assert m.mode is Px4Mode.AUTO_RTL
-    m.step(t + 30.0)
+    heights = []
+    for i in range(1, 240):
+        m.step(t + 6.3 + i * 0.1)
+        heights.append(-m.pos[2])
+    assert max(heights) == pytest.approx(3.0, abs=0.3)  # climbed to RTL_RETURN_ALT first
     assert m.landed_state == LandedState.ON_GROUND
     assert not m.armed
 
 
 def test_offboard_loss_action_follows_com_obl_rc_act() -> None:
-    m = booted(com_obl_rc_act="land")
+    m = booted("gps", com_obl_rc_act=OffboardLossAction.LAND)
     t = fly_up(m)
     m.step(t + 6.3)
     assert m.mode is Px4Mode.AUTO_LAND
 
 
 def test_stream_back_during_the_hold_returns_to_offboard() -> None:
-    m = booted()
+    m = booted("gps")
     t = fly_up(m)
     m.step(t + 2.0)
     assert m.mode is Px4Mode.AUTO_LOITER

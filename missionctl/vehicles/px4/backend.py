@@ -30,6 +30,7 @@ from missionctl.spec.model import Vec3
 from missionctl.vehicles.base import VehicleBackend
 from missionctl.vehicles.px4.commands import CommandChannel, CommandState, PendingCommand
 from missionctl.vehicles.px4.link import Px4Link
+from missionctl.vehicles.px4.params import ParamReader
 from missionctl.vehicles.px4.setpoints import SetpointStreamer
 
 __all__ = ["Px4Tuning", "Px4Vehicle"]
@@ -122,6 +123,8 @@ class Px4Vehicle(VehicleBackend):
         self._odometry_last: Ned | None = None
         self.distance_m = 0.0
         """Distance flown [m] (the mission report reads it)."""
+        self.params = ParamReader(self.link)
+        """The PX4 parameters read so far (:data:`~missionctl.vehicles.px4.params.WATCHED`)."""
         self.link.add_listener(self._on_message)
         self.link.add_service(self._monitor)
 
@@ -138,8 +141,8 @@ class Px4Vehicle(VehicleBackend):
                 return f"no HEARTBEAT from a PX4 with system id {self.system_id}{heard}"
             if st.position is None or now - st.position.received_s > 1.0:
                 return "LOCAL_POSITION_NED is not flowing (no local position estimate)"
-            if st.home_ned_m is None:
-                return "no HOME_POSITION yet"
+            # Not HOME_POSITION: a GPS-denied PX4 never sends one (its home has no global
+            # position). Home is where the vehicle stands when it arms.
             if st.landed_state != LandedState.ON_GROUND:
                 return "EXTENDED_SYS_STATE does not say on ground"
         return None
@@ -212,25 +215,20 @@ class Px4Vehicle(VehicleBackend):
 
     # -- commands -------------------------------------------------------------------------------
     def set_home(self) -> Outcome:
+        """Home is the local position here (and again where the vehicle arms, as PX4 does).
+
+        No DO_SET_HOME and no HOME_POSITION: a GPS-denied PX4 reports no home, and the
+        mission's home is a point in this vehicle's local frame anyway.
+        """
         op = self._op("set_home", None)
         if op.outcome is not Outcome.RUNNING:
             return op.outcome
-        if op.cmd is None:
-            if self.ready() is not None:
-                return self._time_out(op, "set_home", self.tuning.confirm_timeout_s * 3)
-            op.cmd = self.commands.send(MavCmd.DO_SET_HOME, 1.0)
-        if (failed := self._settle(op, "DO_SET_HOME")) is not None:
-            return failed
-        if op.cmd.state is CommandState.ACCEPTED:
-            with self.link.lock:
-                st = self.link.state
-                fresh = st.home_received_s is not None and st.home_received_s >= op.cmd.sent_s
-                home = st.home_ned_m
-            if fresh and home is not None:
-                self._home_enu = self.frame.to_enu(home)
-                return self._finish(op, Outcome.SUCCESS)
-            return self._time_out(op, "HOME_POSITION after DO_SET_HOME", self._confirm_s(op))
-        return Outcome.RUNNING
+        ned = self._ned() if self.ready() is None else None
+        if ned is None:
+            return self._time_out(op, "a local position", self.tuning.confirm_timeout_s * 3)
+        with self._lock:
+            self._home_enu = self.frame.to_enu(ned)
+        return self._finish(op, Outcome.SUCCESS)
 
     def arm(self) -> Outcome:
         if self.fault() is not None:
@@ -238,7 +236,19 @@ class Px4Vehicle(VehicleBackend):
         op = self._op("arm", None)
         if self.is_armed():
             self.commands.forget(MavCmd.COMPONENT_ARM_DISARM)
+            ned = self._ned()
+            if ned is not None and self.is_landed():
+                with self._lock:
+                    self._home_enu = self.frame.to_enu(ned)  # home: where it armed
             return self._finish(op, Outcome.SUCCESS, keep=False)
+        if op.cmd is None and not self.in_offboard():
+            # PX4 arms only in a mode that can run: not Hold (its mode after boot) without
+            # GPS, not Position or Manual without RC. OFFBOARD, holding where it stands, can.
+            before = self.set_offboard()
+            if before is Outcome.FAILURE:
+                note = f"OFFBOARD before arming: {self.last_note('set_offboard')}"
+                return self._finish(op, Outcome.FAILURE, note=note)
+            return Outcome.RUNNING
         if op.cmd is None:
             ned = self._ned()
             if ned is not None and self.is_landed():

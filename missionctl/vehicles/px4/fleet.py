@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from types import TracebackType
 
 from missionctl.errors import DispatchError, MissionError
 from missionctl.mavlink import ScaledClock, signing_key_from_env
 from missionctl.spec.model import Mission
 from missionctl.vehicles.px4.backend import Px4Tuning, Px4Vehicle
+from missionctl.vehicles.px4.params import WATCHED, failsafe_findings
 
 __all__ = ["Px4Fleet", "connect_fleet"]
 
@@ -43,6 +44,8 @@ def connect_fleet(
     tuning: Px4Tuning | None = None,
     ready_timeout_s: float = 30.0,
     wait_ready: bool = True,
+    on_warning: Callable[[str], None] | None = None,
+    accept_failsafe: bool = False,
 ) -> Px4Fleet:
     """Open one :class:`Px4Vehicle` per agent and (by default) wait until each is ready to fly.
 
@@ -52,6 +55,11 @@ def connect_fleet(
     defaults to the variable the mission names in ``mavlink.signing_key_env``
     (``$MISSIONCTL_MAVLINK_KEY``). Raises :class:`MissionError` for an agent without a link and
     :class:`DispatchError` for a vehicle that is not ready within ``ready_timeout_s``.
+
+    Once ready, each vehicle's COM_OF_LOSS_T, COM_OBL_RC_ACT and NAV_DLL_ACT are read, and
+    ``on_warning`` hears, by name, every value that makes offboard flight unsafe in a mine. One
+    whose failsafe would climb (to RTL_RETURN_ALT, into the roof) or need GPS is a
+    :class:`DispatchError` unless ``accept_failsafe``.
     """
     clock = clock or ScaledClock(time_scale)
     key = signing_key if signing_key is not None else signing_key_from_env(mission.signing_key_env)
@@ -78,6 +86,7 @@ def connect_fleet(
             )
         if wait_ready:
             _wait_all(list(fleet.values()), ready_timeout_s, clock)
+            _check_failsafes(list(fleet.values()), clock, on_warning, accept_failsafe)
     except (DispatchError, MissionError):
         fleet.close()
         raise
@@ -100,3 +109,38 @@ def _wait_all(vehicles: Sequence[Px4Vehicle], timeout_s: float, clock: ScaledClo
             when = "failed while connecting" if broken else f"not ready after {timeout_s:g} s"
             raise DispatchError(f"vehicles {when}: {lines}")
         clock.sleep(0.05)
+
+
+def _check_failsafes(
+    vehicles: Sequence[Px4Vehicle],
+    clock: ScaledClock,
+    on_warning: Callable[[str], None] | None,
+    accept: bool,
+    timeout_s: float = 5.0,
+) -> None:
+    deadline, next_ask = clock.now_s() + timeout_s, 0.0
+    while (pending := [v for v in vehicles if v.params.missing(WATCHED)]) and (
+        clock.now_s() < deadline
+    ):
+        if clock.now_s() >= next_ask:  # PARAM_VALUE may be lost like any packet: ask again
+            next_ask = clock.now_s() + 1.0
+            for v in pending:
+                v.params.request(WATCHED)
+        clock.sleep(0.05)
+    refused = []
+    for v in vehicles:
+        values: dict[str, float | None] = {n: v.params.values.get(n) for n in WATCHED}
+        for f in failsafe_findings(values):
+            value = "" if f.text == "could not be read" else f" = {f.value:g}"
+            line = f"{v.name} (system {v.system_id}): {f.param}{value}: {f.text}"
+            if on_warning is not None:
+                on_warning(line)
+            if f.climbs_or_needs_gps:
+                refused.append(line)
+    if refused and not accept:
+        raise DispatchError(
+            "refusing to fly: underground, the vehicle's own failsafe would climb or need GPS: "
+            + "; ".join(refused)
+            + ". Set COM_OBL_RC_ACT to 4 (Land) and NAV_DLL_ACT to 0 (off) or 3 (Land), "
+            "or accept the risk with --accept-failsafe"
+        )

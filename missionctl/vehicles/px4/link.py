@@ -66,6 +66,8 @@ class LinkState:
     home_received_s: float | None = None
     landed_state: LandedState | int | None = None
     rebooted: bool = False
+    boot_ms: int | None = None
+    """The newest boot time the vehicle reported (SYSTEM_TIME, LOCAL_POSITION_NED) [ms]."""
     other_systems: frozenset[int] = frozenset()
 
 
@@ -262,10 +264,10 @@ class Px4Link:
                 st.heartbeat_s = now_s
                 st.base_mode, st.custom_mode = msg.base_mode, msg.custom_mode
                 st.system_status = msg.system_status
+            elif kind == "SYSTEM_TIME":
+                self._boot_clock(st, msg.time_boot_ms)
             elif kind == "LOCAL_POSITION_NED":
-                old = st.position
-                if old is not None and msg.time_boot_ms + 1000 < old.time_boot_ms:
-                    st.rebooted = True  # the boot clock went back: the autopilot restarted
+                self._boot_clock(st, msg.time_boot_ms)
                 st.position = LocalPosition(
                     msg.time_boot_ms, (msg.x, msg.y, msg.z), (msg.vx, msg.vy, msg.vz), now_s
                 )
@@ -278,6 +280,14 @@ class Px4Link:
             elif kind == "STATUSTEXT":
                 text = msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace")
                 self.statustexts.append((now_s, msg.severity, text))
+
+    @staticmethod
+    def _boot_clock(st: LinkState, time_boot_ms: int) -> None:
+        # The boot clock went back: the autopilot restarted. SYSTEM_TIME (1 Hz) says so before
+        # the estimator is up again; LOCAL_POSITION_NED (30 Hz) as soon as it is.
+        if st.boot_ms is not None and time_boot_ms + 1000 < st.boot_ms:
+            st.rebooted = True
+        st.boot_ms = time_boot_ms
 
     def _housekeep(self) -> None:
         next_heartbeat = 0.0

@@ -45,6 +45,24 @@ class Rig:
             self.clock.sleep(0.1)
         return outcome
 
+    def until(self, predicate: Callable[[], object], limit_s: float = 10.0) -> bool:
+        """Poll ``predicate`` every 0.05 s of clock time; True once it holds, False at the limit.
+
+        Tests wait on conditions, never for a time: a loaded machine starves threads, and the
+        rehearsal's elastic clock then advances less than the wall clock.
+        """
+        t0 = self.clock.now_s()
+        while not predicate():
+            if self.clock.now_s() - t0 > limit_s:
+                return False
+            self.clock.sleep(0.05)
+        return True
+
+    def pass_time(self, dt_s: float) -> None:
+        """Let ``dt_s`` of clock time pass (to show that nothing happens meanwhile)."""
+        t0 = self.clock.now_s()
+        self.until(lambda: self.clock.now_s() - t0 >= dt_s, limit_s=dt_s + 1.0)
+
     def fly_up(self, height_m: float = 1.5) -> None:
         v = self.vehicle
         assert self.drive(v.set_home) is Outcome.SUCCESS, v.last_note("set_home")
@@ -166,8 +184,8 @@ def naive_rig(make_rig: Callable[..., Rig]) -> Iterator[tuple[Rig, NaiveClient]]
     try:
         client.wait_heartbeat()
         # Wait for the estimator like anyone would.
-        fleet.vehicle(0).call(lambda m: None)
-        clock.sleep(2.5)
+        rig = Rig(fleet, None, port)  # type: ignore[arg-type]
+        assert rig.until(lambda: rig.server.call(lambda m: m.lpos_valid(m.now_s)))
         yield Rig(fleet, None, port), client  # type: ignore[arg-type]
     finally:
         client.close()

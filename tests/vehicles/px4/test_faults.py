@@ -11,7 +11,8 @@ import pytest
 from missionctl.bt.primitives import Outcome
 from missionctl.emulator import FaultPlan, VehicleFaults
 from missionctl.errors import DispatchError
-from missionctl.mavlink import MavCmd, Px4Mode
+from missionctl.mavlink import MavCmd, MsgId, Px4Mode
+from missionctl.vehicles.px4.commands import CommandState
 from tests.vehicles.px4.rig import Rig
 
 
@@ -29,9 +30,13 @@ def test_a_flight_with_5_percent_packet_loss_both_ways(make_rig: Callable[..., R
 def test_lost_acks_are_retried_with_confirmation_incremented(make_rig: Callable[..., Rig]) -> None:
     rig = make_rig(FaultPlan(all=VehicleFaults(ack_lost=2)))
     v = rig.vehicle
-    # DO_SET_HOME is only done once ACCEPTED: the first two ACKs are lost, the third arrives.
-    assert rig.drive(v.set_home) is Outcome.SUCCESS
-    sent = [c for cmd, c in rig.server.commands_seen if cmd == MavCmd.DO_SET_HOME]
+    # A command whose only answer is its ACK: the first two are lost, the third arrives.
+    cmd = v.commands.send(MavCmd.REQUEST_MESSAGE, MsgId.AUTOPILOT_VERSION)
+    settled = rig.drive(
+        lambda: Outcome.RUNNING if cmd.state is CommandState.PENDING else Outcome.SUCCESS
+    )
+    assert settled is Outcome.SUCCESS and cmd.state is CommandState.ACCEPTED
+    sent = [c for command, c in rig.server.commands_seen if command == MavCmd.REQUEST_MESSAGE]
     assert sent == [0, 1, 2]
     # Arming is confirmed by the heartbeat's armed bit even when its ACK is lost.
     assert rig.drive(v.arm) is Outcome.SUCCESS
@@ -60,7 +65,7 @@ def test_an_unrequested_mode_change_mid_task_is_a_fault(make_rig: Callable[..., 
     v = rig.vehicle
     rig.fly_up(1.5)
     assert v.goto((20.0, 20.0, 2.5)) is Outcome.RUNNING
-    rig.clock.sleep(1.0)
+    assert rig.until(lambda: v.position_m()[0] > 12.0)  # on its way
     rig.server.call(lambda m: m.inject_mode(Px4Mode.POSCTL))  # the pilot flips the RC switch
     assert rig.drive(lambda: v.goto((20.0, 20.0, 2.5)), limit_s=5.0) is Outcome.FAILURE
     reason = v.fault()
@@ -70,7 +75,7 @@ def test_an_unrequested_mode_change_mid_task_is_a_fault(make_rig: Callable[..., 
     )
     seen = len(rig.server.commands_seen)
     assert v.set_offboard() is Outcome.FAILURE
-    rig.clock.sleep(2.0)
+    rig.pass_time(2.0)
     assert len(rig.server.commands_seen) == seen  # no DO_SET_MODE was sent
     assert rig.model(lambda m: m.mode) is Px4Mode.POSCTL
     assert rig.drive(v.land) is Outcome.SUCCESS  # an explicit land still works
@@ -80,8 +85,7 @@ def test_a_scripted_mode_change_after_takeoff(make_rig: Callable[..., Rig]) -> N
     faults = VehicleFaults(mode_change_after_takeoff_s=2.0, mode_change_to=Px4Mode.AUTO_LOITER)
     rig = make_rig(FaultPlan(all=faults))
     rig.fly_up(1.5)
-    rig.clock.sleep(3.0)
-    assert rig.vehicle.fault() is not None
+    assert rig.until(lambda: rig.vehicle.fault() is not None)
     assert "now AUTO_LOITER" in str(rig.vehicle.fault())
 
 
@@ -91,10 +95,10 @@ def test_link_loss_is_a_fault_and_px4_fails_safe(make_rig: Callable[..., Rig]) -
     rig.fly_up(1.5)
     now = rig.server.call(lambda m: m.now_s) - rig.server._started_s
     rig.server.set_faults(VehicleFaults(link_loss_s=(now, None)))
-    rig.clock.sleep(4.0)
+    assert rig.until(lambda: v.fault() is not None)
     assert str(v.fault()).startswith("uav1 (system 1): link lost: no HEARTBEAT for ")
-    # PX4 lost the setpoints too: after 1 s it holds (and after 5 s more it returns home).
-    assert rig.model(lambda m: m.mode) in (Px4Mode.AUTO_LOITER, Px4Mode.AUTO_RTL)
+    # PX4 lost the setpoints too. Without GPS it cannot hold or return: it lands at once.
+    assert rig.until(lambda: rig.model(lambda m: m.mode) is Px4Mode.AUTO_LAND)
     assert v.goto((12.0, 20.0, 2.5)) is Outcome.FAILURE
 
 
@@ -103,9 +107,9 @@ def test_a_reboot_is_a_fault(make_rig: Callable[..., Rig]) -> None:
     v = rig.vehicle
     assert rig.drive(v.set_home) is Outcome.SUCCESS
     rig.server.reboot()
-    rig.clock.sleep(7.0)
-    assert v.fault() is not None
-    assert "link lost" in str(v.fault()) or "rebooted" in str(v.fault())
+    assert rig.until(lambda: v.fault() is not None)
+    assert rig.server.reboots == 1
+    assert v.fault() == "uav1 (system 1): the autopilot rebooted"
     assert v.arm() is Outcome.FAILURE
 
 
@@ -133,9 +137,10 @@ def test_a_wrong_signing_key_hears_nothing(make_rig: Callable[..., Rig]) -> None
     rig = make_rig(signing_key=bytes(range(32)), client_key=bytes(32), connect=False)
     with pytest.raises(DispatchError, match=r"no HEARTBEAT from a PX4 with system id 1$"):
         rig.vehicle.wait_ready(2.0)
-    rig.vehicle.commands.send(MavCmd.DO_SET_HOME, 1.0)
-    rig.clock.sleep(1.0)
-    assert rig.server.commands_seen == []  # our badly signed command was dropped too
+    rig.vehicle.commands.send(MavCmd.COMPONENT_ARM_DISARM, 1.0)
+    rig.pass_time(1.0)
+    assert rig.server.packets_in > 0
+    assert list(rig.server.commands_seen) == []  # our badly signed command was dropped too
 
 
 def test_a_flight_with_delay_both_ways(make_rig: Callable[..., Rig]) -> None:
@@ -152,7 +157,7 @@ def test_a_heartbeat_that_stops_is_link_loss(make_rig: Callable[..., Rig]) -> No
     v = rig.vehicle
     now = rig.server.call(lambda m: m.now_s) - rig.server._started_s
     rig.server.set_faults(VehicleFaults(heartbeat_stop_at_s=now))
-    rig.clock.sleep(4.5)
+    assert rig.until(lambda: v.fault() is not None)
     assert str(v.fault()).startswith("uav1 (system 1): link lost: no HEARTBEAT for ")
     with rig.vehicle.link.lock:
         assert v.link.state.position is not None  # positions still flow; the heartbeat decides
@@ -168,5 +173,5 @@ def test_leaving_offboard_is_noticed_when_set_offboard_is_not_polled(
     rig.drive(lambda: Outcome.SUCCESS if v.in_offboard() else v.set_offboard())
     assert rig.drive(lambda: v.takeoff(1.0)) is Outcome.SUCCESS
     rig.server.call(lambda m: m.inject_mode(Px4Mode.AUTO_RTL))
-    rig.clock.sleep(1.5)
+    assert rig.until(lambda: v.fault() is not None)
     assert "PX4 left OFFBOARD unasked (now AUTO_RTL" in str(v.fault())

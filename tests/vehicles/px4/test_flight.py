@@ -31,7 +31,7 @@ def test_set_home_arm_offboard_takeoff_goto_hold_land(make_rig: Callable[..., Ri
         assert v.goto(wp) is Outcome.SUCCESS
     v.hold()
     here = v.position_m()
-    rig.clock.sleep(3.0)  # a dwell: nobody ticks, the stream keeps PX4 in OFFBOARD
+    rig.pass_time(3.0)  # a dwell: nobody ticks, the stream keeps PX4 in OFFBOARD
     assert v.in_offboard() and v.fault() is None
     assert math.dist(v.position_m(), here) < 0.2
     assert rig.drive(v.land) is Outcome.SUCCESS
@@ -94,7 +94,8 @@ def test_land_while_closing_on_a_point_stops_there_first(make_rig: Callable[...,
     rig.fly_up(1.0)
     goal = (ORIGIN[0] + 3.0, ORIGIN[1], ORIGIN[2] + 1.0)
     assert v.goto(goal) is Outcome.RUNNING
-    rig.clock.sleep(1.7)  # the setpoint is at the goal (2 m/s); the vehicle still lags behind
+    # The moving setpoint (2 m/s) reaches the goal while the vehicle still lags behind.
+    assert rig.until(lambda: v.streamer.target() == v.frame.to_ned(goal))
     assert math.dist(v.position_m(), goal) > 0.3
     assert rig.drive(v.land) is Outcome.SUCCESS
     assert math.dist(v.position_m()[:2], goal[:2]) < 0.15

@@ -1,20 +1,11 @@
 """Mission-level PX4 faults over MAVLink: the vehicle's fault() reaches the coordinator, whose
-reallocation policy then decides (3 emulated vehicles, the field demo's T1, T3, T4).
-
-These need the mission loop to read ``VehicleBackend.fault()`` (an agent whose vehicle reports a
-fault fails, and the coordinator's lost-agent handling follows). Until the agent does, they are
-skipped with that reason.
-"""
+reallocation policy then decides (3 emulated GPS-denied vehicles, the field demo's T1, T3, T4)."""
 
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import json
 
-import pytest
-
-import missionctl.mission.agent as agent_module
 from missionctl.emulator import FaultPlan, VehicleFaults
 from missionctl.maps import load_map
 from missionctl.mavlink import Px4Mode
@@ -24,11 +15,6 @@ from missionctl.report import report_json
 from missionctl.spec import load_mission
 from tests.conftest import FIELD_DEMO
 from tests.vehicles.px4.rig import TIME_SCALE
-
-pytestmark = pytest.mark.skipif(
-    ".fault()" not in inspect.getsource(agent_module),
-    reason="the mission agent does not read VehicleBackend.fault() yet",
-)
 
 
 def fly(policy: str, faults: FaultPlan) -> dict[str, object]:

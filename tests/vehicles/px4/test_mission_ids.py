@@ -7,6 +7,7 @@ import dataclasses
 import pytest
 
 from missionctl.emulator.fleet import free_udp_ports, start_for_mission
+from missionctl.emulator.params import MINE_PARAMS
 from missionctl.mavlink import signing_key_from_env, signing_key_from_text
 from missionctl.spec import Mission, load_mission
 from missionctl.vehicles.px4 import connect_fleet
@@ -26,7 +27,7 @@ def _mission_with_ids() -> Mission:
 def test_system_ids_come_from_the_mission(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv("TEST_MISSION_KEY", raising=False)
     mission = _mission_with_ids()
-    with start_for_mission(mission) as emulators:
+    with start_for_mission(mission, params=MINE_PARAMS) as emulators:
         assert [s.system_id for s in emulators.servers] == [7, 2, 9]
         fleet = connect_fleet(mission, wait_ready=True, ready_timeout_s=20)
         with fleet:

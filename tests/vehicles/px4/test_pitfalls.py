@@ -46,15 +46,15 @@ def test_a_pause_in_the_stream_during_a_dwell(
     assert naive.command(MavCmd.DO_SET_MODE, 1, 6, 0) == MavResult.ACCEPTED
     assert naive.command(MavCmd.COMPONENT_ARM_DISARM, 1) == MavResult.ACCEPTED
     naive.stream((0.0, 0.0, -1.5), 4.0)
-    # The naive client "dwells" by sleeping in its only thread: no setpoints for 2 s.
-    rig.clock.sleep(2.0)
+    # The naive client "dwells" by sleeping in its only thread: no setpoints, and PX4 leaves
+    # OFFBOARD within COM_OF_LOSS_T.
+    assert rig.until(lambda: rig.server.call(lambda m: m.mode) is not Px4Mode.OFFBOARD, 3.0)
     naive.drain()
-    assert rig.server.call(lambda m: m.mode) is not Px4Mode.OFFBOARD
 
     good = make_rig()
     good.fly_up(1.5)
     good.vehicle.hold()
-    good.clock.sleep(4.0)  # the agent does nothing for 4 s; the sender thread keeps streaming
+    good.pass_time(4.0)  # the agent does nothing for 4 s; the sender thread keeps streaming
     assert good.vehicle.in_offboard()
     assert good.model(lambda m: m.mode) is Px4Mode.OFFBOARD
     assert good.vehicle.fault() is None
