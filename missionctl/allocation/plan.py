@@ -19,7 +19,6 @@ from missionctl.allocation.oracle import CostOracle, PlannerCostOracle
 from missionctl.allocation.policy import make_policy
 from missionctl.allocation.round import RoundResult, run_round
 from missionctl.allocation.state import AgentState, TaskState, agent_state, capable, task_state
-from missionctl.errors import NoPath
 from missionctl.spec.model import Mission
 
 __all__ = ["Award", "PlanResult", "plan_mission", "planned_routes"]
@@ -147,7 +146,7 @@ def plan_mission(
         planned_makespan_s=makespan if chosen.plans_queues else None,
         deferred=deferred,
         unassigned=result.unassigned,
-        warnings=_warnings(result, agents, tasks, planner),
+        warnings=_warnings(mission, result, agents, tasks, planner),
     )
 
 
@@ -188,38 +187,42 @@ def planned_routes(
     return tuple(awards), total, makespan
 
 
-def _why_not(planner: Any, point: tuple[float, float, float], role: str) -> str:
-    """The planner's reason a point is unusable, or "" if it is traversable (or unknown)."""
-    if planner is None or not hasattr(planner, "node_at"):
-        return ""
-    try:
-        planner.node_at(point, role)
-    except NoPath as exc:
-        return f": {exc}"
-    return ""
-
-
 def _warnings(
-    result: RoundResult, agents: list[AgentState], tasks: list[TaskState], planner: Any
+    mission: Mission,
+    result: RoundResult,
+    agents: list[AgentState],
+    tasks: list[TaskState],
+    planner: Any,
 ) -> tuple[str, ...]:
-    """Why an agent cannot bid at all, or why a task has no bidder."""
+    """Every start or task point that cannot be used (the lines ``validate`` and ``run`` print),
+    then why an agent with a good start cannot bid at all, or a good task has no bidder."""
     out: list[str] = []
+    bad_agents: set[int] = set()
+    bad_tasks: set[int] = set()
+    voxel_map = getattr(planner, "voxel_map", None)
+    if voxel_map is not None:
+        from missionctl.maps.pointcheck import bad_points, located_lines, mission_points
+
+        bad = bad_points(voxel_map, mission_points(mission))
+        out += located_lines(bad, mission.source)
+        for p, _ in bad:
+            if p.field is not None:
+                (bad_agents if p.field[0] == "agents" else bad_tasks).add(int(p.field[1]))
+    bad_ids = {mission.tasks[i].id for i in bad_tasks}
     lengths = result.lengths_m
     allowed = capable(agents, tasks)
     for i, agent in enumerate(agents):
-        if tasks and not np.isfinite(lengths[i]).any():
+        if tasks and i not in bad_agents and not np.isfinite(lengths[i]).any():
             out.append(
-                f"agent {agent.name!r} bids on no task"
-                + (_why_not(planner, agent.position_m, f"agent {agent.name} start_m"))
+                f"agent {agent.name!r} bids on no task: none it can do is reachable from its start"
             )
     for j, task in enumerate(tasks):
-        if np.isfinite(lengths[:, j]).any():
+        if np.isfinite(lengths[:, j]).any() or task.id in bad_ids:
             continue
         if not allowed[:, j].any():
             out.append(f"task {task.id!r} requires {task.requires!r}, which no agent has")
         else:
             out.append(
-                f"task {task.id!r} has no bid"
-                + (_why_not(planner, task.location_m, f"task {task.id} location_m"))
+                f"task {task.id!r} has no bid: no agent that can do it reaches it from its start"
             )
     return tuple(out)

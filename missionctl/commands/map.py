@@ -1,18 +1,17 @@
-"""``missionctl map import|info|render``: voxel maps."""
+"""``missionctl map import|info|render|query|points``: voxel maps."""
 
 from __future__ import annotations
 
 import sys
 from enum import StrEnum
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import Annotated, Any
 
 import typer
 
+from missionctl.commands._mapfile import MAP_HELP, parse_point, read_map
 from missionctl.commands._output import emit_json, stderr
-
-if TYPE_CHECKING:
-    from missionctl.maps import VoxelMap
+from missionctl.commands.map_query import POINT_ARGS, map_points, map_query
 
 map_app = typer.Typer(
     name="map",
@@ -35,17 +34,6 @@ class EnclosureChoice(StrEnum):
     open_top = "open-top"
 
 
-def _parse_point(text: str, option: str) -> tuple[float, float, float]:
-    parts = text.replace(" ", "").split(",")
-    try:
-        if len(parts) != 3:
-            raise ValueError
-        x, y, z = (float(p) for p in parts)
-    except ValueError:
-        raise typer.BadParameter(f"'{text}' is not a point x,y,z", param_hint=option) from None
-    return (x, y, z)
-
-
 def _print_map_info(info: dict[str, Any]) -> None:
     def vec(v: list[float]) -> str:
         return "(" + ", ".join(f"{float(c):.2f}" for c in v) + ")"
@@ -59,17 +47,6 @@ def _print_map_info(info: dict[str, Any]) -> None:
         f"bounds_max_m: {vec(info['bounds_max_m'])}\n"
         f"free: {info['free']}\noccupied: {info['occupied']}\nunknown: {info['unknown']}\n"
     )
-
-
-def _read_map(path: Path) -> VoxelMap:
-    from missionctl.maps.importers import import_map
-    from missionctl.report.progress import DelayedProgress
-
-    progress = DelayedProgress()
-    try:
-        return import_map(path, report=progress)
-    finally:
-        progress.stop()
 
 
 @map_app.command("import")
@@ -138,7 +115,7 @@ def map_import(
     from missionctl.report.progress import DelayedProgress
     from missionctl.spec.model import FreeSpaceSpec
 
-    seeds = [_parse_point(p, "--free-seed") for p in free_seed or []]
+    seeds = [parse_point(p, "--free-seed") for p in free_seed or []]
     if not 0 < open_top_height_m < float("inf"):
         raise typer.BadParameter(
             f"{open_top_height_m:g} is not a height > 0", param_hint="--open-top-height-m"
@@ -178,7 +155,7 @@ def map_import(
 
 @map_app.command("info")
 def map_info(
-    map_path: Annotated[Path, typer.Argument(help="A voxel map (.npz) or OctoMap.", metavar="MAP")],
+    map_path: Annotated[Path, typer.Argument(help=MAP_HELP, metavar="MAP")],
     as_json: Annotated[
         bool,
         typer.Option(
@@ -189,7 +166,7 @@ def map_info(
     ] = False,
 ) -> None:
     """Print a map's shape, resolution, origin, bounds and voxel counts."""
-    info = _read_map(map_path).info()
+    info = read_map(map_path)[0].info()
     if as_json:
         emit_json(info)
     else:
@@ -198,7 +175,7 @@ def map_info(
 
 @map_app.command("render")
 def map_render(
-    map_path: Annotated[Path, typer.Argument(help="A voxel map (.npz) or OctoMap.", metavar="MAP")],
+    map_path: Annotated[Path, typer.Argument(help=MAP_HELP, metavar="MAP")],
     output: Annotated[
         Path, typer.Option("--output", "-o", help="The PNG to write.", metavar="PNG")
     ],
@@ -210,6 +187,10 @@ def map_render(
     """Draw a map top-down (free where any voxel of a column is free), or a slice at --z."""
     from missionctl.maps.render import render_map
 
-    vm = _read_map(map_path)
+    vm, _ = read_map(map_path)
     render_map(vm, output, z=z)
     stderr(f"wrote {output}")
+
+
+map_app.command("query", context_settings=POINT_ARGS)(map_query)
+map_app.command("points")(map_points)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -39,6 +38,12 @@ def plan(
         bool,
         typer.Option("--json", help="Print one JSON document (agents, tasks, costs, awards...)."),
     ] = False,
+    strict: Annotated[
+        bool,
+        typer.Option(
+            "--strict", help="Warnings are errors: print them as errors and exit 1 if any."
+        ),
+    ] = False,
 ) -> None:
     """Plan the first auction from the mission's start state, for the tasks available at t = 0."""
     from dataclasses import replace
@@ -55,19 +60,21 @@ def plan(
         )
         mission = replace(mission, auction=auction)
     result = plan_mission(mission, policy=policy)
-    for warning in result.warnings:
-        stderr(f"warning: {warning}")
-    if result.deferred:
-        stderr(f"note: not planned, added later by the operator: {', '.join(result.deferred)}")
     doc = result.to_json()
     if as_json:
         emit_json(doc)
-        return
-    from rich.console import Console
+    else:
+        from missionctl.report.console import stdout_console
+        from missionctl.report.plan_tables import plan_summary, plan_tables
 
-    from missionctl.report.plan_tables import plan_summary, plan_tables
-
-    console = Console(file=sys.stdout)
-    for table in plan_tables(doc, queues=result.queues is not None):
-        console.print(table)
-    console.print(plan_summary(doc))
+        console = stdout_console()
+        for table in plan_tables(doc, queues=result.queues is not None):
+            console.print(table)
+        console.print(plan_summary(doc))
+    # After the tables, so that they cannot scroll the warnings away.
+    if result.deferred:
+        stderr(f"note: not planned, added later by the operator: {', '.join(result.deferred)}")
+    for warning in result.warnings:
+        stderr(f"{'error' if strict else 'warning'}: {warning}")
+    if strict and result.warnings:
+        raise typer.Exit(1)

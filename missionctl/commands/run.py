@@ -78,7 +78,6 @@ def run(
     """Run a mission: auction rounds, behaviour trees, faults, report (dry run unless --px4)."""
     import functools
 
-    from rich.console import Console
     from rich.live import Live
 
     from missionctl.mission import AddTask, MissionProgress, load_mission_map, run_mission
@@ -89,6 +88,7 @@ def run(
         parse_fail,
     )
     from missionctl.report import agent_table, mission_table, report_json, task_table
+    from missionctl.report.console import stderr_console, stdout_console
     from missionctl.report.live import progress_table
     from missionctl.report.output import check_output_path, write_text
     from missionctl.spec import load_mission
@@ -107,7 +107,7 @@ def run(
         from missionctl.report.plot import plot_formats
 
         check_output_path(plot, "--plot", suffixes=plot_formats())
-    err = Console(stderr=True)
+    err = stderr_console()
     live = Live(console=err, refresh_per_second=8, transient=True) if err.is_terminal else None
     last: list[MissionProgress] = []
 
@@ -166,7 +166,7 @@ def run(
 
         plot_paths(result, grid, plot, title=mission.name)
         stderr(f"wrote {plot}")
-    out = err if as_json else Console()
+    out = err if as_json else stdout_console()
     for table in (mission_table(result), task_table(result), agent_table(result)):
         out.print(table)
     if as_json:

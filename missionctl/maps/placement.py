@@ -9,6 +9,8 @@ farthest-point sampling from a seeded first point.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import numpy.typing as npt
 
@@ -17,19 +19,45 @@ from missionctl.maps.risk import clearance_m as _clearance
 from missionctl.maps.voxelmap import FREE, OCCUPIED, VoxelMap
 from missionctl.spec.model import Vec3
 
-__all__ = ["largest_free_component", "pick_starts", "pick_task_points", "spread"]
+__all__ = [
+    "free_region",
+    "largest_free_component",
+    "pick_starts",
+    "pick_task_points",
+    "spread",
+]
 
 
-def largest_free_component(state: npt.NDArray[np.uint8]) -> npt.NDArray[np.bool_]:
-    """Mask of the largest 26-connected region of free voxels."""
+def _labels(state: npt.NDArray[np.uint8]) -> tuple[npt.NDArray[np.int32], int]:
     from scipy import ndimage
 
     labels, n = ndimage.label(state == FREE, structure=np.ones((3, 3, 3), dtype=bool))
     if n == 0:
         raise MapError("the map has no free voxel to place points in")
+    return labels, int(n)
+
+
+def largest_free_component(state: npt.NDArray[np.uint8]) -> npt.NDArray[np.bool_]:
+    """Mask of the largest 26-connected region of free voxels."""
+    labels, _ = _labels(state)
     sizes = np.bincount(labels.ravel())
     sizes[0] = 0
     return np.asarray(labels == int(np.argmax(sizes)))
+
+
+def free_region(voxel_map: VoxelMap, near_m: Sequence[Vec3] = ()) -> npt.NDArray[np.bool_]:
+    """The 26-connected free regions that hold any of the points ``near_m`` (a mission's
+    starts: where its agents can fly), or the largest free region if none of them is free."""
+    if not near_m:
+        return largest_free_component(voxel_map.state)
+    labels, _ = _labels(voxel_map.state)
+    ijk = voxel_map.world_to_index(np.asarray(near_m, dtype=float).reshape(-1, 3))
+    ijk = ijk[voxel_map.index_in_bounds(ijk)]
+    held = np.unique(labels[ijk[:, 0], ijk[:, 1], ijk[:, 2]])
+    held = held[held > 0]
+    if len(held) == 0:
+        return largest_free_component(voxel_map.state)
+    return np.isin(labels, held)
 
 
 def spread(points: npt.NDArray[np.float64], n: int, first: int) -> npt.NDArray[np.int64]:
@@ -48,10 +76,16 @@ def _vecs(points: npt.NDArray[np.float64]) -> list[Vec3]:
 
 
 def pick_task_points(
-    voxel_map: VoxelMap, n: int, *, seed: int = 0, clearance_m: float = 1.5
+    voxel_map: VoxelMap,
+    n: int,
+    *,
+    seed: int = 0,
+    clearance_m: float = 1.5,
+    near_m: Sequence[Vec3] = (),
 ) -> list[Vec3]:
-    """``n`` inspection points spread over the largest free region, each ``clearance_m`` from rock.
+    """``n`` inspection points spread over a free region, each ``clearance_m`` from rock.
 
+    The region is :func:`free_region` of ``near_m`` (by default the largest free region).
     Clearance is measured from voxel centre to voxel centre, as the risk field measures it. The
     first point is drawn with ``seed``; each next one is the qualifying voxel farthest from the
     points chosen so far, so the points cover the region evenly.
@@ -63,13 +97,13 @@ def pick_task_points(
     """
     if n < 1:
         raise MapError(f"the number of points must be at least 1, got {n}")
-    state = np.asarray(voxel_map.state)
-    ok = largest_free_component(state) & (_clearance(voxel_map) >= clearance_m)
+    ok = free_region(voxel_map, near_m) & (_clearance(voxel_map) >= clearance_m)
     idx = np.argwhere(ok)
     if len(idx) < n:
+        where = "the agents' free region" if near_m else "the largest free region"
         raise MapError(
-            f"only {len(idx)} voxels of the largest free region are {clearance_m:g} m or more "
-            f"from rock; need {n} (ask for fewer points or less clearance)"
+            f"only {len(idx)} voxels of {where} are {clearance_m:g} m or more from rock; "
+            f"need {n} (ask for fewer points or less clearance)"
         )
     pts = voxel_map.index_to_world(idx)
     first = int(np.random.default_rng(seed).integers(len(pts)))

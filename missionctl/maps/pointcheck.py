@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from missionctl.errors import Location, MapError
-from missionctl.maps.diagnosis import diagnose_points
+from missionctl.maps.diagnosis import PointProblem, diagnose_points
 from missionctl.maps.voxelmap import VoxelMap
 from missionctl.spec.loader import ValidationReport, locate_fields, validate_paths
 from missionctl.spec.mission import VOXEL_SUFFIXES, build_map_spec, is_file, resolve
@@ -26,6 +26,8 @@ from missionctl.spec.yamlio import Document, FieldPath, format_path
 __all__ = [
     "MapPointCheck",
     "NamedPoint",
+    "bad_points",
+    "located_lines",
     "mission_points",
     "point_lines",
     "validate_with_map",
@@ -34,24 +36,25 @@ __all__ = [
 
 @dataclass(frozen=True)
 class NamedPoint:
-    """A point a mission uses: where it is written (``field``), or a label if it is not."""
+    """A point a mission uses: whose it is (``label``, "task 'T3'") and where it is written
+    (``field``, ``("tasks", 3, "location_m")``; None for a task added during the run)."""
 
     point_m: Vec3
+    label: str
     field: FieldPath | None = None
-    label: str = ""
-
-    @property
-    def name(self) -> str:
-        return format_path(self.field) if self.field is not None else self.label
 
 
 def mission_points(mission: Mission, added: Sequence[Task] = ()) -> list[NamedPoint]:
     """Every agent's start and every task's location, then the tasks ``added`` during the run."""
-    points = [NamedPoint(a.start_m, ("agents", i, "start_m")) for i, a in enumerate(mission.agents)]
-    points += [
-        NamedPoint(t.location_m, ("tasks", i, "location_m")) for i, t in enumerate(mission.tasks)
+    points = [
+        NamedPoint(a.start_m, f"agent '{a.name}'", ("agents", i, "start_m"))
+        for i, a in enumerate(mission.agents)
     ]
-    points += [NamedPoint(t.location_m, label=f"added task '{t.id}'") for t in added]
+    points += [
+        NamedPoint(t.location_m, f"task '{t.id}'", ("tasks", i, "location_m"))
+        for i, t in enumerate(mission.tasks)
+    ]
+    points += [NamedPoint(t.location_m, f"added task '{t.id}'") for t in added]
     return points
 
 
@@ -61,29 +64,45 @@ def _document_points(doc: Document) -> list[NamedPoint]:
     for section, key in (("agents", "start_m"), ("tasks", "location_m")):
         for i, item in doc.items(section):
             x, y, z = (float(v) for v in item[key])
-            points.append(NamedPoint((x, y, z), (section, i, key)))
+            points.append(NamedPoint((x, y, z), "", (section, i, key)))
     return points
+
+
+def bad_points(
+    voxel_map: VoxelMap, points: Sequence[NamedPoint]
+) -> list[tuple[NamedPoint, PointProblem]]:
+    """Each point that cannot be used, with why (:func:`diagnose_points`), in order."""
+    problems = diagnose_points(voxel_map, [p.point_m for p in points])
+    return [(p, problem) for p, problem in zip(points, problems, strict=True) if problem]
+
+
+def located_lines(
+    bad: Sequence[tuple[NamedPoint, PointProblem]], source: Path | None = None
+) -> list[str]:
+    """``[FILE:LINE:COLUMN: ]FIELD: cause`` for each of :func:`bad_points`.
+
+    ``source`` is the mission file the fields are written in; without it (or for a field the
+    file does not have) a line starts with the field or label.
+    """
+    fields = [p.field for p, _ in bad if p.field is not None]
+    located = iter(locate_fields(source, fields) if source is not None and fields else [])
+    lines = []
+    for p, problem in bad:
+        loc = next(located, None) if p.field is not None else None
+        if p.field is None:
+            lines.append(f"{p.label}: {problem}")
+        elif loc is None:
+            lines.append(f"{format_path(p.field)} ({p.label}): {problem}")
+        else:  # exactly validate's line
+            lines.append(f"{loc.prefix()}: {format_path(p.field)}: {problem}")
+    return lines
 
 
 def point_lines(
     voxel_map: VoxelMap, points: Sequence[NamedPoint], source: Path | None = None
 ) -> list[str]:
-    """``[FILE:LINE:COLUMN: ]FIELD: cause`` for each point that cannot be used, in order.
-
-    ``source`` is the mission file the fields are written in; without it (or if it cannot be
-    read any more) the lines start with the field.
-    """
-    problems = diagnose_points(voxel_map, [p.point_m for p in points])
-    bad = [(p, problem) for p, problem in zip(points, problems, strict=True) if problem]
-    fields = [p.field for p, _ in bad if p.field is not None]
-    located = locate_fields(source, fields) if source is not None and fields else None
-    where = iter(located or [])
-    lines = []
-    for p, problem in bad:
-        loc = next(where, None) if p.field is not None and located else None
-        prefix = f"{loc.prefix()}: " if loc is not None else ""
-        lines.append(f"{prefix}{p.name}: {problem}")
-    return lines
+    """:func:`located_lines` of the :func:`bad_points` among ``points``."""
+    return located_lines(bad_points(voxel_map, points), source)
 
 
 @dataclass
@@ -121,7 +140,7 @@ class MapPointCheck:
         points = _document_points(doc)
         problems = diagnose_points(voxel_map, [p.point_m for p in points])
         return [
-            (doc.location(p.field), f"{p.name}: {problem}")
+            (doc.location(p.field), f"{format_path(p.field)}: {problem}")
             for p, problem in zip(points, problems, strict=True)
             if problem is not None and p.field is not None
         ]

@@ -41,7 +41,7 @@ class PointQuery:
         field measures it (0 in rock, ``inf`` in a map without rock); None outside the map.
     floor_z_m : float or None
         Height [m] of the top of the highest rock voxel below the point's voxel, in its column;
-        None if there is none (or outside the map).
+        None if there is none, and for a point in rock or outside the map.
     nearest_free_m, nearest_free_distance_m
         The centre of the nearest free voxel and its distance [m]; None if the map has none.
     problem : PointProblem or None
@@ -129,7 +129,7 @@ def query_point(voxel_map: VoxelMap, point_m: Vec3) -> PointQuery:
         ijk = voxel_map.world_to_index(p)
         voxel = (int(ijk[0]), int(ijk[1]), int(ijk[2]))
         clearance = voxel_clearance_m(voxel_map, ijk)
-        floor = floor_below(voxel_map, ijk)
+        floor = None if state == OCCUPIED else floor_below(voxel_map, ijk)
     nearest: Vec3 | None = None
     distance: float | None = None
     if all(math.isfinite(c) for c in p):

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from missionctl.errors import MissionError, NoPath
 from missionctl.mission.events import AddTask, CancelTask, OperatorEvent
-from missionctl.spec.model import Fault, Mission, Task, Vec3
+from missionctl.spec.model import Fault, Mission, Task
+
+if TYPE_CHECKING:
+    from missionctl.maps import VoxelMap
 
 __all__ = ["check_faults", "check_points", "check_reachable", "mission_tasks", "scripted_events"]
 
@@ -79,20 +82,17 @@ def mission_tasks(mission: Mission, pending: Sequence[OperatorEvent]) -> list[tu
     return tasks
 
 
-def check_points(mission: Mission, tasks: Sequence[tuple[Task, str]], grid: Any) -> None:
-    """A start or a task in rock or outside the map can never be used: say so now, by name."""
-    from missionctl.vehicles.sim.occupancy import points_blocked
+def check_points(mission: Mission, pending: Sequence[OperatorEvent], grid: VoxelMap) -> None:
+    """Every start and task point (the mission's and those ``pending`` adds bring) must lie in
+    free space. All the bad ones are refused now, each on its own line, in the words and at the
+    ``FILE:LINE:COLUMN`` that ``validate`` uses (:mod:`missionctl.maps.pointcheck`)."""
+    from missionctl.maps.pointcheck import mission_points, point_lines
 
-    source = _source(mission)
-    named = [
-        (f"agent '{a.name}' (agents[{i}]{source}): start_m", a.start_m)
-        for i, a in enumerate(mission.agents)
-    ]
-    named += [(f"task '{t.id}' ({where}): location_m", t.location_m) for t, where in tasks]
-    blocked = points_blocked(grid, [p for _, p in named])
-    for (what, point), bad in zip(named, blocked, strict=True):
-        if bad:
-            raise MissionError(f"{what} {_why_blocked(grid, point)}")
+    known = {t.id for t in mission.tasks}
+    added = [e.task for e in pending if isinstance(e, AddTask) and e.task.id not in known]
+    lines = point_lines(grid, mission_points(mission, added), mission.source)
+    if lines:
+        raise MissionError("\n".join(lines))
 
 
 def check_reachable(mission: Mission, tasks: Sequence[tuple[Task, str]], planner: Any) -> None:
@@ -119,17 +119,3 @@ def check_reachable(mission: Mission, tasks: Sequence[tuple[Task, str]], planner
                 f"task '{task.id}' ({where}): location_m ({point}) cannot be reached from the "
                 f"start of any agent that can do it ({names})"
             )
-
-
-def _why_blocked(grid: Any, point_m: Vec3) -> str:
-    """Why a point cannot be used, and where the nearest free space is, for the user to fix."""
-    from missionctl.maps import OCCUPIED
-
-    point = ", ".join(f"{c:.2f}" for c in point_m)
-    state = grid.state_at(point_m)
-    if state < 0:
-        return f"({point}) is outside the map"
-    what = "inside rock" if state == OCCUPIED else "not in free space"
-    centre, dist = grid.nearest_free(point_m)
-    near = ", ".join(f"{c:.2f}" for c in centre)
-    return f"({point}) is {what}; the nearest free voxel is {dist:.2f} m away, at ({near})"

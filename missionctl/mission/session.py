@@ -134,7 +134,7 @@ class MissionRun:
         self.grid = voxel_map if voxel_map is not None else load_mission_map(mission)
         self.planner = planner if planner is not None else Planner(self.grid, mission.map.risk)
         tasks = mission_tasks(mission, self.pending)
-        check_points(mission, tasks, self.grid)
+        check_points(mission, self.pending, self.grid)
         check_reachable(mission, tasks, self.planner)
         self.fleet = _fleet(mission, self.grid, vehicles)
         self.log = EventLog()

@@ -8,9 +8,9 @@ from collections import OrderedDict
 import numpy as np
 import numpy.typing as npt
 
-from missionctl.errors import MapError, NoPath
-from missionctl.maps.ceiling import above_ceiling, ceiling_words
-from missionctl.maps.voxelmap import OCCUPIED, UNKNOWN, VoxelMap, format_point
+from missionctl.errors import NoPath
+from missionctl.maps.diagnosis import diagnose
+from missionctl.maps.voxelmap import VoxelMap, format_point
 from missionctl.planning.field import CostToGoField, compute_field
 from missionctl.planning.graph import VoxelGraph, build_graph
 from missionctl.planning.path import PlannedPath, polyline_length_m, simplify
@@ -88,7 +88,8 @@ class Planner:
         return (float(centre[0]), float(centre[1]), float(centre[2])), dist
 
     def node_at(self, point_m: npt.ArrayLike, role: str = "point") -> int:
-        """The graph node of a point, or :class:`NoPath` saying why there is none.
+        """The graph node of a point, or :class:`NoPath` saying why there is none, in the words
+        of :mod:`missionctl.maps.diagnosis`.
 
         ``role`` ("start", "goal", ...) names the point in the message.
         """
@@ -96,31 +97,10 @@ class Planner:
         node = int(self.nodes_at(p)[0])
         if node >= 0:
             return node
-        vm = self.voxel_map
-        if not np.all(np.isfinite(p)):
-            raise NoPath(f"{role} {format_point(p)} is not a finite point")
-        state = vm.state_at(p)
-        if state < 0:
-            why = (
-                f"is outside the map (bounds {format_point(vm.bounds_min_m)} to "
-                f"{format_point(vm.bounds_max_m)})"
-            )
-        elif state == OCCUPIED:
-            why = f"is inside rock (occupied voxel {vm.world_to_index(p).tolist()})"
-        elif above_ceiling(vm, p, self.ceiling_m)[0]:
-            why = f"is {ceiling_words(vm, p, self.ceiling_m)}"
-        elif state == UNKNOWN:
-            why = f"is in unknown space more than {self.unknown_reach_m:g} m from free space"
-        else:  # pragma: no cover - every free voxel is a node
-            why = "is not traversable"
-        try:
-            centre, dist = self.nearest_free(p)
-        except MapError:
-            raise NoPath(f"{role} {format_point(p)} {why}; the map has no free voxel") from None
-        raise NoPath(
-            f"{role} {format_point(p)} {why}; the nearest free voxel is {dist:.2f} m away, "
-            f"at {format_point(centre)}"
-        )
+        problem = diagnose(self.voxel_map, p, ceiling_m=self.ceiling_m)
+        if problem is None:  # pragma: no cover - every free voxel under the ceiling is a node
+            raise NoPath(f"{role} {format_point(p)} is not traversable")
+        raise NoPath(f"{role} {problem}")
 
     # -- fields -----------------------------------------------------------------------------
     def field(self, goal_m: npt.ArrayLike) -> CostToGoField:

@@ -16,7 +16,9 @@ def _cell(value: float | None) -> str:
 def plan_tables(doc: dict[str, Any], *, queues: bool) -> tuple[Table, Table]:
     """The bid matrix and the awards (or queues) of a plan's JSON document."""
     unit = "s" if doc["bid"] == "time" else "m"
-    costs = Table(title=f"{doc['mission']}: bids ({doc['bid']}, {unit} x cost_scale)")
+    title = f"{doc['mission']}: bids ({doc['bid']}, {unit} x cost_scale)"
+    # At least as wide as its title, which rich would otherwise wrap over a narrow table.
+    costs = Table(title=title, min_width=len(title))
     costs.add_column("agent")
     for task in doc["tasks"]:
         costs.add_column(task, justify="right")

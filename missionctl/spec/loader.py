@@ -175,8 +175,9 @@ def validate_paths(
     return ValidationReport(files=tuple(files), problems=tuple(unique))
 
 
-def locate_fields(path: Path, fields: Sequence[FieldPath]) -> list[Location] | None:
-    """Where each field is written in the YAML file ``path``; None if it cannot be read.
+def locate_fields(path: Path, fields: Sequence[FieldPath]) -> list[Location | None]:
+    """Where each field is written in the YAML file ``path``; None for a field the file does not
+    have (a mission changed in code) and for every field if the file cannot be read.
 
     For messages about a loaded mission (``plan``, ``run``) that should point at the same
     ``FILE:LINE:COLUMN`` as ``validate`` does.
@@ -184,5 +185,5 @@ def locate_fields(path: Path, fields: Sequence[FieldPath]) -> list[Location] | N
     try:
         doc = load_document(path)
     except SpecError:
-        return None
-    return [doc.location(f) for f in fields]
+        return [None] * len(fields)
+    return [doc.location(f) if f in doc.value_marks else None for f in fields]

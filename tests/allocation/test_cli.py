@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -105,8 +107,8 @@ def test_unreachable_points_give_null_bids_and_warnings(cli: CliRun, tmp_path: P
     lib = REFERENCE_LIBRARY.as_posix()
     path = _mission(
         tmp_path,
-        f"""  - {{name: ok, library: {lib}, start_m: [4, 30, 1], speed_mps: 1}}
-  - {{name: buried, library: {lib}, start_m: [4, 1, 1], speed_mps: 1}}""",
+        f"""  - {{name: ok, start_m: [4, 30, 1], library: {lib}, speed_mps: 1}}
+  - {{name: buried, start_m: [4, 1, 1], library: {lib}, speed_mps: 1}}""",
         """  - {id: rock, location_m: [60, 1, 1]}
   - {id: fine, location_m: [30, 30, 2]}""",
     )
@@ -117,15 +119,42 @@ def test_unreachable_points_give_null_bids_and_warnings(cli: CliRun, tmp_path: P
     assert doc["awards"] == [
         {"agent": "ok", "task": "fine", "cost": doc["costs"][0][1], "length_m": doc["costs"][0][1]}
     ]
-    assert (
-        "warning: agent 'buried' bids on no task: agent buried start_m (4.00, 1.00, 1.00) is inside rock (occupied"
-        in err
-    )
-    assert (
-        "warning: task 'rock' has no bid: task rock location_m (60.00, 1.00, 1.00) is inside rock (occupied"
-        in err
-    )
+    # The lines validate prints for the same points; the bad points explain the missing bids.
+    warnings = [
+        f"{path}:7:29: agents[1].start_m: (4.00, 1.00, 1.00) is inside rock, 25.0 m from free "
+        "space; nearest free point (27.50, 9.50, 1.00)",
+        f"{path}:9:28: tasks[0].location_m: (60.00, 1.00, 1.00) is inside rock, 8.1 m from free "
+        "space; nearest free point (56.00, 8.00, 1.00)",
+    ]
+    assert err == "".join(f"warning: {w}\n" for w in warnings)
+    assert doc["warnings"] == warnings
     assert "Infinity" not in out and "NaN" not in out
+    code, _, err = cli("plan", str(path), "--json", "--strict")
+    assert code == 1
+    assert err == "".join(f"error: {w}\n" for w in warnings)
+    _, validated, _ = cli("validate", str(path))
+    assert validated == "".join(f"{w}\n" for w in warnings)
+
+
+def test_plan_prints_its_warnings_after_the_tables(tmp_path: Path) -> None:
+    lib = REFERENCE_LIBRARY.as_posix()
+    path = _mission(
+        tmp_path,
+        f"  - {{name: ok, start_m: [4, 30, 1], library: {lib}, speed_mps: 1}}",
+        "  - {id: rock, location_m: [60, 1, 1]}\n  - {id: fine, location_m: [30, 30, 2]}",
+    )
+    # One stream, as a terminal shows them: the warning must come last, not above the tables.
+    result = subprocess.run(
+        [sys.executable, "-m", "missionctl", "plan", str(path)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 0
+    lines = result.stdout.splitlines()
+    assert lines[-1].startswith(f"warning: {path}:8:28: tasks[0].location_m: (60.00, 1.00, 1.00)")
+    assert any("bids (distance, m x cost_scale)" in line for line in lines[:-1])
 
 
 def test_plan_of_a_missing_file_is_exit_1(cli: CliRun, tmp_path: Path) -> None:

@@ -9,7 +9,8 @@ import pytest
 from typer.testing import CliRunner
 
 from missionctl.cli import app
-from tests.conftest import FIELD_DEMO
+from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY, CliRun
+from tests.maps.test_diagnosis import ROOM
 
 REPORT_KEYS = {
     "duration_s",
@@ -120,3 +121,34 @@ def test_unwritable_outputs_are_refused_before_the_run(
     assert (code, out) == (1, "")
     assert err.startswith(f"error: {flag} {target}: ")
     assert message.format(tmp=tmp_path) in err
+
+
+def test_bad_points_are_refused_in_validates_words(cli: CliRun, tmp_path: Path) -> None:
+    # A scanned room (tests/maps/test_diagnosis.py): the inside of its pillar is unknown in the
+    # map but rock in the mine, and it must be called rock, not "cannot be reached".
+    ROOM.save(tmp_path / "room.npz")
+    path = tmp_path / "m.yaml"
+    path.write_text(
+        f"""kind: Mission
+name: room
+map: {{file: room.npz}}
+agents:
+  - {{name: a, start_m: [2.0, 2.0, 0.5], library: {REFERENCE_LIBRARY.as_posix()}, speed_mps: 1}}
+tasks:
+  - {{id: T1, location_m: [5.0, 4.5, 1.5]}}
+"""
+    )
+    pillar = (
+        f"{path}:7:26: tasks[0].location_m: (5.00, 4.50, 1.50) is inside rock, 1.0 m from free "
+        "space; nearest free point (5.00, 3.50, 1.50)"
+    )
+    unknown = (
+        "added task 'T9': (2.00, 2.00, 4.00) is in unknown space, 1.0 m from free space; "
+        "nearest free point (2.00, 2.00, 3.00)"
+    )
+    assert cli("validate", str(path)) == (1, pillar + "\n", "1 problem in 1 file checked\n")
+    assert cli("run", str(path), "--add-task", "T9:2,2,4@5") == (
+        1,
+        "",
+        f"error: {pillar}\n{unknown}\n",
+    )

@@ -15,6 +15,7 @@ from missionctl.mission import AddTask, CancelTask, run_mission
 from missionctl.report import MissionReport, report_json
 from missionctl.spec import Fault, Mission, Task
 from missionctl.vehicles.sim import first_blocked, points_blocked
+from tests.conftest import FIELD_DEMO
 from tests.mission.conftest import RunFn
 
 
@@ -201,9 +202,10 @@ def test_task_in_rock_is_refused_before_the_mission(
     mission = dataclasses.replace(field_mission, tasks=(*field_mission.tasks, rock))
     with pytest.raises(MissionError) as info:
         run_field(mission)
+    # tasks[7] is not in the file (the task is added in code), so the line names it.
     assert str(info.value) == (
-        "task 'TX' (tasks[7] of mission.yaml): location_m (100.00, 5.00, 2.00) is inside rock; "
-        "the nearest free voxel is 18.55 m away, at (82.00, 9.50, 2.00)"
+        "tasks[7].location_m (task 'TX'): (100.00, 5.00, 2.00) is inside rock, 18.6 m from free "
+        "space; nearest free point (82.00, 9.50, 2.00)"
     )
 
 
@@ -214,9 +216,10 @@ def test_agent_starting_in_rock_is_refused_before_the_mission(
     agents = (field_mission.agents[0], uav2, *field_mission.agents[2:])
     with pytest.raises(MissionError) as info:
         run_field(dataclasses.replace(field_mission, agents=agents))
+    # The line validate prints for this field of the file.
     assert str(info.value) == (
-        "agent 'uav2' (agents[1] of mission.yaml): start_m (100.00, 5.00, 2.00) is inside rock; "
-        "the nearest free voxel is 18.55 m away, at (82.00, 9.50, 2.00)"
+        f"{FIELD_DEMO}:19:14: agents[1].start_m: (100.00, 5.00, 2.00) is inside rock, 18.6 m "
+        "from free space; nearest free point (82.00, 9.50, 2.00)"
     )
 
 

@@ -151,8 +151,8 @@ def test_start_in_rock_names_the_point_and_the_nearest_free_voxel() -> None:
     with pytest.raises(NoPath) as err:
         planner.length_m((0.0, 2.0, 1.0), (2.0, 2.0, 1.0))
     assert str(err.value) == (
-        "start (0.00, 2.00, 1.00) is inside rock (occupied voxel [0, 2, 1]); "
-        "the nearest free voxel is 1.00 m away, at (1.00, 2.00, 1.00)"
+        "start (0.00, 2.00, 1.00) is inside rock, 1.0 m from free space; "
+        "nearest free point (1.00, 2.00, 1.00)"
     )
 
 
@@ -162,7 +162,7 @@ def test_goal_outside_the_map_names_the_point_and_the_bounds() -> None:
         planner.path((2.0, 2.0, 1.0), (2.0, 2.0, -3.0))
     assert str(err.value) == (
         "goal (2.00, 2.00, -3.00) is outside the map (bounds (-0.50, -0.50, -0.50) to "
-        "(9.50, 5.50, 3.50)); the nearest free voxel is 4.00 m away, at (2.00, 2.00, 1.00)"
+        "(9.50, 5.50, 3.50)), 4.0 m from free space; nearest free point (2.00, 2.00, 1.00)"
     )
 
 
@@ -171,8 +171,8 @@ def test_point_deep_in_unknown_space_is_an_error() -> None:
     with pytest.raises(NoPath) as err:
         planner.field((8.0, 5.0, 3.0))
     assert str(err.value) == (
-        "goal (8.00, 5.00, 3.00) is in unknown space more than 1 m from free space; "
-        "the nearest free voxel is 1.41 m away, at (8.00, 4.00, 2.00)"
+        "goal (8.00, 5.00, 3.00) is in unknown space, 1.4 m from free space; "
+        "nearest free point (8.00, 4.00, 2.00)"
     )
     # Unknown space next to free space is traversable, at the extra cost c_u.
     assert planner.length_m((4.0, 2.0, 1.0), (1.0, 2.0, 1.0)) == pytest.approx(3.0)

@@ -1,0 +1,119 @@
+"""``missionctl map query`` and ``map points``: check a point, and get points that are sure to
+be free."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from missionctl.commands._mapfile import MAP_HELP, parse_point, read_map
+from missionctl.commands._output import emit_json
+
+#: A point such as ``-3,2,1`` must not be taken for an option.
+POINT_ARGS = {"ignore_unknown_options": True}
+
+
+def _vec(v: list[float] | None) -> str:
+    return "-" if v is None else "(" + ", ".join(f"{c:.2f}" for c in v) + ")"
+
+
+def _num(v: float | None, unit: str = " m") -> str:
+    return "-" if v is None else f"{v:.2f}{unit}"
+
+
+def _print_query(doc: dict[str, Any]) -> None:
+    near = _vec(doc["nearest_free_m"])
+    if doc["nearest_free_distance_m"] is not None:
+        near += f", {doc['nearest_free_distance_m']:.2f} m away"
+    clearance = doc["clearance_m"]
+    floor = _num(doc["floor_z_m"])
+    if doc["height_above_floor_m"] is not None:
+        floor += f" ({doc['height_above_floor_m']:.2f} m below the point)"
+    lines = [
+        f"point_m: {_vec(doc['point_m'])}",
+        f"state: {doc['state']}",
+        f"voxel: {'-' if doc['voxel'] is None else doc['voxel']}",
+        "clearance_m: "
+        + ("no rock in the map" if clearance is None and doc["voxel"] else _num(clearance)),
+        f"floor_z_m: {floor}",
+        f"nearest_free_m: {near}",
+        "usable: yes" if doc["usable"] else f"usable: no: {doc['problem']}",
+    ]
+    sys.stdout.write("\n".join(lines) + "\n")
+
+
+def map_query(
+    map_path: Annotated[Path, typer.Argument(help=MAP_HELP, metavar="MAP")],
+    point: Annotated[
+        str, typer.Argument(help="The point x,y,z [m], for example 30,12.5,2.", metavar="X,Y,Z")
+    ],
+    as_json: Annotated[
+        bool,
+        typer.Option(
+            "--json",
+            help="One JSON document: point_m, voxel, state, clearance_m, floor_z_m, "
+            "height_above_floor_m, nearest_free_m, nearest_free_distance_m, usable, problem.",
+        ),
+    ] = False,
+) -> None:
+    """What the map says about a point: its voxel's state, its clearance to rock, the floor
+    below it, the nearest free point, and whether it can be a start or task."""
+    from missionctl.maps.query import query_point
+
+    p = parse_point(point, "X,Y,Z")
+    voxel_map, _ = read_map(map_path)
+    doc = query_point(voxel_map, p).to_json()
+    if as_json:
+        emit_json(doc)
+    else:
+        _print_query(doc)
+
+
+def _yaml_number(v: float) -> str:
+    return repr(round(float(v), 2))
+
+
+def map_points(
+    map_path: Annotated[Path, typer.Argument(help=MAP_HELP, metavar="MAP")],
+    count: Annotated[int, typer.Option("--count", "-n", min=1, help="How many points.")],
+    clearance_m: Annotated[
+        float,
+        typer.Option("--clearance-m", min=0.0, help="Least distance from rock [m] of every point."),
+    ] = 1.5,
+    seed: Annotated[
+        int, typer.Option(help="Seed of the first point; the rest follow from it.")
+    ] = 0,
+    prefix: Annotated[str, typer.Option(help="Task ids are PREFIX1, PREFIX2, ...")] = "P",
+    as_json: Annotated[
+        bool, typer.Option("--json", help="One JSON document: the settings and the tasks.")
+    ] = False,
+) -> None:
+    """Well spread free points, printed as YAML tasks to paste into a mission.
+
+    Farthest-point sampling over the free voxels at least --clearance-m from rock, in the
+    free region of a mission's agents (MAP is a mission), else in the largest free region.
+    """
+    from missionctl.maps.placement import pick_task_points
+
+    voxel_map, mission = read_map(map_path)
+    near = [a.start_m for a in mission.agents] if mission is not None else []
+    points = pick_task_points(voxel_map, count, seed=seed, clearance_m=clearance_m, near_m=near)
+    tasks: list[dict[str, Any]] = [
+        {"id": f"{prefix}{i}", "location_m": list(p)} for i, p in enumerate(points, 1)
+    ]
+    if as_json:
+        emit_json({"map": str(map_path), "clearance_m": clearance_m, "seed": seed, "tasks": tasks})
+        return
+    region = "the agents' free region" if near else "the largest free region"
+    out = [
+        f"# {count} points of {map_path}: free, at least {clearance_m:g} m from rock, spread over "
+        f"{region} (seed {seed})",
+        "tasks:",
+    ]
+    for t in tasks:
+        xyz = ", ".join(_yaml_number(c) for c in t["location_m"])
+        out.append(f"  - {{id: {t['id']}, location_m: [{xyz}]}}")
+    sys.stdout.write("\n".join(out) + "\n")
