@@ -203,7 +203,7 @@ def _warnings(
     if voxel_map is not None:
         from missionctl.maps.pointcheck import bad_points, located_lines, mission_points
 
-        bad = bad_points(voxel_map, mission_points(mission))
+        bad = bad_points(voxel_map, mission_points(mission, voxel_map))
         out += located_lines(bad, mission.source)
         for p, _ in bad:
             if p.field is not None:

@@ -5,15 +5,34 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from missionctl.commands._mapfile import MAP_HELP, parse_point, read_map
 from missionctl.commands._output import emit_json
 
+if TYPE_CHECKING:
+    from missionctl.maps import VoxelMap
+    from missionctl.spec import Mission
+
 #: A point such as ``-3,2,1`` must not be taken for an option.
 POINT_ARGS = {"ignore_unknown_options": True}
+
+CEILING_OPTION = typer.Option(
+    "--ceiling-m",
+    min=0.0,
+    help="Flight ceiling [m above the floor]; default: the mission's map.ceiling_m when MAP is a "
+    "mission, else the map's own (the open-top height of an open-top scan), else none.",
+)
+
+
+def _ceiling(voxel_map: VoxelMap, mission: Mission | None, given: float | None) -> float | None:
+    from missionctl.maps.ceiling import effective_ceiling_m
+
+    if given is not None:
+        return given
+    return effective_ceiling_m(voxel_map, mission.map if mission is not None else None)
 
 
 def _vec(v: list[float] | None) -> str:
@@ -40,6 +59,8 @@ def _print_query(doc: dict[str, Any]) -> None:
         + ("no rock in the map" if clearance is None and doc["voxel"] else _num(clearance)),
         f"floor_z_m: {floor}",
         f"nearest_free_m: {near}",
+        "ceiling_m: "
+        + ("none" if doc["ceiling_m"] is None else f"{doc['ceiling_m']:g} m above the floor"),
         "usable: yes" if doc["usable"] else f"usable: no: {doc['problem']}",
     ]
     sys.stdout.write("\n".join(lines) + "\n")
@@ -55,17 +76,20 @@ def map_query(
         typer.Option(
             "--json",
             help="One JSON document: point_m, voxel, state, clearance_m, floor_z_m, "
-            "height_above_floor_m, nearest_free_m, nearest_free_distance_m, usable, problem.",
+            "height_above_floor_m, nearest_free_m, nearest_free_distance_m, ceiling_m, usable, "
+            "problem.",
         ),
     ] = False,
+    ceiling_m: Annotated[float | None, CEILING_OPTION] = None,
 ) -> None:
     """What the map says about a point: its voxel's state, its clearance to rock, the floor
     below it, the nearest free point, and whether it can be a start or task."""
     from missionctl.maps.query import query_point
 
     p = parse_point(point, "X,Y,Z")
-    voxel_map, _ = read_map(map_path)
-    doc = query_point(voxel_map, p).to_json()
+    voxel_map, mission = read_map(map_path)
+    ceiling = _ceiling(voxel_map, mission, ceiling_m)
+    doc = query_point(voxel_map, p, ceiling_m=ceiling).to_json()
     if as_json:
         emit_json(doc)
     else:
@@ -90,6 +114,7 @@ def map_points(
     as_json: Annotated[
         bool, typer.Option("--json", help="One JSON document: the settings and the tasks.")
     ] = False,
+    ceiling_m: Annotated[float | None, CEILING_OPTION] = None,
 ) -> None:
     """Well spread free points, printed as YAML tasks to paste into a mission.
 
@@ -100,17 +125,29 @@ def map_points(
 
     voxel_map, mission = read_map(map_path)
     near = [a.start_m for a in mission.agents] if mission is not None else []
-    points = pick_task_points(voxel_map, count, seed=seed, clearance_m=clearance_m, near_m=near)
+    ceiling = _ceiling(voxel_map, mission, ceiling_m)
+    points = pick_task_points(
+        voxel_map, count, seed=seed, clearance_m=clearance_m, near_m=near, ceiling_m=ceiling
+    )
     tasks: list[dict[str, Any]] = [
         {"id": f"{prefix}{i}", "location_m": list(p)} for i, p in enumerate(points, 1)
     ]
     if as_json:
-        emit_json({"map": str(map_path), "clearance_m": clearance_m, "seed": seed, "tasks": tasks})
+        emit_json(
+            {
+                "map": str(map_path),
+                "clearance_m": clearance_m,
+                "ceiling_m": ceiling,
+                "seed": seed,
+                "tasks": tasks,
+            }
+        )
         return
     region = "the agents' free region" if near else "the largest free region"
+    under = "" if ceiling is None else f", under the {ceiling:g} m flight ceiling"
     out = [
-        f"# {count} points of {map_path}: free, at least {clearance_m:g} m from rock, spread over "
-        f"{region} (seed {seed})",
+        f"# {count} points of {map_path}: free, at least {clearance_m:g} m from rock{under}, "
+        f"spread over {region} (seed {seed})",
         "tasks:",
     ]
     for t in tasks:

@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from missionctl.errors import MapError
+from missionctl.maps.ceiling import under_ceiling
 from missionctl.maps.risk import clearance_m as _clearance
 from missionctl.maps.voxelmap import FREE, OCCUPIED, VoxelMap
 from missionctl.spec.model import Vec3
@@ -82,8 +83,10 @@ def pick_task_points(
     seed: int = 0,
     clearance_m: float = 1.5,
     near_m: Sequence[Vec3] = (),
+    ceiling_m: float | None = None,
 ) -> list[Vec3]:
-    """``n`` inspection points spread over a free region, each ``clearance_m`` from rock.
+    """``n`` inspection points spread over a free region, each ``clearance_m`` from rock and
+    under the flight ceiling ``ceiling_m`` (None: none).
 
     The region is :func:`free_region` of ``near_m`` (by default the largest free region).
     Clearance is measured from voxel centre to voxel centre, as the risk field measures it. The
@@ -98,12 +101,14 @@ def pick_task_points(
     if n < 1:
         raise MapError(f"the number of points must be at least 1, got {n}")
     ok = free_region(voxel_map, near_m) & (_clearance(voxel_map) >= clearance_m)
+    ok &= under_ceiling(voxel_map, ceiling_m)
     idx = np.argwhere(ok)
     if len(idx) < n:
         where = "the agents' free region" if near_m else "the largest free region"
         raise MapError(
-            f"only {len(idx)} voxels of {where} are {clearance_m:g} m or more from rock; "
-            f"need {n} (ask for fewer points or less clearance)"
+            f"only {len(idx)} voxels of {where} are {clearance_m:g} m or more from rock"
+            + ("" if ceiling_m is None else f" under the {ceiling_m:g} m ceiling")
+            + f"; need {n} (ask for fewer points or less clearance)"
         )
     pts = voxel_map.index_to_world(idx)
     first = int(np.random.default_rng(seed).integers(len(pts)))

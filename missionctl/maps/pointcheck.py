@@ -16,11 +16,12 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from missionctl.errors import Location, MapError
+from missionctl.maps.ceiling import default_ceiling_m, effective_ceiling_m
 from missionctl.maps.diagnosis import PointProblem, diagnose_points
 from missionctl.maps.voxelmap import VoxelMap
 from missionctl.spec.loader import ValidationReport, locate_fields, validate_paths
 from missionctl.spec.mission import VOXEL_SUFFIXES, build_map_spec, is_file, resolve
-from missionctl.spec.model import MapSpec, Mission, Task, Vec3
+from missionctl.spec.model import MapSpec, Mission, RiskParams, Task, Vec3
 from missionctl.spec.yamlio import Document, FieldPath, format_path
 
 __all__ = [
@@ -30,41 +31,82 @@ __all__ = [
     "located_lines",
     "mission_points",
     "point_lines",
+    "task_ceiling_m",
     "validate_with_map",
 ]
 
 
 @dataclass(frozen=True)
 class NamedPoint:
-    """A point a mission uses: whose it is (``label``, "task 'T3'") and where it is written
-    (``field``, ``("tasks", 3, "location_m")``; None for a task added during the run)."""
+    """A point a mission uses: whose it is (``label``, "task 'T3'"), where it is written
+    (``field``, ``("tasks", 3, "location_m")``; None for a task added during the run), and the
+    flight ceiling that applies to it (None: none)."""
 
     point_m: Vec3
     label: str
     field: FieldPath | None = None
+    ceiling_m: float | None = None
 
 
-def mission_points(mission: Mission, added: Sequence[Task] = ()) -> list[NamedPoint]:
-    """Every agent's start and every task's location, then the tasks ``added`` during the run."""
+def task_ceiling_m(ceilings: Sequence[float | None]) -> float | None:
+    """The ceiling of a task, from the ceilings of the agents that can do it: the highest, as
+    any of them may fly it; None (no ceiling) if one of them has none, or if none can do it."""
+    if not ceilings or any(c is None for c in ceilings):
+        return None
+    return max(c for c in ceilings if c is not None)
+
+
+def mission_points(
+    mission: Mission, voxel_map: VoxelMap, added: Sequence[Task] = ()
+) -> list[NamedPoint]:
+    """Every agent's start and every task's location, then the tasks ``added`` during the run,
+    each with its ceiling (:func:`~missionctl.maps.ceiling.effective_ceiling_m`)."""
+    own = {a.name: effective_ceiling_m(voxel_map, mission.map, a) for a in mission.agents}
+    own_map = effective_ceiling_m(voxel_map, mission.map)
+
+    def of_task(t: Task) -> float | None:
+        able = [
+            a.name for a in mission.agents if t.requires is None or t.requires in a.capabilities
+        ]
+        return task_ceiling_m([own[n] for n in able]) if able else own_map
+
     points = [
-        NamedPoint(a.start_m, f"agent '{a.name}'", ("agents", i, "start_m"))
+        NamedPoint(a.start_m, f"agent '{a.name}'", ("agents", i, "start_m"), own[a.name])
         for i, a in enumerate(mission.agents)
     ]
     points += [
-        NamedPoint(t.location_m, f"task '{t.id}'", ("tasks", i, "location_m"))
+        NamedPoint(t.location_m, f"task '{t.id}'", ("tasks", i, "location_m"), of_task(t))
         for i, t in enumerate(mission.tasks)
     ]
-    points += [NamedPoint(t.location_m, f"added task '{t.id}'") for t in added]
+    points += [NamedPoint(t.location_m, f"added task '{t.id}'", None, of_task(t)) for t in added]
     return points
 
 
-def _document_points(doc: Document) -> list[NamedPoint]:
-    """The starts and task locations of the parts of a mission document that passed the schema."""
+def _document_points(doc: Document, voxel_map: VoxelMap) -> list[NamedPoint]:
+    """The starts and task locations of the parts of a mission document that passed the schema,
+    with their ceilings as :func:`mission_points` gives them (a task's only when every agent
+    passed: a failed one might fly higher)."""
+    m = doc.data["map"]
+    map_ceiling = m.get("ceiling_m")
+    if map_ceiling is None:
+        map_ceiling = default_ceiling_m(voxel_map)
+    agents = doc.items("agents")
+    own = {i: (float(a["ceiling_m"]) if "ceiling_m" in a else map_ceiling) for i, a in agents}
     points: list[NamedPoint] = []
-    for section, key in (("agents", "start_m"), ("tasks", "location_m")):
-        for i, item in doc.items(section):
-            x, y, z = (float(v) for v in item[key])
-            points.append(NamedPoint((x, y, z), "", (section, i, key)))
+    for i, agent in agents:
+        x, y, z = (float(v) for v in agent["start_m"])
+        points.append(NamedPoint((x, y, z), "", ("agents", i, "start_m"), own[i]))
+    for i, task in doc.items("tasks"):
+        x, y, z = (float(v) for v in task["location_m"])
+        req = task.get("requires")
+        able = [j for j, a in agents if req is None or req in a.get("capabilities", [])]
+        if not doc.complete("agents"):
+            ceiling = None
+        elif able:
+            ceiling = task_ceiling_m([own[j] for j in able])
+        else:
+            ceiling = map_ceiling
+        points.append(NamedPoint((x, y, z), "", ("tasks", i, "location_m"), ceiling))
     return points
 
 
@@ -72,7 +114,9 @@ def bad_points(
     voxel_map: VoxelMap, points: Sequence[NamedPoint]
 ) -> list[tuple[NamedPoint, PointProblem]]:
     """Each point that cannot be used, with why (:func:`diagnose_points`), in order."""
-    problems = diagnose_points(voxel_map, [p.point_m for p in points])
+    problems = diagnose_points(
+        voxel_map, [p.point_m for p in points], ceiling_m=[p.ceiling_m for p in points]
+    )
     return [(p, problem) for p, problem in zip(points, problems, strict=True) if problem]
 
 
@@ -137,18 +181,17 @@ class MapPointCheck:
             voxel_map = self._load(spec)
         except MapError as exc:
             return [(doc.location(where), f"{format_path(where)}: {exc}")]
-        points = _document_points(doc)
-        problems = diagnose_points(voxel_map, [p.point_m for p in points])
         return [
             (doc.location(p.field), f"{format_path(p.field)}: {problem}")
-            for p, problem in zip(points, problems, strict=True)
-            if problem is not None and p.field is not None
+            for p, problem in bad_points(voxel_map, _document_points(doc, voxel_map))
+            if p.field is not None
         ]
 
     def _load(self, spec: MapSpec) -> VoxelMap:
         from missionctl.maps.loading import load_map
 
-        key = MapSpec(file=spec.file, generator=spec.generator, resolution_m=spec.resolution_m)
+        # Risk and ceiling do not change the voxels.
+        key = replace(spec, risk=RiskParams(), ceiling_m=None)
         if key not in self._maps:
             self._maps[key] = load_map(key)
         return self._maps[key]

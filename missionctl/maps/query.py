@@ -13,12 +13,12 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from missionctl.errors import MapError
-from missionctl.maps.diagnosis import PointProblem, diagnose
+from missionctl.maps.ceiling import height_above_floor_m
+from missionctl.maps.diagnosis import PointProblem, diagnose, nearest_usable
 from missionctl.maps.voxelmap import FREE, OCCUPIED, UNKNOWN, VoxelMap
 from missionctl.spec.model import Vec3
 
-__all__ = ["PointQuery", "floor_below", "query_point", "voxel_clearance_m"]
+__all__ = ["PointQuery", "query_point", "voxel_clearance_m"]
 
 State = Literal["free", "occupied", "unknown", "outside"]
 _NAMES: dict[int, State] = {FREE: "free", OCCUPIED: "occupied", UNKNOWN: "unknown"}
@@ -43,7 +43,10 @@ class PointQuery:
         Height [m] of the top of the highest rock voxel below the point's voxel, in its column;
         None if there is none, and for a point in rock or outside the map.
     nearest_free_m, nearest_free_distance_m
-        The centre of the nearest free voxel and its distance [m]; None if the map has none.
+        The centre of the nearest free voxel (under the ceiling) and its distance [m]; None if
+        the map has none.
+    ceiling_m : float or None
+        The flight ceiling [m above the floor] the point was checked against; None for none.
     problem : PointProblem or None
         Why the point cannot be a start or task (:mod:`missionctl.maps.diagnosis`); None if it can.
     """
@@ -55,6 +58,7 @@ class PointQuery:
     floor_z_m: float | None
     nearest_free_m: Vec3 | None
     nearest_free_distance_m: float | None
+    ceiling_m: float | None
     problem: PointProblem | None
 
     @property
@@ -80,6 +84,7 @@ class PointQuery:
             "height_above_floor_m": num(self.height_above_floor_m),
             "nearest_free_m": vec(self.nearest_free_m),
             "nearest_free_distance_m": num(self.nearest_free_distance_m),
+            "ceiling_m": self.ceiling_m,
             "usable": self.problem is None,
             "problem": None if self.problem is None else self.problem.message(),
         }
@@ -109,18 +114,11 @@ def voxel_clearance_m(voxel_map: VoxelMap, index: npt.ArrayLike) -> float:
         reach *= 2
 
 
-def floor_below(voxel_map: VoxelMap, index: npt.ArrayLike) -> float | None:
-    """Top [m] of the highest occupied voxel below voxel ``index`` in its column, or None."""
-    i, j, k = (int(v) for v in np.asarray(index).reshape(3))
-    rock = np.flatnonzero(voxel_map.state[i, j, :k] == OCCUPIED)
-    if len(rock) == 0:
-        return None
-    res = voxel_map.resolution_m
-    return float(voxel_map.origin_m[2] + int(rock[-1]) * res + 0.5 * res)
-
-
-def query_point(voxel_map: VoxelMap, point_m: Vec3) -> PointQuery:
-    """Everything :class:`PointQuery` holds about ``point_m``."""
+def query_point(
+    voxel_map: VoxelMap, point_m: Vec3, *, ceiling_m: float | None = None
+) -> PointQuery:
+    """Everything :class:`PointQuery` holds about ``point_m``, under the flight ceiling
+    ``ceiling_m`` [m above the floor] (None: no ceiling)."""
     p = (float(point_m[0]), float(point_m[1]), float(point_m[2]))
     state = voxel_map.state_at(p) if all(math.isfinite(c) for c in p) else -1
     voxel: tuple[int, int, int] | None = None
@@ -129,15 +127,14 @@ def query_point(voxel_map: VoxelMap, point_m: Vec3) -> PointQuery:
         ijk = voxel_map.world_to_index(p)
         voxel = (int(ijk[0]), int(ijk[1]), int(ijk[2]))
         clearance = voxel_clearance_m(voxel_map, ijk)
-        floor = None if state == OCCUPIED else floor_below(voxel_map, ijk)
+        height = float(height_above_floor_m(voxel_map, p)[0])
+        if state != OCCUPIED and math.isfinite(height):
+            floor = p[2] - height
     nearest: Vec3 | None = None
     distance: float | None = None
     if all(math.isfinite(c) for c in p):
-        try:
-            centre, distance = voxel_map.nearest_free(p)
-            nearest = (float(centre[0]), float(centre[1]), float(centre[2]))
-        except MapError:  # a map without free space
-            pass
+        nearest, found = nearest_usable(voxel_map, p, ceiling_m)
+        distance = None if nearest is None else found
     return PointQuery(
         point_m=p,
         voxel=voxel,
@@ -146,5 +143,6 @@ def query_point(voxel_map: VoxelMap, point_m: Vec3) -> PointQuery:
         floor_z_m=floor,
         nearest_free_m=nearest,
         nearest_free_distance_m=distance,
-        problem=diagnose(voxel_map, p),
+        ceiling_m=ceiling_m,
+        problem=diagnose(voxel_map, p, ceiling_m=ceiling_m),
     )

@@ -90,7 +90,7 @@ def check_points(mission: Mission, pending: Sequence[OperatorEvent], grid: Voxel
 
     known = {t.id for t in mission.tasks}
     added = [e.task for e in pending if isinstance(e, AddTask) and e.task.id not in known]
-    lines = point_lines(grid, mission_points(mission, added), mission.source)
+    lines = point_lines(grid, mission_points(mission, grid, added), mission.source)
     if lines:
         raise MissionError("\n".join(lines))
 

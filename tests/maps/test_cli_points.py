@@ -22,6 +22,7 @@ def test_query_a_free_point(cli: CliRun) -> None:
         "clearance_m: 1.50 m\n"
         "floor_z_m: 0.75 m (1.25 m below the point)\n"
         "nearest_free_m: (30.00, 30.00, 2.00), 0.00 m away\n"
+        "ceiling_m: none\n"
         "usable: yes\n",
         "",
     )
@@ -40,6 +41,7 @@ def test_query_a_point_outside_written_with_a_minus_sign(cli: CliRun) -> None:
         "height_above_floor_m",
         "nearest_free_m",
         "nearest_free_distance_m",
+        "ceiling_m",
         "usable",
         "problem",
     ]
@@ -83,11 +85,41 @@ def test_points_json_and_too_many(cli: CliRun, tmp_path: Path) -> None:
     code, out, _ = cli("map", "points", str(FIELD_DEMO), "-n", "2", "--seed", "3", "--json")
     assert code == 0
     doc = json.loads(out)
-    assert (doc["map"], doc["clearance_m"], doc["seed"]) == (str(FIELD_DEMO), 1.5, 3)
+    assert (doc["map"], doc["clearance_m"], doc["ceiling_m"], doc["seed"]) == (
+        str(FIELD_DEMO),
+        1.5,
+        None,
+        3,
+    )
     assert [t["id"] for t in doc["tasks"]] == ["P1", "P2"]
     code, out, err = cli("map", "points", str(FIELD_DEMO), "-n", "5", "--clearance-m", "3")
     assert (code, out) == (1, "")
     assert err == (
         "error: only 0 voxels of the agents' free region are 3 m or more from rock; need 5 "
         "(ask for fewer points or less clearance)\n"
+    )
+
+
+def test_points_under_a_ceiling(cli: CliRun) -> None:
+    code, out, _ = cli(
+        "map",
+        "points",
+        str(FIELD_DEMO),
+        "-n",
+        "6",
+        "--clearance-m",
+        "0.5",
+        "--ceiling-m",
+        "1.0",
+        "--json",
+    )
+    assert code == 0
+    # The drifts' floor is the top of the rock at z = 0.75 m: a 1 m ceiling leaves the voxels
+    # centred at 1.0 and 1.5 m.
+    assert {t["location_m"][2] for t in json.loads(out)["tasks"]} <= {1.0, 1.5}
+    code, _, err = cli("map", "points", str(FIELD_DEMO), "-n", "6", "--ceiling-m", "1.0")
+    assert code == 1
+    assert err == (
+        "error: only 0 voxels of the agents' free region are 1.5 m or more from rock under the "
+        "1 m ceiling; need 6 (ask for fewer points or less clearance)\n"
     )

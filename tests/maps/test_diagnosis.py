@@ -109,3 +109,22 @@ def test_diagnosis_agrees_with_the_voxel_and_a_brute_force_nearest(
         best = float(np.min(np.linalg.norm(free_centres - p, axis=1)))
         assert problem.distance_m == pytest.approx(best)
         assert vm.is_free(problem.nearest_free_m)
+
+
+def test_above_the_ceiling_and_one_ceiling_per_point() -> None:
+    # Free at z = 2 m, 1.75 m above the floor's top at 0.25 m: above a 1 m ceiling, not a 2 m one.
+    point = (2.0, 2.0, 2.0)
+    problem = diagnose(ROOM, point, ceiling_m=1.0)
+    assert problem is not None and problem.cause == "ceiling"
+    assert problem.message() == (
+        "(2.00, 2.00, 2.00) is above the flight ceiling (1 m above the floor; 1.75 m here), "
+        "1.0 m from free space; nearest free point (2.00, 2.00, 1.00)"
+    )
+    assert diagnose(ROOM, point, ceiling_m=2.0) is None
+    assert [p is None for p in diagnose_points(ROOM, [point, point], ceiling_m=[1.0, None])] == [
+        False,
+        True,
+    ]
+    # Rock comes first: a point in the wall is in rock, whatever the ceiling.
+    wall = diagnose(ROOM, (0.0, 2.0, 4.0), ceiling_m=1.0)
+    assert wall is not None and wall.cause == "rock"

@@ -128,3 +128,22 @@ def test_missions_that_share_a_map_load_it_once(
         field_demo(tmp_path, name=name)
     assert cli("validate", str(tmp_path)) == (0, "", "3 files valid\n")
     assert len(calls) == 1
+
+
+def test_a_task_above_the_ceiling_of_every_agent_that_can_do_it(
+    cli: CliRun, tmp_path: Path
+) -> None:
+    # A 1 m ceiling over the drifts' floor (rock top at 0.75 m); uav1 may fly to 3 m, so only
+    # T4, which needs uav2's gas sensor, is too high.
+    path = field_demo(
+        tmp_path,
+        ("  risk: {", "  ceiling_m: 1.0\n  risk: {"),
+        ("    link: udpin:0.0.0.0:14540\n", "    link: udpin:0.0.0.0:14540\n    ceiling_m: 3.0\n"),
+    )
+    code, out, _ = cli("validate", str(path))
+    assert (code, out) == (
+        1,
+        f"{path}:34:26: tasks[3].location_m: (30.00, 10.00, 2.00) is above the flight ceiling "
+        "(1 m above the floor; 1.25 m here), 0.5 m from free space; nearest free point "
+        "(30.00, 10.00, 1.50)\n",
+    )

@@ -25,6 +25,7 @@ def test_a_free_point() -> None:
         "height_above_floor_m": 1.65,
         "nearest_free_m": [2.0, 2.0, 2.0],
         "nearest_free_distance_m": 0.1,
+        "ceiling_m": None,
         "usable": True,
         "problem": None,
     }
@@ -78,3 +79,12 @@ def test_generated_tunnels_floor() -> None:
     vm = generate_tunnels(seed=7)
     q = query_point(vm, (30.0, 30.0, 2.0))
     assert q.state == "free" and q.floor_z_m == 0.75  # rock voxels centred at z = 0.5 m
+
+
+def test_under_a_ceiling_the_nearest_free_point_is_under_it() -> None:
+    q = query_point(ROOM, (2.0, 2.0, 2.0), ceiling_m=1.0).to_json()
+    assert (q["state"], q["ceiling_m"], q["nearest_free_m"]) == ("free", 1.0, [2.0, 2.0, 1.0])
+    assert q["problem"] == (
+        "(2.00, 2.00, 2.00) is above the flight ceiling (1 m above the floor; 1.75 m here), "
+        "1.0 m from free space; nearest free point (2.00, 2.00, 1.00)"
+    )

@@ -60,9 +60,10 @@ def test_a_goal_above_the_ceiling_is_refused_with_the_reason(planners) -> None: 
     _, capped = planners
     with pytest.raises(NoPath) as err:
         capped.node_at((4.0, 20.0, 3.0), "goal")
-    assert str(err.value).startswith(
+    # The words of missionctl.maps.diagnosis; the nearest free point is under the ceiling.
+    assert str(err.value) == (
         "goal (4.00, 20.00, 3.00) is above the flight ceiling (1.5 m above the floor; "
-        "2.25 m here); the nearest free voxel is"
+        "2.25 m here), 1.0 m from free space; nearest free point (4.00, 20.00, 2.00)"
     )
     lengths = capped.length_matrix_m([(4.0, 20.0, 1.5)], [(10.0, 20.0, 1.5)])
     assert np.isfinite(lengths).all()
