@@ -32,6 +32,7 @@ __all__ = [
     "mission_points",
     "point_lines",
     "task_ceiling_m",
+    "task_point_ceiling_m",
     "validate_with_map",
 ]
 
@@ -56,29 +57,44 @@ def task_ceiling_m(ceilings: Sequence[float | None]) -> float | None:
     return max(c for c in ceilings if c is not None)
 
 
+def task_point_ceiling_m(mission: Mission, voxel_map: VoxelMap, task: Task) -> float | None:
+    """The flight ceiling a task's point is checked against: :func:`task_ceiling_m` of the
+    agents that can do it, or the map's ceiling if none can."""
+    able = [a for a in mission.agents if task.requires is None or task.requires in a.capabilities]
+    if not able:
+        return effective_ceiling_m(voxel_map, mission.map)
+    return task_ceiling_m([effective_ceiling_m(voxel_map, mission.map, a) for a in able])
+
+
 def mission_points(
     mission: Mission, voxel_map: VoxelMap, added: Sequence[Task] = ()
 ) -> list[NamedPoint]:
     """Every agent's start and every task's location, then the tasks ``added`` during the run,
     each with its ceiling (:func:`~missionctl.maps.ceiling.effective_ceiling_m`)."""
-    own = {a.name: effective_ceiling_m(voxel_map, mission.map, a) for a in mission.agents}
-    own_map = effective_ceiling_m(voxel_map, mission.map)
-
-    def of_task(t: Task) -> float | None:
-        able = [
-            a.name for a in mission.agents if t.requires is None or t.requires in a.capabilities
-        ]
-        return task_ceiling_m([own[n] for n in able]) if able else own_map
-
     points = [
-        NamedPoint(a.start_m, f"agent '{a.name}'", ("agents", i, "start_m"), own[a.name])
+        NamedPoint(
+            a.start_m,
+            f"agent '{a.name}'",
+            ("agents", i, "start_m"),
+            effective_ceiling_m(voxel_map, mission.map, a),
+        )
         for i, a in enumerate(mission.agents)
     ]
     points += [
-        NamedPoint(t.location_m, f"task '{t.id}'", ("tasks", i, "location_m"), of_task(t))
+        NamedPoint(
+            t.location_m,
+            f"task '{t.id}'",
+            ("tasks", i, "location_m"),
+            task_point_ceiling_m(mission, voxel_map, t),
+        )
         for i, t in enumerate(mission.tasks)
     ]
-    points += [NamedPoint(t.location_m, f"added task '{t.id}'", None, of_task(t)) for t in added]
+    points += [
+        NamedPoint(
+            t.location_m, f"added task '{t.id}'", None, task_point_ceiling_m(mission, voxel_map, t)
+        )
+        for t in added
+    ]
     return points
 
 

@@ -22,22 +22,17 @@ if TYPE_CHECKING:
 
 __all__ = ["add_task", "cancel_task", "check_location", "command_agent", "edit_task"]
 
-_FREE = 0
 
+def check_location(
+    grid: VoxelMap, point_m: Vec3, what: str, *, ceiling_m: float | None = None
+) -> None:
+    """Refuse a point that cannot be a task, in the words every command uses
+    (:mod:`missionctl.maps.diagnosis`), naming the nearest free point under ``ceiling_m``."""
+    from missionctl.maps.diagnosis import diagnose
 
-def check_location(grid: VoxelMap, point_m: Vec3, what: str) -> None:
-    """Refuse a point that is not in free space, naming the nearest free point."""
-    state = grid.state_at(point_m)
-    if state == _FREE:
-        return
-    point = ", ".join(f"{c:.2f}" for c in point_m)
-    centre, dist = grid.nearest_free(point_m)
-    why = {-1: "outside the map", 1: "inside rock"}.get(state, "in unknown space")
-    near = ", ".join(f"{c:.2f}" for c in centre)
-    raise BadLocation(
-        f"{what} ({point}) is {why}; the nearest free point is {dist:.2f} m away, at ({near})",
-        nearest_free_m=(float(centre[0]), float(centre[1]), float(centre[2])),
-    )
+    problem = diagnose(grid, point_m, ceiling_m=ceiling_m)
+    if problem is not None:
+        raise BadLocation(f"{what}: {problem}", nearest_free_m=problem.nearest_free_m)
 
 
 def _record(coordinator: Coordinator, task_id: str) -> TaskRecord:
@@ -47,15 +42,23 @@ def _record(coordinator: Coordinator, task_id: str) -> TaskRecord:
     return rec
 
 
-def add_task(coordinator: Coordinator, grid: VoxelMap, task: Task, now_s: float) -> None:
-    """Add a task now; refused if its id is taken or its location is not free."""
+def add_task(
+    coordinator: Coordinator,
+    grid: VoxelMap,
+    task: Task,
+    now_s: float,
+    *,
+    ceiling_m: float | None = None,
+) -> None:
+    """Add a task now; refused if its id is taken or its location is not free (under the
+    flight ceiling ``ceiling_m`` of the agents that can do it)."""
     if task.id in coordinator.tasks:
         raise Conflict(f"task id '{task.id}' is already taken")
     if task.requires is not None and not any(
         task.requires in a.capabilities for a in coordinator.specs.values()
     ):
         raise Conflict(f"task '{task.id}' requires '{task.requires}', which no agent carries")
-    check_location(grid, task.location_m, f"task '{task.id}': location_m")
+    check_location(grid, task.location_m, f"task '{task.id}': location_m", ceiling_m=ceiling_m)
     coordinator.add_task(task, now_s)
 
 
@@ -68,14 +71,17 @@ def edit_task(
     location_m: Vec3 | None = None,
     priority: float | None = None,
     dwell_s: float | None = None,
+    ceiling_m: float | None = None,
 ) -> Task:
-    """Move a task or change its priority or dwell, before it starts; it is auctioned again."""
+    """Move a task or change its priority or dwell, before it starts; it is auctioned again.
+
+    A new location is checked as :func:`add_task` checks it, under ``ceiling_m``."""
     rec = _record(coordinator, task_id)
     if rec.closed or rec.status == "executing":
         raise Conflict(f"task '{task_id}' is {rec.status}: only a task not yet started can change")
     changes: dict[str, object] = {}
     if location_m is not None:
-        check_location(grid, location_m, f"task '{task_id}': location_m")
+        check_location(grid, location_m, f"task '{task_id}': location_m", ceiling_m=ceiling_m)
         changes["location_m"] = tuple(float(c) for c in location_m)
     if priority is not None:
         if priority < 0:

@@ -31,6 +31,7 @@ from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
 from missionctl.errors import MissionError
+from missionctl.maps.pointcheck import task_point_ceiling_m
 from missionctl.mission import operator
 from missionctl.mission.agent import MissionAgent
 from missionctl.mission.behaviour import root_node_names
@@ -303,7 +304,13 @@ class MissionRun:
     def add_task(self, task: Task) -> None:
         """Add a task now (``Conflict`` for a taken id, ``BadLocation`` off free space)."""
         with self._lock:
-            operator.add_task(self.coordinator, self.grid, task, self.clock.now_s())
+            operator.add_task(
+                self.coordinator,
+                self.grid,
+                task,
+                self.clock.now_s(),
+                ceiling_m=task_point_ceiling_m(self.mission, self.grid, task),
+            )
 
     def edit_task(
         self,
@@ -315,6 +322,7 @@ class MissionRun:
     ) -> Task:
         """Move a task, or change its priority or dwell, before it starts (else ``Conflict``)."""
         with self._lock:
+            rec = self.coordinator.tasks.get(task_id)
             return operator.edit_task(
                 self.coordinator,
                 self.grid,
@@ -323,6 +331,9 @@ class MissionRun:
                 location_m=location_m,
                 priority=priority,
                 dwell_s=dwell_s,
+                ceiling_m=None
+                if rec is None
+                else task_point_ceiling_m(self.mission, self.grid, rec.task),
             )
 
     def cancel_task(self, task_id: str) -> None:

@@ -42,12 +42,14 @@ def test_a_task_added_mid_mission_is_announced_at_once_and_finished(run: Mission
 def test_refused_requests_say_why(run: MissionRun) -> None:
     with pytest.raises(Conflict, match="task id 'T1' is already taken"):
         run.add_task(Task(id="T1", location_m=(30.0, 30.0, 2.0)))
-    with pytest.raises(
-        BadLocation,
-        match=r"task 'X': location_m \(0.00, 0.00, 2.00\) is inside rock; the nearest free point is",
-    ) as info:
+    with pytest.raises(BadLocation) as info:
         run.add_task(Task(id="X", location_m=(0.0, 0.0, 2.0)))
-    assert info.value.nearest_free_m is not None
+    # The words of validate, plan and run (missionctl.maps.diagnosis).
+    assert str(info.value) == (
+        "task 'X': location_m: (0.00, 0.00, 2.00) is inside rock, 27.8 m from free space; "
+        "nearest free point (4.00, 27.50, 2.00)"
+    )
+    assert info.value.nearest_free_m == (4.0, 27.5, 2.0)
     with pytest.raises(UnknownEntity, match="no task 'T99' in this mission"):
         run.cancel_task("T99")
     with pytest.raises(UnknownEntity, match="no agent 'uav9' in this mission"):
