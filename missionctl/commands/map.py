@@ -177,19 +177,53 @@ def map_info(
 def map_render(
     map_path: Annotated[Path, typer.Argument(help=MAP_HELP, metavar="MAP")],
     output: Annotated[
-        Path, typer.Option("--output", "-o", help="The PNG to write.", metavar="PNG")
+        Path,
+        typer.Option(
+            "--output", "-o", help="The picture to write: *.png, *.svg or *.pdf.", metavar="FILE"
+        ),
     ],
     z: Annotated[
         float | None,
         typer.Option("--z", help="Draw the horizontal slice at this height [m], not a top view."),
     ] = None,
+    crop: Annotated[
+        bool,
+        typer.Option(
+            "--crop",
+            help="Show only the free space (and a mission's starts and tasks), with a margin.",
+        ),
+    ] = False,
+    as_json: Annotated[
+        bool,
+        typer.Option(
+            "--json", help="Print what was drawn: output, format, view_m, z_m, grid_m, legend."
+        ),
+    ] = False,
 ) -> None:
-    """Draw a map top-down (free where any voxel of a column is free), or a slice at --z."""
-    from missionctl.maps.render import render_map
+    """Draw a map top-down (free where any voxel of a column is free), or a slice at --z, with a
+    metre grid and a legend; a mission's starts and tasks are drawn on its map."""
+    from missionctl.maps.render import TaskMark, check_format, render_map
 
-    vm, _ = read_map(map_path)
-    render_map(vm, output, z=z)
+    check_format(output)  # before a map that may take long to build
+    vm, mission = read_map(map_path)
+    starts = [a.start_m for a in mission.agents] if mission is not None else []
+    tasks = (
+        [TaskMark(t.id, t.location_m, added=t.added_at_s > 0) for t in mission.tasks]
+        if mission is not None
+        else []
+    )
+    summary = render_map(
+        vm,
+        output,
+        z=z,
+        crop=crop,
+        starts_m=starts,
+        tasks=tasks,
+        title=mission.name if mission is not None else "",
+    )
     stderr(f"wrote {output}")
+    if as_json:
+        emit_json(summary)
 
 
 map_app.command("query", context_settings=POINT_ARGS)(map_query)

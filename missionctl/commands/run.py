@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -11,6 +12,11 @@ import typer
 from missionctl.commands._output import stderr
 from missionctl.commands._policy import complete_policy, policy_name
 from missionctl.mavlink.modes import Profile
+
+
+class PlotExtent(StrEnum):
+    mission = "mission"
+    map = "map"
 
 
 def run(
@@ -28,8 +34,15 @@ def run(
         Path | None, typer.Option(help="Write the report JSON (the documented contract) here.")
     ] = None,
     plot: Annotated[
-        Path | None, typer.Option(help="Write a top-down plot of the agents' paths (PNG).")
+        Path | None,
+        typer.Option(help="Write a top-down plot of the agents' paths (PNG, SVG, PDF...)."),
     ] = None,
+    extent: Annotated[
+        PlotExtent,
+        typer.Option(
+            help="What the plot shows: the mission (its paths, starts, tasks) or the map."
+        ),
+    ] = PlotExtent.mission,
     realtime: Annotated[
         bool, typer.Option("--realtime", help="Pace the dry run to wall-clock time.")
     ] = False,
@@ -164,7 +177,7 @@ def run(
     if plot is not None:
         from missionctl.report.plot import plot_paths
 
-        plot_paths(result, grid, plot, title=mission.name)
+        plot_paths(result, grid, plot, title=mission.name, extent=extent.value)
         stderr(f"wrote {plot}")
     out = err if as_json else stdout_console()
     for table in (mission_table(result), task_table(result), agent_table(result)):

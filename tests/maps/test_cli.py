@@ -166,7 +166,10 @@ def test_render_errors_name_the_height_or_file(cli, tunnels_npz: Path, tmp_path:
         )
     text = tmp_path / "top.txt"
     _, _, err = cli("map", "render", str(tunnels_npz), "-o", str(text))
-    assert err == f"error: {text}: the render is a PNG; name the output *.png\n"
+    assert err == (
+        f"error: {text}: a render is written as PNG, SVG or PDF; name the output *.png, *.svg "
+        "or *.pdf\n"
+    )
     nowhere = tmp_path / "no" / "top.png"
     code, _, err = cli("map", "render", str(tunnels_npz), "-o", str(nowhere))
     assert code == 1

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -85,10 +86,64 @@ def test_tables_show_the_paper_columns() -> None:
     assert "112.3" in text and "250.1" in text and "1/2" in text and "assumed_done" in text
 
 
-def test_plot_writes_a_png(tmp_path: Path) -> None:
-    state = np.full((20, 20, 6), OCCUPIED, dtype=np.uint8)
-    state[1:19, 1:19, 1:5] = FREE
-    grid = VoxelMap(state, origin_m=(0.0, 0.0, 0.0), resolution_m=0.5)
+def _grid() -> VoxelMap:
+    state = np.full((80, 40, 6), OCCUPIED, dtype=np.uint8)
+    state[1:79, 1:39, 1:5] = FREE
+    return VoxelMap(state, origin_m=(0.0, 0.0, 0.0), resolution_m=0.5)
+
+
+def test_plot_legend_explains_every_mark(tmp_path: Path) -> None:
+    report = dataclasses.replace(
+        _report(),
+        tasks=(
+            *_report().tasks,
+            TaskReport("T3", 0.0, None, None, None, (9.0, 6.0, 2.0), status="cancelled"),
+        ),
+    )
     out = tmp_path / "paths.png"
-    plot_paths(_report(), grid, out, title="t")
+    drawn = plot_paths(report, _grid(), out, title="t")
     assert out.read_bytes()[:4] == b"\x89PNG"
+    assert drawn["legend"] == [
+        "uav1",
+        "uav2 (failed)",
+        "free",
+        "rock",
+        "start",
+        "task done",
+        "operator-added task not done",
+        "cancelled task",
+        "agent failed here",
+    ]
+
+
+def test_plot_extent_is_the_mission_or_the_map(tmp_path: Path) -> None:
+    # The map is 40 x 20 m; the mission spans x 1..8 m, y 1..5 m, shown with a 5 m margin.
+    mission = plot_paths(_report(), _grid(), tmp_path / "a.png")
+    assert mission["view_m"] == [-0.25, 13.0, -0.25, 10.0]
+    whole = plot_paths(_report(), _grid(), tmp_path / "b.png", extent="map")
+    assert whole["view_m"] == [-0.25, 39.75, -0.25, 19.75]
+
+
+def test_overlapping_paths_differ_in_colour_dash_and_offset(tmp_path: Path) -> None:
+    # Eight agents flying the very same line: each must still be told apart.
+    line = ((1.0, 1.0, 1.0), (30.0, 1.0, 1.0))
+    names = [f"a{i}" for i in range(8)]
+    report = dataclasses.replace(
+        _report(),
+        agents=tuple(AgentReport(n, 29.0, (), False) for n in names),
+        paths_m={n: line for n in names},
+        homes_m={n: line[0] for n in names},
+    )
+    paths = plot_paths(report, _grid(), tmp_path / "p.png")["paths"]
+    styles = {(tuple(p["colour"]), p["dash"]) for p in paths}
+    assert len(styles) == 8 and len({tuple(p["colour"]) for p in paths}) == 8
+    assert len({p["offset_pt"] for p in paths}) == 8
+    # No path is drawn in the red of the tasks and of the failure mark.
+    assert all(not (c[0] > 0.7 and c[1] < 0.3 and c[2] < 0.3) for c, _ in styles)
+
+
+def test_the_run_command_offers_exactly_the_plot_extents() -> None:
+    from missionctl.commands.run import PlotExtent
+    from missionctl.report.plot import EXTENTS
+
+    assert [e.value for e in PlotExtent] == list(EXTENTS)
