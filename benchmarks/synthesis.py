@@ -121,11 +121,13 @@ def main() -> None:
     print()
     print(f"{'synthesis (memoized)':<34} {'median ms':>10} {'min ms':>8} {'max ms':>8}")
     for label, alternatives in (("cheapest achiever", False), ("--alternatives", True)):
-        times = timed(lambda a=alternatives: synthesize(library, goal, alternatives=a), REPEATS)
+        times = timed(
+            lambda a=alternatives: synthesize(library, goal, alternatives=a, limit=False), REPEATS
+        )
         print(
             f"{label:<34} {statistics.median(times):>10.2f} {min(times):>8.2f} {max(times):>8.2f}"
         )
-    result = synthesize(library, goal)
+    result = synthesize(library, goal, limit=False)
     print(f"expanded tree size: {tree_size(result.tree):.3e} nodes (shared in memory)")
     print()
     print(f"{'depth':>5} {'tree nodes':>11} {'memoized ms':>12} {'naive ms':>10} {'ratio':>8}")
@@ -133,11 +135,11 @@ def main() -> None:
     while depth <= DEPTH:
         sub = cut(library, depth)
         sub_goal = f"{depth - 1}.0"
-        memo_ms = min(timed(lambda s=sub, g=sub_goal: synthesize(s, g), 5))
+        memo_ms = min(timed(lambda s=sub, g=sub_goal: synthesize(s, g, limit=False), 5))
         start = time.perf_counter()
         naive = naive_synthesize(sub, sub_goal)
         naive_ms = (time.perf_counter() - start) * 1e3
-        memo_tree = synthesize(sub, sub_goal).tree
+        memo_tree = synthesize(sub, sub_goal, limit=False).tree
         assert to_dict(naive) == to_dict(memo_tree), f"trees differ at depth {depth}"
         print(
             f"{depth:>5} {tree_size(memo_tree):>11} {memo_ms:>12.3f} {naive_ms:>10.1f} "

@@ -20,6 +20,7 @@ __all__ = [
     "NoPath",
     "SpecError",
     "SynthesisError",
+    "TreeTooLarge",
     "UnsatisfiableGoal",
 ]
 
@@ -80,6 +81,11 @@ class SynthesisError(MissionctlError):
 
 class UnsatisfiableGoal(SynthesisError):
     """No action achieves the goal, or a precondition chain below it cannot be satisfied."""
+
+
+class TreeTooLarge(SynthesisError):
+    """The tree a library gives for a goal is too big to export or run; the message names the
+    shared subtree (the diamond) or the chain that makes it so."""
 
 
 class CyclicDependency(SynthesisError):

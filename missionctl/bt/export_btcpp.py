@@ -9,10 +9,13 @@ BT.CPP reserves (see :mod:`missionctl.bt.btcpp_names`); the human name is the ``
 attribute. ``<TreeNodesModel>`` lists every leaf ID as ``<Action ID=.../>`` or
 ``<Condition ID=.../>``, so that Groot2 opens the file without unknown-node errors.
 
-XML nesting stays within :data:`MAX_XML_DEPTH` levels: BT.CPP up to 4.7 bundles a tinyxml2 that
-refuses 100, and 4.10 refuses 256. A deeper tree is cut into ``<BehaviorTree>`` parts joined by
-``<SubTree ID=.../>``, one per expanded condition (a Fallback) where needed. Parts are found by
-structure, so a subtree that occurs in several places is one part.
+A subtree that synthesis shares (a condition needed by several actions) is written once, as a
+``<BehaviorTree>`` referenced by ``<SubTree ID=.../>`` wherever it occurs: the file stays linear
+in the library even where the tree it denotes is exponentially larger. XML nesting stays within
+:data:`MAX_XML_DEPTH` levels: BT.CPP up to 4.7 bundles a tinyxml2 that refuses 100, and 4.10
+refuses 256. A deeper tree is cut into more parts, one per expanded condition (a Fallback)
+where needed. Parts are found by structure, so equal subtrees of the task and default trees are
+one part.
 """
 
 from __future__ import annotations
@@ -84,7 +87,8 @@ def to_btcpp(
         check_tree_id(ident)
     interned = Interned([node, *subtrees.values()])
     refs = {interned.number(sub): ident for ident, sub in subtrees.items()}
-    parts = _parts(interned, set(refs))
+    shared = interned.shared(interned.occurrences(node))
+    parts = _parts(interned, set(refs) | shared) | shared
     ids = IdAllocator(taken=(tree_id, *subtrees))
     root = ET.Element("root", {"BTCPP_format": "4", "main_tree_to_execute": tree_id})
     queue: deque[tuple[str, Node]] = deque([(tree_id, node), *subtrees.items()])

@@ -2,8 +2,10 @@
 
 Fallbacks are boxes labelled ``?``, Sequences boxes labelled ``→`` (their names are the
 tooltips), Conditions ellipses and Actions rounded boxes. ``ordering=out`` keeps children left
-to right in priority order. A subtree shared in memory is drawn once per place it occurs, since
-the drawing is of the tree that runs.
+to right in priority order. A subtree that synthesis shares (a condition needed by several
+actions) is drawn once, with an edge from every place that needs it, so that the drawing stays
+linear in the library where the tree is exponentially larger; the tree that runs is the drawing
+unfolded from the root.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from missionctl.bt.tree import Node
+from missionctl.bt.tree import Interned, Node
 from missionctl.errors import SynthesisError
 
 __all__ = ["dot_available", "render", "to_dot"]
@@ -39,12 +41,21 @@ def to_dot(node: Node, *, title: str | None = None) -> str:
         '  node [fontname="Helvetica"];',
         "  edge [arrowhead=none];",
     ]
+    interned = Interned([node])
+    shared = interned.shared(interned.occurrences(node))
+    drawn: dict[int, str] = {}  # number of a shared subtree -> its DOT node
     counter = 0
     stack: list[tuple[Node, str | None]] = [(node, None)]
     while stack:
         current, parent = stack.pop()
+        number = interned.number(current)
+        if number in drawn:
+            lines.append(f"  {parent} -> {drawn[number]};")
+            continue
         ident = f"n{counter}"
         counter += 1
+        if number in shared:
+            drawn[number] = ident
         if current.type in ("Fallback", "Sequence"):
             attrs = f"{_STYLE[current.type]}, tooltip={_quote(f'{current.type}: {current.name}')}"
         else:

@@ -17,10 +17,10 @@ import py_trees
 from py_trees.common import Status
 
 from missionctl.bt.primitives import ActionFn, ConditionFn, HaltFn, Outcome, PrimitiveRegistry
-from missionctl.bt.tree import Node, library_primitive
+from missionctl.bt.tree import Interned, Node, library_primitive
 from missionctl.spec.model import CapabilityLibrary
 
-__all__ = ["ActionLeaf", "ConditionLeaf", "TreeRunner", "build_behaviour"]
+__all__ = ["ActionLeaf", "ConditionLeaf", "SharedSubtree", "TreeRunner", "build_behaviour"]
 
 _STATUS = {Outcome.RUNNING: Status.RUNNING, Outcome.SUCCESS: Status.SUCCESS}
 _OUTCOME = {Status.RUNNING: Outcome.RUNNING, Status.SUCCESS: Outcome.SUCCESS}
@@ -64,6 +64,49 @@ def _leaf_primitive(node: Node, library: CapabilityLibrary | None) -> str:
     return library_primitive(node.type, node.name, library, node.primitive)
 
 
+class SharedSubtree(py_trees.behaviour.Behaviour):
+    """One place where a shared subtree runs: every place ticks the same built subtree.
+
+    A subtree that synthesis shares (a condition needed by several actions) is built once, and
+    each place it occurs holds one of these. Ticking it ticks the subtree. Stopping it stops
+    the subtree only if this place is the one it is running for: a pre-empted branch does not
+    halt an action that another branch has since taken over, as separate copies would not.
+    """
+
+    def __init__(self, target: _Target) -> None:
+        super().__init__(name=target.root.name)
+        self._target = target
+
+    def update(self) -> Status:
+        target = self._target
+        for _ in target.root.tick():
+            pass
+        status = target.root.status
+        if status == Status.RUNNING:
+            target.holder = self
+        elif target.holder is self:
+            target.holder = None
+        return Status(status)
+
+    def terminate(self, new_status: Status) -> None:
+        target = self._target
+        if new_status == Status.INVALID and target.holder is self:
+            target.holder = None
+            if target.root.status != Status.INVALID:
+                target.root.stop(Status.INVALID)
+
+    def tip(self) -> py_trees.behaviour.Behaviour | None:
+        return self._target.root.tip() if self.status != Status.INVALID else None
+
+
+class _Target:
+    """A shared subtree, built once, and the place it is running for (if it runs)."""
+
+    def __init__(self, root: py_trees.behaviour.Behaviour) -> None:
+        self.root = root
+        self.holder: SharedSubtree | None = None
+
+
 def build_behaviour(
     node: Node, registry: PrimitiveRegistry, library: CapabilityLibrary | None = None
 ) -> py_trees.behaviour.Behaviour:
@@ -71,20 +114,45 @@ def build_behaviour(
 
     Leaf primitives come from ``library`` when given, else from the nodes. Raises
     :class:`~missionctl.bt.primitives.UnboundPrimitive` for a primitive the registry lacks, so a
-    missing binding shows before the first tick. A subtree shared in the model gets its own
-    behaviours at each place it occurs (a py_trees behaviour has one parent).
+    missing binding shows before the first tick. Each distinct subtree is built once: one that
+    occurs in several places (see :meth:`~missionctl.bt.tree.Interned.shared`) is run through a
+    :class:`SharedSubtree` at each place, so the tree in memory is linear in the library even
+    where the tree it denotes is exponentially larger. Built bottom-up, without recursion.
     """
-    if node.type == "Condition":
-        primitive = _leaf_primitive(node, library)
-        return ConditionLeaf(node.name, primitive, registry.condition(primitive))
-    if node.type == "Action":
-        primitive = _leaf_primitive(node, library)
+    interned = Interned([node])
+    shared = interned.shared(interned.occurrences(node))
+
+    def leaf(current: Node) -> py_trees.behaviour.Behaviour:
+        primitive = _leaf_primitive(current, library)
+        if current.type == "Condition":
+            return ConditionLeaf(current.name, primitive, registry.condition(primitive))
         act, halt = registry.action(primitive)
-        return ActionLeaf(node.name, primitive, act, halt)
-    children = [build_behaviour(child, registry, library) for child in node.children]
-    if node.type == "Fallback":
-        return py_trees.composites.Selector(name=node.name, memory=False, children=children)
-    return py_trees.composites.Sequence(name=node.name, memory=False, children=children)
+        return ActionLeaf(current.name, primitive, act, halt)
+
+    if node.is_leaf:
+        return leaf(node)
+    # Composites bottom-up; a leaf is built at each place it occurs (it may occur in several
+    # subtrees that are not shared), a shared subtree once.
+    built: dict[int, py_trees.behaviour.Behaviour] = {}
+    targets: dict[int, _Target] = {}
+    for number, current in enumerate(interned.order):
+        if current.is_leaf:
+            continue
+        children = []
+        for child, k in zip(current.children, interned.children[number], strict=True):
+            if child.is_leaf:
+                children.append(leaf(child))
+            else:
+                children.append(SharedSubtree(targets[k]) if k in shared else built.pop(k))
+        composite = (
+            py_trees.composites.Selector
+            if current.type == "Fallback"
+            else py_trees.composites.Sequence
+        )
+        built[number] = composite(name=current.name, memory=False, children=children)
+        if number in shared:
+            targets[number] = _Target(built.pop(number))
+    return built[interned.number(node)]
 
 
 class TreeRunner:

@@ -24,6 +24,7 @@ import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from missionctl.bt.limits import check_tree
 from missionctl.bt.tree import Node
 from missionctl.errors import CyclicDependency, UnsatisfiableGoal
 from missionctl.spec.model import Action, CapabilityLibrary
@@ -191,7 +192,11 @@ class _Synthesizer:
 
 
 def synthesize(
-    library: CapabilityLibrary, goal: str | Sequence[str], *, alternatives: bool = False
+    library: CapabilityLibrary,
+    goal: str | Sequence[str],
+    *,
+    alternatives: bool = False,
+    limit: bool = True,
 ) -> SynthesisResult:
     """Build the behaviour tree that achieves ``goal`` with the actions of ``library``.
 
@@ -205,6 +210,10 @@ def synthesize(
     alternatives
         Keep every feasible achiever of a condition as a further fallback branch, cheapest
         first, instead of only the cheapest.
+    limit
+        Refuse a tree past :data:`~missionctl.bt.limits.MAX_TREE_NODES` nodes or
+        :data:`~missionctl.bt.limits.MAX_TREE_LEVELS` levels. Only code that neither exports nor
+        runs the tree (a benchmark of synthesis itself) turns it off.
 
     Raises
     ------
@@ -214,6 +223,8 @@ def synthesize(
         chain.
     CyclicDependency
         The actions reachable from the goal depend on each other in a cycle, named ``A -> B -> A``.
+    TreeTooLarge
+        The tree is past a limit; the message names the shared subtree or the chain.
 
     Examples
     --------
@@ -233,6 +244,8 @@ def synthesize(
             raise run.unsatisfiable(cond)
     parts = [run.nodes[g] for g in goals]
     tree = parts[0] if len(parts) == 1 else Node.sequence(goal_name(goals), *parts)
+    if limit:
+        check_tree(tree, f"{_where(library)}the tree for goal '{goal_name(goals)}'")
     return SynthesisResult(
         tree=tree,
         goal=goals,

@@ -121,8 +121,9 @@ class Interned:
     work is linear in the number of distinct nodes in memory, never in the size of the trees
     they denote (hashing a ``Node`` would walk the whole expanded tree).
 
-    ``order`` lists one node per number, children before parents; ``number(node)`` gives the
-    number of any node reachable from the roots.
+    ``order[n]`` is a node of number ``n``, and numbers go children before parents;
+    ``children[n]`` are the numbers of its children; ``number(node)`` gives the number of any
+    node reachable from the roots.
     """
 
     def __init__(self, roots: Iterable[Node]) -> None:
@@ -130,6 +131,7 @@ class Interned:
         self._keep: list[Node] = []  # holds the nodes whose id() is a key, so ids are not reused
         keys: dict[tuple[str, str, str, tuple[int, ...]], int] = {}
         self.order: list[Node] = []
+        self.children: list[tuple[int, ...]] = []
         stack: list[tuple[Node, bool]] = [(root, False) for root in roots]
         while stack:
             node, expanded = stack.pop()
@@ -148,9 +150,47 @@ class Interned:
             if key not in keys:
                 keys[key] = len(keys)
                 self.order.append(node)
+                self.children.append(key[3])
             self._number[id(node)] = keys[key]
             self._keep.append(node)
 
     def number(self, node: Node) -> int:
         """The number of ``node``'s structure (``KeyError`` for a node not under the roots)."""
         return self._number[id(node)]
+
+    def sizes(self) -> list[int]:
+        """Nodes in the tree each number denotes, shared subtrees counted at every place."""
+        size: list[int] = []
+        for kids in self.children:
+            size.append(1 + sum(size[k] for k in kids))
+        return size
+
+    def levels(self) -> list[int]:
+        """Levels of the tree each number denotes (a leaf is 1)."""
+        level: list[int] = []
+        for kids in self.children:
+            level.append(1 + max((level[k] for k in kids), default=0))
+        return level
+
+    def occurrences(self, root: Node) -> list[int]:
+        """How many times each number occurs in the tree ``root`` denotes (0: not under it)."""
+        count = [0] * len(self.children)
+        count[self.number(root)] = 1
+        for n in range(len(self.children) - 1, -1, -1):  # parents before their children
+            for k in self.children[n]:
+                count[k] += count[n]
+        return count
+
+    def shared(self, count: list[int]) -> set[int]:
+        """The composites that occur in more places than any of their parents (``count`` from
+        :meth:`occurrences`): the subtrees to write, draw and run once.
+
+        Within a shared subtree, a node that occurs once per occurrence of its parent is not
+        itself shared, so each distinct subtree is a unit once, at its top.
+        """
+        most = [0] * len(self.children)
+        for n, kids in enumerate(self.children):
+            if count[n]:
+                for k in kids:
+                    most[k] = max(most[k], count[n])
+        return {n for n, kids in enumerate(self.children) if kids and count[n] > max(most[n], 1)}

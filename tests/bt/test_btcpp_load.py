@@ -235,19 +235,20 @@ def test_names_that_clash_with_builtins_load_and_tick() -> None:
         run(case)
 
 
-def test_a_300_deep_chain_loads_and_ticks(
+def test_a_145_deep_chain_loads_and_ticks(
     cli: CliRun, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    # The reference library with 'Update path' needing a chain of 300 conditions: 600 levels.
-    # Without dot on the PATH: drawing 1,200-node trees takes seconds and is not tested here.
+    # The reference library with 'Update path' needing a chain of 145 conditions: 294 levels,
+    # near the limit of 300 (BT.CPP 4.10 refused 256, 4.6 100). Without dot on the PATH:
+    # drawing trees of 600 nodes takes seconds and is not tested here.
     monkeypatch.setenv("PATH", str(tmp_path / "no-dot"))
     text = REFERENCE_LIBRARY.read_text()
     text = text.replace(
         "  - name: Update path\n    post: [Has path]\n",
-        "  - name: Update path\n    pre: [Mapped 299]\n    post: [Has path]\n"
+        "  - name: Update path\n    pre: [Mapped 144]\n    post: [Has path]\n"
         + "".join(
             f"  - name: Map part {i}\n    pre: [Mapped {i - 1}]\n    post: [Mapped {i}]\n"
-            for i in range(1, 300)
+            for i in range(1, 145)
         )
         + "  - name: Map part 0\n    post: [Mapped 0]\n",
     )
@@ -260,7 +261,7 @@ def test_a_300_deep_chain_loads_and_ticks(
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     library = load_library(tmp_path / "deep.yaml")
     xml = (tmp_path / "out" / "uav1" / "task_inspect.xml").read_text()
-    assert len(ET.fromstring(xml).findall("BehaviorTree")) > 5
+    assert len(ET.fromstring(xml).findall("BehaviorTree")) == 5  # cut at 59-60 levels
     for agent in summary["agents"][:1]:
         goal: tuple[str, ...] = ()
         for tree in agent["trees"]:

@@ -157,6 +157,9 @@ def test_mission_writes_every_agent_tree_in_every_format(cli, tmp_path: Path) ->
         "MainTree",
         "InspectTask",
         "DefaultBehaviour",
+        "IsFlyingTree",
+        "AtHomeTree",
+        "HasHomeLocationTree",
     ]
     assert (
         ET.parse(uav1 / "task_inspect.xml").getroot().get("main_tree_to_execute") == "InspectTask"

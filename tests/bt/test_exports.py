@@ -77,8 +77,7 @@ def test_btcpp_is_well_formed_and_models_every_id(path: Path, name: str) -> None
     root = ET.fromstring(xml)
     assert root.tag == "root"
     assert root.attrib == {"BTCPP_format": "4", "main_tree_to_execute": "Main"}
-    (behavior_tree,) = root.findall("BehaviorTree")
-    assert behavior_tree.get("ID") == "Main"
+    assert root.findall("BehaviorTree")[0].get("ID") == "Main"
     assert btcpp_rules.violations(xml) == []
     # Nothing dropped, nothing invented, in order; leaves modelled with their own kind.
     assert btcpp_rules.expanded(xml) == [(n.type, n.name) for _, n in walk(tree)]
@@ -86,18 +85,55 @@ def test_btcpp_is_well_formed_and_models_every_id(path: Path, name: str) -> None
     assert modelled == sorted(modelled, key=lambda kind: kind != "Action")
 
 
+def unfold(dot: str) -> list[tuple[str, str]]:
+    """(type, name) of the tree a DOT drawing denotes, unfolded from n0 in pre-order."""
+    kinds = {"ellipse": "Condition", "box": "Action"}
+    nodes: dict[str, tuple[str, str]] = {}
+    edges: dict[str, list[str]] = {}
+    for line in dot.splitlines():
+        if m := re.fullmatch(r"  (n\d+) -> (n\d+);", line):
+            edges.setdefault(m[1], []).append(m[2])
+        elif m := re.fullmatch(r"  (n\d+) \[(.*)\];", line):
+            attrs = dict(re.findall(r'(\w+)=("(?:[^"\\]|\\.)*"|[^,]+)', m[2]))
+            text = {k: json.loads(v) if v.startswith('"') else v for k, v in attrs.items()}
+            if "tooltip" in text:
+                kind, name = text["tooltip"].split(": ", 1)
+                nodes[m[1]] = (kind, name)
+            else:
+                nodes[m[1]] = (kinds[text["shape"]], text["label"])
+    out, stack = [], ["n0"]
+    while stack:
+        ident = stack.pop()
+        out.append(nodes[ident])
+        stack.extend(reversed(edges.get(ident, [])))
+    return out
+
+
 @pytest.mark.parametrize(("path", "name"), CASES)
 def test_dot_renders(path: Path, name: str, dot_exe: str) -> None:
     tree = trees_of(load_library(path))[name]
+    dot = export(tree, "dot")
     result = subprocess.run(
-        [dot_exe, "-Tsvg"], input=export(tree, "dot").encode(), capture_output=True, check=False
+        [dot_exe, "-Tsvg"], input=dot.encode(), capture_output=True, check=False
     )
     assert result.returncode == 0, result.stderr.decode()
     svg = ET.fromstring(result.stdout)
     assert svg.tag.endswith("svg")
-    # One drawn node per tree node.
+    # One drawn node per node of the drawing, and the drawing unfolds to exactly the tree.
     groups = [g for g in svg.iter() if g.get("class") == "node"]
-    assert len(groups) == sum(1 for _ in walk(tree))
+    assert len(groups) == dot.count(" [label=")
+    assert unfold(dot) == [(n.type, n.name) for _, n in walk(tree)]
+
+
+def test_dot_draws_a_shared_subtree_once() -> None:
+    from tests.bt.test_synthesis import diamonds
+
+    tree = synthesize(diamonds(12), "d12").tree
+    dot = to_dot(tree)
+    # 147 drawn nodes for a tree of 61,428: per level the join, left and right branches (a
+    # Fallback, its condition, a Sequence and its action each), and the base condition's three.
+    assert dot.count(" [label=") == 12 * 12 + 3
+    assert unfold(dot) == [(n.type, n.name) for _, n in walk(tree)]
 
 
 @pytest.mark.parametrize(("path", "name"), CASES)
@@ -204,7 +240,8 @@ def test_a_deep_tree_is_cut_into_subtrees_at_expanded_conditions() -> None:
     actions = [
         Action(f"Step {i}", pre=(f"C{i - 1}",) if i else (), post=(f"C{i}",)) for i in range(300)
     ]
-    tree = synthesize(CapabilityLibrary("deep", tuple(actions)), "C299").tree
+    # Past the limits of synthesis (which py_trees needs), within what the export handles.
+    tree = synthesize(CapabilityLibrary("deep", tuple(actions)), "C299", limit=False).tree
     assert max(d for d, _ in walk(tree)) == 599
     xml = to_btcpp(tree)
     root = ET.fromstring(xml)
@@ -227,7 +264,7 @@ def test_every_format_exports_a_600_deep_chain() -> None:
     actions = [
         Action(f"a{i}", pre=(f"c{i - 1}",) if i else (), post=(f"c{i}",)) for i in range(600)
     ]
-    tree = synthesize(CapabilityLibrary("deep", tuple(actions)), "c599").tree
+    tree = synthesize(CapabilityLibrary("deep", tuple(actions)), "c599", limit=False).tree
     texts = {fmt: export(tree, fmt) for fmt in FORMATS}
     assert texts["text"].count("\n") == texts["dot"].count("->") + 1 == 4 * 600 - 1
     assert to_json(from_dict(to_dict(tree))) == texts["json"].rstrip("\n")
@@ -287,16 +324,43 @@ def test_btcpp_root_with_subtrees(path: Path) -> None:
     assert btcpp_rules.violations(xml) == []
     root = ET.fromstring(xml)
     trees = {t.get("ID"): t for t in root.findall("BehaviorTree")}
-    assert list(trees) == ["MainTree", "Task", "Default"]
+    assert list(trees)[:3] == ["MainTree", "Task", "Default"]
     assert root.get("main_tree_to_execute") == "MainTree"
     refs = [e.get("ID") for e in trees["MainTree"].iter("SubTree")]
     assert refs == ["Task", "Default"]
-    assert not list(trees["Task"].iter("SubTree")) and not list(trees["Default"].iter("SubTree"))
     # Each subtree replaces exactly its own nodes.
     assert btcpp_rules.expanded(xml) == [(n.type, n.name) for _, n in walk(root_node)]
-    counts = {ident: sum(1 for _ in t.iter()) - 1 for ident, t in trees.items()}
-    assert counts["Task"] == sum(1 for _ in walk(task))
-    assert counts["Default"] == sum(1 for _ in walk(default))
+
+
+def test_btcpp_writes_a_shared_subtree_once() -> None:
+    # 'Has home location' is needed by Takeoff and Return home, 'At home' by the goal and by
+    # Land, and 'Is flying' by the task tree and the default tree: each is one <BehaviorTree>,
+    # referenced from every place it occurs.
+    task, default, root_node = mission_trees(load_library(REFERENCE_LIBRARY))
+    xml = to_btcpp(root_node, subtrees={"InspectTask": task, "DefaultBehaviour": default})
+    root = ET.fromstring(xml)
+    parts = [t.get("ID") for t in root.findall("BehaviorTree")][3:]
+    assert parts == ["IsFlyingTree", "AtHomeTree", "HasHomeLocationTree"]
+    refs = [e.get("ID") for e in root.iter("SubTree")]
+    assert {part: refs.count(part) for part in parts} == {
+        "IsFlyingTree": 2,
+        "AtHomeTree": 2,
+        "HasHomeLocationTree": 2,
+    }
+    # Only what is shared: the task tree alone has no part.
+    assert len(ET.fromstring(to_btcpp(task)).findall("BehaviorTree")) == 1
+
+
+def test_btcpp_of_a_diamond_library_is_linear() -> None:
+    # 12 levels of diamonds: 61,428 nodes as a tree, 12 shared parts and 37 leaves in the file.
+    from tests.bt.test_synthesis import diamonds
+
+    tree = synthesize(diamonds(12), "d12").tree
+    xml = to_btcpp(tree)
+    assert sum(1 for _ in walk(tree)) == 61_428
+    assert len(xml) < 20_000
+    assert btcpp_rules.violations(xml) == []
+    assert len(ET.fromstring(xml).findall("BehaviorTree")) == 13
 
 
 def test_without_dot_no_renders_are_written(

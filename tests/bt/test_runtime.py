@@ -188,3 +188,75 @@ def test_synthesis_and_export_never_import_py_trees() -> None:
         "assert 'py_trees' not in sys.modules, 'py_trees imported'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def behaviours(runner: TreeRunner) -> int:
+    """py_trees behaviours built for a runner, the shared subtrees' included."""
+    from missionctl.bt.runtime import SharedSubtree
+
+    seen, stack, count = set(), [runner.root], 0
+    while stack:
+        current = stack.pop()
+        count += 1
+        stack.extend(current.children)
+        if isinstance(current, SharedSubtree) and id(current._target) not in seen:
+            seen.add(id(current._target))
+            stack.append(current._target.root)
+    return count
+
+
+def test_a_diamond_library_runs_once_per_distinct_subtree() -> None:
+    # 12 levels of diamonds: 61,428 nodes as a tree (each base action needed 4,096 times over),
+    # built once each; it reaches its goal, starting each action once.
+    from tests.bt.test_synthesis import diamonds
+
+    library = diamonds(12)
+    world = World(library, durations={a.name: 2 for a in library.actions})
+    runner = TreeRunner(synthesize(library, "d12").tree, world.registry())
+    assert behaviours(runner) == 171  # 147 distinct nodes and 24 places of shared subtrees
+    outcomes = [runner.tick() for _ in range(2 * len(library.actions) + 1)]
+    assert outcomes[-1] == Outcome.SUCCESS
+    assert sorted(world.started) == sorted(a.name for a in library.actions)
+    assert world.violations == [] and world.halted == []
+
+
+def test_a_shared_action_taken_over_by_another_branch_is_not_halted() -> None:
+    # 'Go' (a shared subtree) runs under 'second'; when 'first' becomes possible, the same
+    # running subtree is ticked there first, then 'second' is stopped. Separate copies would
+    # start Go again and then halt it; one shared subtree simply goes on running.
+    go = Node.fallback("There", Node.condition("There"), Node.action("Go"))
+    tree = Node.fallback(
+        "Root",
+        Node.sequence("first", Node.condition("Early"), go),
+        Node.sequence("second", Node.condition("Late"), go),
+    )
+    library = CapabilityLibrary("share", (Action("Go", post=("There",)),))
+    world = World(library, true={"Late"}, durations={"Go": 3})
+    runner = TreeRunner(tree, world.registry(extra=("Early", "Late")))
+    assert runner.tick() == Outcome.RUNNING and runner.running_action == "Go"
+    world.true.add("Early")
+    assert runner.tick() == Outcome.RUNNING and runner.running_action == "Go"
+    assert runner.tick() == Outcome.SUCCESS
+    assert (world.started, world.halted) == (["Go"], [])
+    # Stopping the tree halts a running shared action once.
+    world.true.discard("There")
+    assert runner.tick() == Outcome.RUNNING
+    runner.halt()
+    assert world.halted == ["Go"]
+
+
+def test_the_deepest_tree_allowed_runs() -> None:
+    # A chain of 149 preconditions (298 levels, the limit is 300) under the root tree (2 more):
+    # py_trees ticks by recursion, which is why the limit is there.
+    actions = tuple(
+        Action(f"a{i}", pre=(f"c{i - 1}",) if i else (), post=(f"c{i}",)) for i in range(149)
+    )
+    library = CapabilityLibrary(
+        "deep", actions, task_goals={"inspect": ("c148",)}, default_goal=("c0",)
+    )
+    world = World(library, true={HAS_TASK}, durations={a.name: 2 for a in actions})
+    extra = (HAS_TASK, IDLE_TIMEOUT_ELAPSED)
+    runner = TreeRunner(mission_trees(library).root, world.registry(extra=extra))
+    outcomes = [runner.tick() for _ in range(150)]
+    assert outcomes == [Outcome.RUNNING] * 149 + [Outcome.SUCCESS]
+    assert world.started == [a.name for a in actions] and world.violations == []

@@ -7,7 +7,7 @@ import json
 import pytest
 
 from missionctl.bt import Node, synthesize, to_dict, to_json, walk
-from missionctl.errors import CyclicDependency, UnsatisfiableGoal
+from missionctl.errors import CyclicDependency, TreeTooLarge, UnsatisfiableGoal
 from missionctl.spec import Action, CapabilityLibrary, ConditionDecl, load_library
 from tests.conftest import REFERENCE_LIBRARY
 
@@ -166,12 +166,53 @@ def test_conjunction_deduplicates_and_keeps_order() -> None:
     assert to_dict(tree) == S("Homed and Armed", ensure("Homed", "Home"), ensure("Armed", "Arm"))
 
 
-def test_deep_chain_does_not_hit_the_recursion_limit() -> None:
-    n = 3000
+def chain(n: int) -> CapabilityLibrary:
+    """Actions a0..a{n-1}, each needing the condition of the one before."""
     actions = [Action("a0", post=("c0",))]
     actions += [Action(f"a{i}", pre=(f"c{i - 1}",), post=(f"c{i}",)) for i in range(1, n)]
-    result = synthesize(lib(*actions), f"c{n - 1}")
-    assert result.cost == float(n)
+    return lib(*actions)
+
+
+def test_deep_chain_does_not_hit_the_recursion_limit() -> None:
+    # 6,000 levels: synthesis itself has no depth limit (the tree's limits are checked after).
+    result = synthesize(chain(3000), "c2999", limit=False)
+    assert result.cost == 3000.0
+
+
+def test_a_tree_too_deep_to_run_is_refused_with_its_chain() -> None:
+    synthesize(chain(149), "c148")  # 298 levels
+    with pytest.raises(TreeTooLarge) as info:
+        synthesize(chain(3000), "c2999")
+    assert str(info.value) == (
+        "library 't': the tree for goal 'c2999' is 6,000 levels deep (limit 300): a chain of "
+        "3,000 conditions, 'c2999' <- 'c2998' <- 'c2997' <- ... <- 'c0'"
+    )
+
+
+def diamonds(n: int) -> CapabilityLibrary:
+    """Level i needs level i-1 twice (through a left and a right action): 2^n places at the top."""
+    actions = [Action("base", post=("d0",))]
+    for i in range(1, n + 1):
+        actions += [
+            Action(f"left {i}", pre=(f"d{i - 1}",), post=(f"l{i}",)),
+            Action(f"right {i}", pre=(f"d{i - 1}",), post=(f"r{i}",)),
+            Action(f"join {i}", pre=(f"l{i}", f"r{i}"), post=(f"d{i}",)),
+        ]
+    return lib(*actions)
+
+
+def test_a_tree_too_big_to_export_is_refused_with_its_diamond() -> None:
+    # 61 actions, 15.7 million nodes as a tree: refused in linear time, naming a diamond.
+    library = diamonds(20)
+    assert len(synthesize(library, "d12").tree.children) == 2  # 61,428 nodes: allowed
+    with pytest.raises(TreeTooLarge) as info:
+        synthesize(library, "d20")
+    # Every level is a diamond; the message names the one that repeats the most nodes.
+    assert str(info.value) == (
+        "library 't': the tree for goal 'd20' would have 15,728,628 nodes (limit 100,000): "
+        "'d10' (a subtree of 15,348 nodes) is needed in 1,024 places, through 'left 11' and "
+        "'right 11'"
+    )
 
 
 def test_cycle_outside_the_goal_reach_is_ignored() -> None:
