@@ -11,7 +11,7 @@ Runs, with the dry-run simulator (``run_mission``):
 - the single-agent ``tour`` baseline over the 25 cave tasks;
 
 for the policies ``reactive`` (the reference auction) and ``bundle``, and prints one table with the
-paper's numbers (DESIGN.md, "Published results") and the bundle-vs-reactive margins. It also times
+paper's numbers (benchmarks/README.md, "Published results") and the bundle-vs-reactive margins. It also times
 the 5 x 25 cave mission (goal: at most 5 s of wall time) against a reference loop that ticks every
 agent's tree on every step. Points are placed deterministically by
 :mod:`missionctl.maps.placement` in the largest free component of each map.
@@ -52,7 +52,8 @@ CAVE = DATA / "cave_ltu" / "cave_world1_0p5m.npz"
 MINE = DATA / "mine_gm_kum" / "GM-KUM_0p5m.npz"
 LIBRARY = ROOT / "capability_libraries" / "px4_quadrotor.yaml"
 
-#: DESIGN.md "Published results": (duration [s] or None, distance to tasks or None, total [m]).
+#: benchmarks/README.md, "Published results": (duration [s] or None, distance to tasks or None,
+#: total [m]).
 PAPER: dict[str, tuple[float | None, float | None, float]] = {
     "field": (311.0, 143.7, 294.0),
     "cave (i)": (503.0, None, 1659.0),

@@ -1,4 +1,5 @@
-"""The risk field of DESIGN.md, equations (3) and (4): the per-voxel cost rate ``k``.
+"""The risk field of the reference system (docs/planning.md, "Risk field"): the per-voxel cost
+rate ``k``.
 
 For a voxel at distance ``d`` [m] from the nearest occupied voxel (centre to centre, from
 :func:`scipy.ndimage.distance_transform_edt` with ``sampling=resolution_m``):

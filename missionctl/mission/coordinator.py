@@ -29,7 +29,7 @@ Lost agents
         invariant therefore reads: every task is finished exactly once, or is assumed done and
         finished at most once (by the agent that held it).
     ``reassign``
-        After ``auction.reallocation_timeout_s`` more seconds without the agent, the task is
+        After ``auction.reallocation.timeout_s`` more seconds without the agent, the task is
         announced again (``reassigned``) and another agent finishes it. If the first agent comes
         back and finishes it first, the other is told to drop it, so it is still finished once.
 

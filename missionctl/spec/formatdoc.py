@@ -57,14 +57,17 @@ def _constraints(prop: dict[str, Any]) -> str:
     return ", ".join(parts)
 
 
-def _table(obj: dict[str, Any]) -> list[str]:
+def _table(obj: dict[str, Any], defs: dict[str, Any] | None = None) -> list[str]:
     required = set(obj.get("required", []))
     rows = ["| field | type | required | default | description |", "|---|---|---|---|---|"]
     for name, prop in obj.get("properties", {}).items():
         default = f"`{prop['default']}`" if "default" in prop else ""
         desc = prop.get("description", "")
         if "$ref" in prop and not desc:
-            desc = "See below."
+            target = prop["$ref"].rsplit("/", 1)[-1]
+            sub = (defs or {}).get(target, {})
+            # An object has its own section below; anything else (a vec3) says what it is here.
+            desc = f"See `{target}` below." if _is_object(sub) else sub.get("description", "")
         extra = _constraints(prop)
         if extra:
             desc = f"{desc} ({extra})" if desc else extra
@@ -73,12 +76,14 @@ def _table(obj: dict[str, Any]) -> list[str]:
     return rows
 
 
-def _section(heading: str, description: str | None, obj: dict[str, Any]) -> list[str]:
+def _section(
+    heading: str, description: str | None, obj: dict[str, Any], defs: dict[str, Any]
+) -> list[str]:
     """A ``####`` heading, its description (if any) and the field table of ``obj``."""
     lines = [f"#### {heading}", ""]
-    if description is not None:
+    if description:
         lines += [description, ""]
-    return [*lines, *_table(obj), ""]
+    return [*lines, *_table(obj, defs), ""]
 
 
 def _is_object(node: dict[str, Any]) -> bool:
@@ -91,30 +96,33 @@ def render_reference() -> str:
     for kind in KINDS:
         schema = schema_for(kind)
         out += [f"### `kind: {kind}`", "", schema.get("description", ""), ""]
-        out += _table(schema)
+        defs = schema.get("$defs", {})
+        out += _table(schema, defs)
         out.append("")
-        for name, sub in schema.get("$defs", {}).items():
+        for name, sub in defs.items():
             if _is_object(sub):
-                out += _section(f"`{name}`", sub.get("description", ""), sub)
+                out += _section(f"`{name}`", sub.get("description", ""), sub, defs)
             elif sub.get("type") == "array":
                 item = sub.get("items", {})
                 if isinstance(item, dict) and item.get("type") == "object":
-                    out += _section(f"`{name}` items", None, item)
+                    out += _section(f"`{name}` items", sub.get("description"), item, defs)
         for prop_name, prop in schema.get("properties", {}).items():
             if _is_object(prop):
-                out += _section(f"`{prop_name}`", prop.get("description", ""), prop)
+                out += _section(f"`{prop_name}`", prop.get("description", ""), prop, defs)
             items = prop.get("items", {})
             if prop.get("type") == "array" and items.get("type") == "object":
-                out += _section(f"`{prop_name}` items", prop.get("description", ""), items)
+                out += _section(f"`{prop_name}` items", prop.get("description", ""), items, defs)
                 for sub_name, sub in items.get("properties", {}).items():
                     if _is_object(sub):
-                        out += _section(f"`{prop_name}[].{sub_name}`", sub["description"], sub)
+                        out += _section(
+                            f"`{prop_name}[].{sub_name}`", sub.get("description", ""), sub, defs
+                        )
         for sub_name, sub in schema.get("$defs", {}).items():
             for field_name, field in sub.get("properties", {}).items():
                 nested = field.get("items", field)
                 if _is_object(nested):
                     title = f"{sub_name}.{field_name}" + ("[]" if nested is not field else "")
-                    out += _section(f"`{title}`", field.get("description", ""), nested)
+                    out += _section(f"`{title}`", field.get("description", ""), nested, defs)
     out.append(END)
     return "\n".join(out) + "\n"
 

@@ -174,3 +174,13 @@ def test_plan_help_names_every_option(cli: CliRun) -> None:
     for option in ("--policy", "--radius-m", "--k-nearest", "--json"):
         assert option in out
     assert "tasks available at t = 0" in " ".join(out.split())
+
+
+def test_tables_to_a_pipe_are_whole(cli: CliRun) -> None:
+    # 25 task columns are far wider than 80 columns; written to a file or a pipe (as here, not
+    # a terminal), the table keeps every column on one line instead of wrapping or eliding it.
+    code, out, _ = cli("plan", str(FIELD_DEMO.parents[1] / "cave" / "scenario_1.yaml"))
+    assert code == 0
+    header = next(line for line in out.splitlines() if "┃ agent" in line)
+    assert all(f" T{i} " in header for i in range(1, 26)) and len(header) > 150
+    assert "…" not in out
