@@ -11,9 +11,9 @@ Runs, with the dry-run simulator (``run_mission``):
 - the single-agent ``tour`` baseline over the 25 cave tasks;
 
 for the policies ``reactive`` (the reference auction) and ``bundle``, and prints one table with the
-paper's numbers (benchmarks/README.md, "Published results") and the bundle-vs-reactive margins. It also times
-the 5 x 25 cave mission (goal: at most 5 s of wall time) against a reference loop that ticks every
-agent's tree on every step. Points are placed deterministically by
+paper's numbers (benchmarks/README.md, "Published results") and the bundle-vs-reactive margins.
+It also times the 5 x 25 cave mission (goal: at most 5 s of wall time) against a reference loop
+that ticks every agent's tree on every step. Points are placed deterministically by
 :mod:`missionctl.maps.placement` in the largest free component of each map.
 
 Run: ``python benchmarks/reference_experiments.py [--plots DIR]`` from the repository root.
