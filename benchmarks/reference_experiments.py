@@ -29,9 +29,10 @@ from typing import Any
 
 import numpy as np
 
+from missionctl.dry_run import run_mission
 from missionctl.maps import load_map
 from missionctl.maps.placement import pick_starts, pick_task_points
-from missionctl.mission import VirtualClock, run_mission
+from missionctl.mission import VirtualClock
 from missionctl.planning import Planner
 from missionctl.report import MissionReport
 from missionctl.spec import (

@@ -7,7 +7,7 @@ and the loop step; with ``emulate=True`` it first starts one emulated PX4 per ag
 loopback. On exit every link and emulator is closed::
 
     with px4_session(mission, emulate=args.emulate, voxel_map=grid) as s:
-        report = run_mission(s.mission, vehicles=s.vehicles, clock=s.clock, dt_s=s.dt_s)
+        report = run_mission(s.mission, vehicles=s.vehicles, clock=s.clock)
 """
 
 from __future__ import annotations

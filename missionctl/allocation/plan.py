@@ -95,6 +95,8 @@ def plan_mission(
     mission: Mission,
     *,
     policy: str | None = None,
+    radius_m: float | None = None,
+    k_nearest: int | None = None,
     planner: Any = None,
     oracle: CostOracle | None = None,
 ) -> PlanResult:
@@ -106,6 +108,8 @@ def plan_mission(
         A loaded mission.
     policy : str, optional
         Override of ``auction.policy``.
+    radius_m, k_nearest : optional
+        Overrides of ``auction.radius_m`` and ``auction.k_nearest`` (local bidding).
     planner : missionctl.planning.Planner, optional
         A planner on the mission's map; built from ``mission.map`` if neither this nor ``oracle``
         is given.
@@ -119,7 +123,11 @@ def plan_mission(
     AllocationError
         If the auction settings are unusable for the policy.
     """
-    settings = mission.auction if policy is None else replace(mission.auction, policy=policy)
+    settings = mission.auction
+    overrides = {"policy": policy, "radius_m": radius_m, "k_nearest": k_nearest}
+    given = {k: v for k, v in overrides.items() if v is not None}
+    if given:
+        settings = replace(settings, **given)  # type: ignore[arg-type]
     chosen = make_policy(settings)
     if oracle is None:
         if planner is None:

@@ -46,31 +46,17 @@ def plan(
     ] = False,
 ) -> None:
     """Plan the first auction from the mission's start state, for the tasks available at t = 0."""
-    from dataclasses import replace
-
     from missionctl.allocation import plan_mission
     from missionctl.spec import load_mission
 
     mission = load_mission(mission_path)
-    if radius_m is not None or k_nearest is not None:
-        auction = replace(
-            mission.auction,
-            radius_m=mission.auction.radius_m if radius_m is None else radius_m,
-            k_nearest=mission.auction.k_nearest if k_nearest is None else k_nearest,
-        )
-        mission = replace(mission, auction=auction)
-    result = plan_mission(mission, policy=policy)
-    doc = result.to_json()
+    result = plan_mission(mission, policy=policy, radius_m=radius_m, k_nearest=k_nearest)
     if as_json:
-        emit_json(doc)
+        emit_json(result.to_json())
     else:
-        from missionctl.report.console import stdout_console
-        from missionctl.report.plan_tables import plan_summary, plan_tables
+        from missionctl.report.plan_tables import print_plan
 
-        console = stdout_console()
-        for table in plan_tables(doc, queues=result.queues is not None):
-            console.print(table)
-        console.print(plan_summary(doc))
+        print_plan(result)
     # After the tables, so that they cannot scroll the warnings away.
     if result.deferred:
         stderr(f"note: not planned, added later by the operator: {', '.join(result.deferred)}")

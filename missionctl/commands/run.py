@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
@@ -89,98 +88,45 @@ def run(
     ] = False,
 ) -> None:
     """Run a mission: auction rounds, behaviour trees, faults, report (dry run unless --px4)."""
-    import functools
-
-    from rich.live import Live
-
-    from missionctl.mission import AddTask, MissionProgress, load_mission_map, run_mission
-    from missionctl.mission.scripting import (
-        parse_add_task,
-        parse_cancel_task,
-        parse_comm_loss,
-        parse_fail,
-    )
-    from missionctl.report import agent_table, mission_table, report_json, task_table
-    from missionctl.report.console import stderr_console, stdout_console
-    from missionctl.report.live import progress_table
-    from missionctl.report.output import check_output_path, write_text
+    from missionctl.flight import fly
+    from missionctl.mission import load_mission_map
+    from missionctl.mission.scripting import parse_script
+    from missionctl.report.live import LiveProgress, print_report
+    from missionctl.report.output import check_outputs, write_results
     from missionctl.spec import load_mission
-
-    mission = load_mission(mission_path)
-    faults = [parse_fail(f, mission) for f in fail or []]
-    faults += [parse_comm_loss(c, mission) for c in comm_loss or []]
-    adds: tuple[AddTask, ...] = ()
-    for a in add_task or []:
-        adds += (parse_add_task(a, mission, adds),)
-    cancels = [parse_cancel_task(c, mission, adds) for c in cancel_task or []]
-    # Before the mission flies: a result that cannot be written would be lost with it.
-    if report is not None:
-        check_output_path(report, "--report")
-    if plot is not None:
-        from missionctl.report.plot import plot_formats
-
-        check_output_path(plot, "--plot", suffixes=plot_formats())
-    err = stderr_console()
-    live = Live(console=err, refresh_per_second=8, transient=True) if err.is_terminal else None
-    last: list[MissionProgress] = []
-
-    def on_progress(snapshot: MissionProgress) -> None:
-        # Rendering every simulated step would dominate a dry run; rich refreshes at 8 Hz.
-        if live is not None and (not last or snapshot.t_s - last[0].t_s >= 1.0 or realtime):
-            last[:] = [snapshot]
-            live.update(progress_table(snapshot))
 
     if emulate and not px4:
         raise typer.BadParameter("--emulate needs --px4", param_hint="--emulate")
-    grid = load_mission_map(mission)  # once: the run and the plot share it
-
-    # The options every backend shares; the PX4 session adds its vehicles, clock and step.
-    fly = functools.partial(
-        run_mission,
-        policy=policy,
-        faults=faults,
-        operator_events=[*adds, *cancels],
-        realtime=realtime,
-        progress=on_progress,
-        voxel_map=grid,
+    mission = load_mission(mission_path)
+    faults, events = parse_script(
+        mission,
+        fail=fail or [],
+        comm_loss=comm_loss or [],
+        add_task=add_task or [],
+        cancel_task=cancel_task or [],
     )
-
-    if live is not None:
-        live.start()
-    try:
-        if px4:
-            from missionctl.px4_session import px4_session
-
-            with px4_session(
-                mission,
-                emulate=emulate,
-                voxel_map=grid,
-                time_scale=time_scale if emulate else 1.0,
-                on_emulator_error=stderr,
-                profile=profile,
-                on_warning=lambda text: stderr(f"warning: {text}"),
-                accept_failsafe=accept_failsafe,
-            ) as session:
-                result = fly(
-                    session.mission,
-                    vehicles=session.vehicles,
-                    clock=session.clock,
-                )
-        else:
-            result = fly(mission)
-    finally:
-        if live is not None:
-            live.stop()
-    if report is not None:
-        write_text(report, report_json(result), "--report")
-        stderr(f"wrote {report}")
-    if plot is not None:
-        from missionctl.report.plot import plot_paths
-
-        plot_paths(result, grid, plot, title=mission.name, extent=extent.value)
-        stderr(f"wrote {plot}")
-    out = err if as_json else stdout_console()
-    for table in (mission_table(result), task_table(result), agent_table(result)):
-        out.print(table)
-    if as_json:
-        sys.stdout.write(report_json(result))
+    check_outputs(report=report, plot=plot)  # before the flight: a result must not be lost
+    grid = load_mission_map(mission)  # once: the run and the plot share it
+    with LiveProgress(every_s=0.0 if realtime else 1.0) as live:
+        result = fly(
+            mission,
+            grid,
+            policy=policy,
+            faults=faults,
+            operator_events=events,
+            realtime=realtime,
+            px4=px4,
+            emulate=emulate,
+            time_scale=time_scale,
+            profile=profile,
+            accept_failsafe=accept_failsafe,
+            progress=live.update,
+            on_emulator_error=stderr,
+            on_warning=lambda text: stderr(f"warning: {text}"),
+        )
+    written = write_results(
+        result, grid, report=report, plot=plot, title=mission.name, extent=extent.value
+    )
+    for path in written:
+        stderr(f"wrote {path}")
+    print_report(result, as_json=as_json)

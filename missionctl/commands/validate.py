@@ -18,10 +18,6 @@ class ValidateFormat(StrEnum):
     github = "github"
 
 
-def _github_escape(text: str) -> str:
-    return text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
-
-
 def validate(
     paths: Annotated[
         list[Path], typer.Argument(help="Mission or capability-library files, or folders of them.")
@@ -49,30 +45,11 @@ def validate(
     for note in report.notes:
         stderr(f"note: {note}")
     if output_format is ValidateFormat.json:
-        emit_json(
-            [
-                {
-                    "file": loc.file,
-                    "line": loc.line,
-                    "column": loc.column,
-                    "path": loc.path,
-                    "message": msg,
-                }
-                for loc, msg in report.problems
-            ]
+        emit_json(report.to_json())
+    else:
+        sys.stdout.write(
+            report.to_github() if output_format is ValidateFormat.github else report.to_text()
         )
-    elif output_format is ValidateFormat.github:
-        for loc, msg in report.problems:
-            sys.stdout.write(
-                f"::error file={loc.file},line={loc.line},col={loc.column}::{_github_escape(msg)}\n"
-            )
-    else:
-        for loc, msg in report.problems:
-            sys.stdout.write(f"{loc.prefix()}: {msg}\n")
-    n = len(report.files)
-    if report.ok:
-        stderr(f"{n} file{'s' if n != 1 else ''} valid")
-    else:
-        p = len(report.problems)
-        stderr(f"{p} problem{'s' if p != 1 else ''} in {n} file{'s' if n != 1 else ''} checked")
+    stderr(report.summary())
+    if not report.ok:
         raise typer.Exit(1)

@@ -2,14 +2,13 @@
 
 Coordinator and agents speak only in :mod:`missionctl.protocol` messages over a
 :mod:`missionctl.transport`; a :class:`MissionRun` steps them on one clock. The same code runs a
-dry run on a :class:`VirtualClock` with ``SimVehicle`` backends and a real mission on a
-:class:`WallClock` with PX4 backends (see ``docs/mission.md``).
+dry run on a :class:`VirtualClock` with ``SimVehicle`` backends (:mod:`missionctl.dry_run`) and
+a real mission on a :class:`WallClock` with PX4 backends (see ``docs/mission.md``).
 """
 
 from missionctl.mission.clock import Clock, MissionClock, PacedClock, VirtualClock, WallClock
 from missionctl.mission.events import AddTask, CancelTask, Event, EventLog, OperatorEvent
 from missionctl.mission.progress import AgentProgress, MissionProgress
-from missionctl.mission.runner import run_mission
 from missionctl.mission.session import MissionRun, load_mission_map
 from missionctl.mission.views import AgentSnapshot, MissionSnapshot, MissionState, TaskSnapshot
 
@@ -32,5 +31,4 @@ __all__ = [
     "VirtualClock",
     "WallClock",
     "load_mission_map",
-    "run_mission",
 ]

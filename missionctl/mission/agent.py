@@ -30,6 +30,7 @@ from missionctl.allocation.state import AgentState, TaskState
 from missionctl.bt.primitives import PrimitiveRegistry
 from missionctl.mission.behaviour import TreeRunnerLike, check_bindings, make_root_runner
 from missionctl.mission.primitives import AgentPrimitives
+from missionctl.mission.vehicle import VehicleBackend
 from missionctl.outcome import Outcome
 from missionctl.protocol import (
     COORDINATOR,
@@ -47,7 +48,6 @@ from missionctl.protocol import (
 )
 from missionctl.spec.model import Agent, Vec3
 from missionctl.transport.base import Endpoint
-from missionctl.vehicles.base import VehicleBackend
 
 if TYPE_CHECKING:
     from missionctl.planning import Planner

@@ -14,9 +14,9 @@ from typing import TYPE_CHECKING
 
 from missionctl.bt.primitives import PrimitiveRegistry
 from missionctl.errors import NoPath
+from missionctl.mission.vehicle import VehicleBackend
 from missionctl.outcome import Outcome
 from missionctl.spec.model import Vec3
-from missionctl.vehicles.base import VehicleBackend
 
 if TYPE_CHECKING:
     from missionctl.planning import Planner

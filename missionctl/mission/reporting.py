@@ -8,7 +8,7 @@ from collections.abc import Mapping
 from missionctl.mission.agent import MissionAgent
 from missionctl.mission.coordinator import Coordinator
 from missionctl.mission.events import EventLog
-from missionctl.report.model import AgentReport, MissionReport, TaskReport
+from missionctl.mission.result import AgentReport, MissionReport, TaskReport
 from missionctl.spec.model import Mission, Vec3
 
 __all__ = ["Tracker", "build_report"]

@@ -7,12 +7,13 @@ Each parser checks the syntax and the names against the mission, and raises
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 
 from missionctl.errors import MissionError
 from missionctl.mission.events import AddTask, CancelTask
 from missionctl.spec.model import Fault, Mission, Task
 
-__all__ = ["parse_add_task", "parse_cancel_task", "parse_comm_loss", "parse_fail"]
+__all__ = ["parse_add_task", "parse_cancel_task", "parse_comm_loss", "parse_fail", "parse_script"]
 
 _NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)"
 #: Mission times are never negative (an unsigned number also keeps ``T0-T1`` unambiguous).
@@ -78,3 +79,24 @@ def parse_cancel_task(text: str, mission: Mission, added: tuple[AddTask, ...] = 
     if m.group(1) not in ids:
         raise MissionError(f"--cancel-task: unknown task '{m.group(1)}' (tasks: {', '.join(ids)})")
     return CancelTask(float(m.group(2)), m.group(1))
+
+
+def parse_script(
+    mission: Mission,
+    *,
+    fail: Sequence[str] = (),
+    comm_loss: Sequence[str] = (),
+    add_task: Sequence[str] = (),
+    cancel_task: Sequence[str] = (),
+) -> tuple[list[Fault], list[AddTask | CancelTask]]:
+    """Every ``--fail``, ``--comm-loss``, ``--add-task`` and ``--cancel-task`` of one run.
+
+    Returns the faults and the operator events; a cancel may name a task added by a flag.
+    """
+    faults = [parse_fail(f, mission) for f in fail]
+    faults += [parse_comm_loss(c, mission) for c in comm_loss]
+    adds: tuple[AddTask, ...] = ()
+    for a in add_task:
+        adds += (parse_add_task(a, mission, adds),)
+    cancels = [parse_cancel_task(c, mission, adds) for c in cancel_task]
+    return faults, [*adds, *cancels]

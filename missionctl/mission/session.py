@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import threading
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
 from missionctl.errors import MissionError
@@ -35,7 +35,7 @@ from missionctl.maps.pointcheck import task_point_ceiling_m
 from missionctl.mission import operator
 from missionctl.mission.agent import MissionAgent
 from missionctl.mission.behaviour import root_node_names
-from missionctl.mission.clock import Clock, MissionClock, VirtualClock, WallClock
+from missionctl.mission.clock import Clock, MissionClock, WallClock
 from missionctl.mission.coordinator import Coordinator
 from missionctl.mission.events import AddTask, CancelTask, EventLog, OperatorEvent
 from missionctl.mission.preflight import (
@@ -47,12 +47,12 @@ from missionctl.mission.preflight import (
 )
 from missionctl.mission.progress import MissionProgress, progress_of, timeout_message
 from missionctl.mission.reporting import Tracker, build_report
+from missionctl.mission.result import MissionReport
+from missionctl.mission.vehicle import VehicleBackend
 from missionctl.mission.views import AgentSnapshot, MissionSnapshot, MissionState, TaskSnapshot
 from missionctl.protocol import COORDINATOR, AgentCommand
-from missionctl.report.model import MissionReport
 from missionctl.spec.model import Fault, Mission, Task, Vec3
 from missionctl.transport.mesh import SimulatedMesh
-from missionctl.vehicles.base import VehicleBackend
 
 if TYPE_CHECKING:
     from missionctl.maps import VoxelMap
@@ -87,11 +87,12 @@ class MissionRun:
     operator_events:
         Extra :class:`AddTask` / :class:`CancelTask` events, added to those of the mission.
     vehicles:
-        Vehicle backends by agent name (for example ``Px4Vehicle`` objects), already connected
-        and ready; default: a ``SimVehicle`` per agent.
+        Vehicle backends by agent name, already connected and ready: ``Px4Vehicle`` objects, or
+        the simulator's. Or a function of the map that makes them, called once the mission has
+        passed its checks (:func:`missionctl.dry_run.dry_run` gives one).
     clock:
-        The clock underneath mission time; default a :class:`VirtualClock`, or a
-        :class:`WallClock` with injected vehicles. Mission time 0 is the first step.
+        The clock underneath mission time; default a :class:`WallClock` (a dry run's is a
+        :class:`VirtualClock`). Mission time 0 is the first step.
     voxel_map, planner:
         Reuse an already loaded map / planner (benchmarks); by default loaded from the mission.
     dt_s:
@@ -109,7 +110,7 @@ class MissionRun:
         policy: str | None = None,
         faults: Sequence[Fault] = (),
         operator_events: Sequence[OperatorEvent] = (),
-        vehicles: Mapping[str, VehicleBackend] | None = None,
+        vehicles: Mapping[str, VehicleBackend] | Callable[[VoxelMap], Mapping[str, VehicleBackend]],
         clock: Clock | None = None,
         voxel_map: VoxelMap | None = None,
         planner: Planner | None = None,
@@ -137,7 +138,7 @@ class MissionRun:
         tasks = mission_tasks(mission, self.pending)
         check_points(mission, self.pending, self.grid)
         check_reachable(mission, tasks, self.planner)
-        self.fleet = _fleet(mission, self.grid, vehicles)
+        self.fleet = _fleet(mission, vehicles(self.grid) if callable(vehicles) else vehicles)
         self.log = EventLog()
         windows: dict[str, list[tuple[float, float]]] = {}
         for f in all_faults:
@@ -155,7 +156,7 @@ class MissionRun:
         grid = self.grid
 
         def is_free(p: Vec3) -> bool:
-            from missionctl.vehicles.sim.occupancy import points_blocked
+            from missionctl.maps.occupancy import points_blocked
 
             return not bool(points_blocked(grid, p)[0])
 
@@ -184,9 +185,7 @@ class MissionRun:
             if t.added_at_s <= 0:
                 self.coordinator.add_task(t, 0.0)
         self.tracker = Tracker(self.agents)
-        if clock is None:
-            clock = VirtualClock() if vehicles is None else WallClock()
-        self.clock = MissionClock(clock)
+        self.clock = MissionClock(clock if clock is not None else WallClock())
         self.done = False
         self._state = MissionState.PAUSED if paused else MissionState.RUNNING
         self._next_s = 0.0
@@ -427,23 +426,8 @@ class MissionRun:
         return self._names[key]
 
 
-def _fleet(
-    mission: Mission, grid: VoxelMap, vehicles: Mapping[str, VehicleBackend] | None
-) -> dict[str, VehicleBackend]:
-    from missionctl.vehicles.sim import SimVehicle
-
-    fleet: dict[str, VehicleBackend] = {}
-    for a in mission.agents:
-        if vehicles is not None:
-            if a.name not in vehicles:
-                raise MissionError(f"no vehicle backend given for agent '{a.name}'")
-            fleet[a.name] = vehicles[a.name]
-        else:
-            fleet[a.name] = SimVehicle(
-                a.name,
-                start_m=a.start_m,
-                grid=grid,
-                speed_mps=a.speed_mps,
-                vertical_speed_mps=a.vertical_speed_mps,
-            )
-    return fleet
+def _fleet(mission: Mission, vehicles: Mapping[str, VehicleBackend]) -> dict[str, VehicleBackend]:
+    missing = [a.name for a in mission.agents if a.name not in vehicles]
+    if missing:
+        raise MissionError(f"no vehicle backend given for agent '{missing[0]}'")
+    return {a.name: vehicles[a.name] for a in mission.agents}

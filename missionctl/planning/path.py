@@ -18,7 +18,7 @@ import numpy.typing as npt
 from missionctl.planning.graph import VoxelGraph
 from missionctl.spec.model import Vec3
 
-__all__ = ["PlannedPath", "polyline_length_m", "segment_voxels", "simplify"]
+__all__ = ["PlannedPath", "polyline_length_m", "segment_pieces", "segment_voxels", "simplify"]
 
 
 @dataclass(frozen=True)
@@ -53,16 +53,20 @@ _ENDS = np.array([0.0, 1.0])
 _CORNERS = np.array(list(itertools.product((0, 1), repeat=3)), dtype=np.float64)
 
 
-def segment_voxels(
-    a_idx: npt.NDArray[np.float64], b_idx: npt.NDArray[np.float64]
-) -> npt.NDArray[np.int64]:
-    """Every voxel whose closed cube a segment touches, given its ends in voxel coordinates.
+def segment_pieces(
+    a_idx: npt.NDArray[np.float64], b_idx: npt.NDArray[np.float64], *, ends: bool = True
+) -> tuple[
+    npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64]
+]:
+    """The exact voxel traversal of a segment, given its ends in voxel coordinates.
 
     Continuous coordinate ``c`` lies in voxel ``round(c)``; voxel boundaries sit at half-integers.
-    The segment is cut where it crosses a boundary on any axis: the midpoint of each piece names
-    the voxel it runs through, and each crossing point adds every voxel meeting there, so a
-    segment that grazes a voxel's edge or corner counts that voxel too (unlike fixed-step
-    sampling, nothing is missed). Cells may repeat.
+    The segment is cut where it crosses a boundary on any axis. Returns ``(t, inner, at, cells)``:
+    the cut fractions ``t`` in [0, 1] (sorted, with both ends), the voxel ``inner[i]`` that piece
+    ``t[i]..t[i+1]`` runs through, and for every point where the segment meets an edge or a
+    corner (two or three axes at once) its fraction ``at[k]`` and every voxel meeting there
+    (``cells``, one row per voxel, ``at`` repeated). With ``ends``, an end lying on a face also
+    adds the voxels on both sides of it.
     """
     d = b_idx - a_idx
     parts = [_ENDS]
@@ -76,22 +80,39 @@ def segment_voxels(
             if last >= first:
                 parts.append((np.arange(first, last + 1) + (0.5 - a)) / (b - a))
     t = np.sort(np.concatenate(parts)) if len(parts) > 1 else _ENDS
-    inner = np.floor(a_idx + (0.5 * (t[:-1] + t[1:]))[:, None] * d + 0.5)
-    ends = a_idx + t[:, None] * d + 0.5
+    inner = np.floor(a_idx + (0.5 * (t[:-1] + t[1:]))[:, None] * d + 0.5).astype(np.int64)
+    points = a_idx + t[:, None] * d + 0.5
     eps = 1e-9
-    low = np.floor(ends - eps)
-    span = np.floor(ends + eps) - low  # 1 on axes where the point sits on a boundary, else 0
+    low = np.floor(points - eps)
+    span = np.floor(points + eps) - low  # 1 on axes where the point sits on a boundary, else 0
     # A crossing of one face inside the segment only adds the cells on either side, which the
     # pieces already name; only points on an edge or corner (two or three axes at once) add more.
     # The segment's two ends have a piece on one side only: on a face they count both sides.
     on = span.sum(axis=1)
     multi = on >= 2
-    multi[[0, -1]] = on[[0, -1]] >= 1
+    if ends:
+        multi[[0, -1]] = on[[0, -1]] >= 1
+    else:
+        multi[[0, -1]] = False
     if not multi.any():
-        return inner.astype(np.int64)
+        return t, inner, np.zeros(0), np.zeros((0, 3), dtype=np.int64)
     low, span = low[multi], span[multi]
-    corners = (low[:, None, :] + _CORNERS[None, :, :] * span[:, None, :]).reshape(-1, 3)
-    return np.concatenate([inner, corners]).astype(np.int64)
+    cells = (low[:, None, :] + _CORNERS[None, :, :] * span[:, None, :]).reshape(-1, 3)
+    at = np.repeat(t[multi], len(_CORNERS))
+    return t, inner, at, cells.astype(np.int64)
+
+
+def segment_voxels(
+    a_idx: npt.NDArray[np.float64], b_idx: npt.NDArray[np.float64]
+) -> npt.NDArray[np.int64]:
+    """Every voxel whose closed cube a segment touches, given its ends in voxel coordinates.
+
+    The voxels of :func:`segment_pieces`: the pieces' and, at edges and corners, every voxel
+    meeting there, so a segment that grazes a voxel's edge or corner counts that voxel too
+    (unlike fixed-step sampling, nothing is missed). Cells may repeat.
+    """
+    _, inner, _, cells = segment_pieces(a_idx, b_idx)
+    return np.concatenate([inner, cells]) if len(cells) else inner
 
 
 def _turn_points(coords: npt.NDArray[np.int32]) -> npt.NDArray[np.int64]:

@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+from types import TracebackType
 from typing import Any
 
+from rich.console import Console
+from rich.live import Live
 from rich.markup import escape
 from rich.table import Table
 
-__all__ = ["progress_line", "progress_table"]
+from missionctl.mission.progress import MissionProgress
+from missionctl.mission.result import MissionReport, report_json
+
+__all__ = ["LiveProgress", "print_report", "progress_line", "progress_table"]
 
 
 def progress_table(snapshot: Any) -> Table:
@@ -34,3 +40,54 @@ def progress_line(snapshot: Any) -> str:
         f"{a.name}:{a.state}{'@' + a.task if a.task else ''}" for a in snapshot.agents
     )
     return f"t={snapshot.t_s:.1f}s tasks {snapshot.tasks_done}/{snapshot.tasks_total} {agents}"
+
+
+class LiveProgress:
+    """The progress table, redrawn on stderr while a mission runs (only on a terminal).
+
+    ``update`` takes a snapshot after every step and redraws when ``every_s`` of mission time
+    has gone by: rendering every simulated step would dominate a dry run (rich refreshes at 8 Hz).
+    """
+
+    def __init__(self, *, every_s: float = 1.0) -> None:
+        err = Console(stderr=True)
+        self._live = (
+            Live(console=err, refresh_per_second=8, transient=True) if err.is_terminal else None
+        )
+        self._every_s = every_s
+        self._last_s: float | None = None
+
+    def update(self, snapshot: MissionProgress) -> None:
+        if self._live is None:
+            return
+        if self._last_s is None or snapshot.t_s - self._last_s >= self._every_s:
+            self._last_s = snapshot.t_s
+            self._live.update(progress_table(snapshot))
+
+    def __enter__(self) -> LiveProgress:
+        if self._live is not None:
+            self._live.start()
+        return self
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        value: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if self._live is not None:
+            self._live.stop()
+
+
+def print_report(result: MissionReport, *, as_json: bool) -> None:
+    """The paper's tables on stdout, or on stderr with the report JSON on stdout."""
+    import sys
+
+    from missionctl.report.console import stderr_console, stdout_console
+    from missionctl.report.tables import agent_table, mission_table, task_table
+
+    out = stderr_console() if as_json else stdout_console()
+    for table in (mission_table(result), task_table(result), agent_table(result)):
+        out.print(table)
+    if as_json:
+        sys.stdout.write(report_json(result))

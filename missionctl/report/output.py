@@ -8,10 +8,15 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING, Literal
 
 from missionctl.errors import MissionError
+from missionctl.mission.result import MissionReport, report_json
 
-__all__ = ["check_output_path", "write_text"]
+if TYPE_CHECKING:
+    from missionctl.maps import VoxelMap
+
+__all__ = ["check_output_path", "check_outputs", "write_results", "write_text"]
 
 
 def check_output_path(path: Path, flag: str, *, suffixes: frozenset[str] | None = None) -> None:
@@ -40,3 +45,35 @@ def write_text(path: Path, text: str, flag: str) -> None:
         path.write_text(text, encoding="utf-8")
     except OSError as exc:
         raise MissionError(f"{flag} {path}: cannot write: {exc.strerror or exc}") from None
+
+
+def check_outputs(*, report: Path | None, plot: Path | None) -> None:
+    """Check a run's ``--report`` and ``--plot`` paths (see :func:`check_output_path`)."""
+    if report is not None:
+        check_output_path(report, "--report")
+    if plot is not None:
+        from missionctl.report.plot import plot_formats
+
+        check_output_path(plot, "--plot", suffixes=plot_formats())
+
+
+def write_results(
+    result: MissionReport,
+    grid: VoxelMap,
+    *,
+    report: Path | None,
+    plot: Path | None,
+    title: str,
+    extent: Literal["mission", "map"] = "mission",
+) -> list[Path]:
+    """Write the report JSON and the plot of the paths, where asked; the paths written."""
+    written: list[Path] = []
+    if report is not None:
+        write_text(report, report_json(result), "--report")
+        written.append(report)
+    if plot is not None:
+        from missionctl.report.plot import plot_paths
+
+        plot_paths(result, grid, plot, title=title, extent=extent)
+        written.append(plot)
+    return written

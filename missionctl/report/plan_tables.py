@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from rich.table import Table
 
-__all__ = ["plan_summary", "plan_tables"]
+if TYPE_CHECKING:
+    from missionctl.allocation.plan import PlanResult
+
+__all__ = ["plan_summary", "plan_tables", "print_plan"]
 
 
 def _cell(value: float | None) -> str:
@@ -47,3 +50,14 @@ def plan_summary(doc: dict[str, Any]) -> str:
     if doc["unassigned"]:
         summary += f"; unassigned: {', '.join(doc['unassigned'])}"
     return summary
+
+
+def print_plan(result: PlanResult) -> None:
+    """The cost and award tables, then the summary, on stdout."""
+    from missionctl.report.console import stdout_console
+
+    doc = result.to_json()
+    console = stdout_console()
+    for table in plan_tables(doc, queues=result.queues is not None):
+        console.print(table)
+    console.print(plan_summary(doc))

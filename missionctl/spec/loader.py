@@ -122,6 +122,43 @@ class ValidationReport:
     def ok(self) -> bool:
         return not self.problems
 
+    def to_json(self) -> list[dict[str, object]]:
+        """Every problem as ``{file, line, column, path, message}`` (``validate --format json``)."""
+        return [
+            {
+                "file": loc.file,
+                "line": loc.line,
+                "column": loc.column,
+                "path": loc.path,
+                "message": msg,
+            }
+            for loc, msg in self.problems
+        ]
+
+    def to_text(self) -> str:
+        """One ``FILE:LINE:COLUMN: message`` line per problem, as editors parse them."""
+        return "".join(f"{loc.prefix()}: {msg}\n" for loc, msg in self.problems)
+
+    def to_github(self) -> str:
+        """One GitHub Actions ``::error`` annotation per problem."""
+        return "".join(
+            f"::error file={loc.file},line={loc.line},col={loc.column}::{_github_escape(msg)}\n"
+            for loc, msg in self.problems
+        )
+
+    def summary(self) -> str:
+        """``3 files valid`` or ``2 problems in 3 files checked``."""
+        n = len(self.files)
+        files = f"{n} file{'s' if n != 1 else ''}"
+        if self.ok:
+            return f"{files} valid"
+        p = len(self.problems)
+        return f"{p} problem{'s' if p != 1 else ''} in {files} checked"
+
+
+def _github_escape(text: str) -> str:
+    return text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
+
 
 def _collect(paths: list[Path]) -> tuple[list[Path], list[tuple[Location, str]]]:
     files: list[Path] = []

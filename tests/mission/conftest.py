@@ -7,8 +7,8 @@ from typing import Any
 
 import pytest
 
+from missionctl.dry_run import run_mission
 from missionctl.maps import VoxelMap, load_map
-from missionctl.mission import run_mission
 from missionctl.planning import Planner
 from missionctl.report import MissionReport
 from missionctl.spec import Mission, load_mission

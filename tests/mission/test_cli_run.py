@@ -90,7 +90,9 @@ def test_json_report_plot(tmp_path: Path) -> None:
         "finished_s",
         "execution_s",
         "agent",
+        "status",
     }
+    assert {t["status"] for t in doc["tasks"]} == {"finished"}
     assert "Duration" in err  # tables go to stderr with --json
 
 
@@ -115,7 +117,7 @@ def test_unwritable_outputs_are_refused_before_the_run(
     def must_not_run(*args: object, **kwargs: object) -> None:
         raise AssertionError("the mission ran before its output paths were checked")
 
-    monkeypatch.setattr("missionctl.mission.run_mission", must_not_run)
+    monkeypatch.setattr("missionctl.flight.fly", must_not_run)
     target = tmp_path / name
     code, out, err = _run(flag, str(target))
     assert (code, out) == (1, "")

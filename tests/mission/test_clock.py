@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from missionctl.dry_run import run_mission
 from missionctl.maps import VoxelMap
-from missionctl.mission import AddTask, MissionClock, VirtualClock, run_mission
+from missionctl.mission import AddTask, MissionClock, VirtualClock
 from missionctl.planning import Planner
 from missionctl.spec import Mission, Task
 from missionctl.vehicles.sim import SimVehicle

@@ -6,8 +6,8 @@ import dataclasses
 
 import pytest
 
+from missionctl.dry_run import dry_run
 from missionctl.maps import VoxelMap
-from missionctl.mission import MissionRun
 from missionctl.planning import Planner
 from missionctl.spec import CommsNode, Mission
 from missionctl.transport import SimulatedMesh
@@ -33,7 +33,7 @@ def test_range_and_windows() -> None:
 def test_bytes_are_the_encoded_messages(
     field_mission: Mission, field_map: VoxelMap, field_planner: Planner
 ) -> None:
-    run = MissionRun(field_mission, voxel_map=field_map, planner=field_planner)
+    run = dry_run(field_mission, voxel_map=field_map, planner=field_planner)
     report = run.run()
     kinds = run.transport.bytes_by_kind
     assert report.bytes_exchanged == sum(kinds.values())

@@ -9,12 +9,12 @@ from collections import Counter
 import numpy as np
 import pytest
 
+from missionctl.dry_run import run_mission
 from missionctl.errors import MissionError
 from missionctl.maps import FREE, OCCUPIED, VoxelMap
-from missionctl.mission import AddTask, CancelTask, run_mission
+from missionctl.mission import AddTask, CancelTask
 from missionctl.report import MissionReport, report_json
 from missionctl.spec import Fault, Mission, Task
-from missionctl.vehicles.sim import first_blocked, points_blocked
 from tests.conftest import FIELD_DEMO
 from tests.mission.conftest import RunFn
 
@@ -51,13 +51,54 @@ def test_capability_is_respected(nominal: MissionReport) -> None:
     assert next(t for t in nominal.tasks if t.id == "T4").agent == "uav2"
 
 
+def _enters_rock(grid: VoxelMap, a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether segment a-b enters the inside of an occupied voxel, by a slab test per voxel.
+
+    Independent of the simulator's own check (an exact traversal): every occupied voxel in the
+    segment's bounding box is a cube, and the segment enters it if its parameter intervals
+    inside the cube's three slabs overlap within [0, 1]. Touching a face does not count.
+    """
+    res, origin = grid.resolution_m, np.asarray(grid.origin_m)
+    lo_idx = np.floor((np.minimum(a, b) - origin) / res - 0.5).astype(int)
+    hi_idx = np.ceil((np.maximum(a, b) - origin) / res + 0.5).astype(int)
+    lo_idx = np.maximum(lo_idx, 0)
+    hi_idx = np.minimum(hi_idx, np.asarray(grid.state.shape) - 1)
+    box = grid.state[
+        lo_idx[0] : hi_idx[0] + 1, lo_idx[1] : hi_idx[1] + 1, lo_idx[2] : hi_idx[2] + 1
+    ]
+    cells = np.argwhere(box == OCCUPIED) + lo_idx
+    if len(cells) == 0:
+        return False
+    eps = 1e-9
+    lo = origin + (cells - 0.5) * res + eps
+    hi = origin + (cells + 0.5) * res - eps
+    d = b - a
+    t_in, t_out = np.zeros(len(cells)), np.ones(len(cells))
+    for k in range(3):
+        if abs(d[k]) < 1e-12:
+            inside = (lo[:, k] < a[k]) & (a[k] < hi[:, k])
+            t_out = np.where(inside, t_out, -1.0)
+            continue
+        u, w = (lo[:, k] - a[k]) / d[k], (hi[:, k] - a[k]) / d[k]
+        t_in, t_out = np.maximum(t_in, np.minimum(u, w)), np.minimum(t_out, np.maximum(u, w))
+    return bool(np.any(t_in < t_out))
+
+
 def test_no_agent_is_ever_inside_rock(nominal: MissionReport, field_map: VoxelMap) -> None:
+    lo = np.asarray(field_map.origin_m) - field_map.resolution_m / 2
+    hi = lo + np.asarray(field_map.state.shape) * field_map.resolution_m
     for name, path in nominal.paths_m.items():
         pts = np.asarray(path)
         assert len(pts) > 10, name
-        assert not points_blocked(field_map, pts).any(), name
+        assert ((pts >= lo) & (pts <= hi)).all(), name  # inside the map
         for a, b in itertools.pairwise(pts):
-            assert first_blocked(field_map, a, b) is None, (name, a, b)
+            assert not _enters_rock(field_map, a, b), (name, a, b)
+
+
+def test_the_rock_check_sees_a_segment_through_rock(field_map: VoxelMap) -> None:
+    # The method above must be able to fail: from T4 (30, 10) south into the rock at y <= 6.
+    assert not _enters_rock(field_map, np.array([30.0, 10.0, 2.0]), np.array([30.0, 12.0, 2.0]))
+    assert _enters_rock(field_map, np.array([30.0, 10.0, 2.0]), np.array([30.0, 4.0, 2.0]))
 
 
 def test_operator_task_is_awarded_within_one_round(

@@ -11,10 +11,11 @@ import ast
 import dataclasses
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 
-from missionctl.mission import MissionRun
+from missionctl.dry_run import dry_run
 from missionctl.mission.scripting import (
     parse_add_task,
     parse_cancel_task,
@@ -30,20 +31,31 @@ from tests.mission.conftest import RunFn
 REPORTS = Path(__file__).parent / "reports"
 
 
-def _without_bytes(text: str) -> list[str]:
-    return [line for line in text.splitlines() if '"bytes_exchanged"' not in line]
+def _comparable(doc: dict[str, Any]) -> dict[str, Any]:
+    """The report without what changed on purpose since: the byte count (now of the encoded
+    messages), and in ``tasks[]`` the new ``status`` and ``execution_s`` (now the difference of
+    the times as written, which can move it by 1 ms)."""
+    doc = dict(doc)
+    doc.pop("bytes_exchanged")
+    doc["tasks"] = [
+        {k: v for k, v in t.items() if k not in ("status", "execution_s")} for t in doc["tasks"]
+    ]
+    return doc
 
 
 def _same_as_before(text: str, name: str) -> None:
-    before = (REPORTS / name).read_text()
-    assert _without_bytes(text) == _without_bytes(before)
-    assert json.loads(text)["bytes_exchanged"] > json.loads(before)["bytes_exchanged"] > 0
+    now, before = json.loads(text), json.loads((REPORTS / name).read_text())
+    assert _comparable(now) == _comparable(before)
+    assert now["bytes_exchanged"] > before["bytes_exchanged"] > 0
+    for t in now["tasks"]:
+        if t["finished_s"] is not None and t["assigned_s"] is not None:
+            assert t["execution_s"] == round(t["finished_s"] - t["assigned_s"], 3)
 
 
 def test_the_field_demo_gives_the_report_of_before_the_messages(
     field_mission: Mission, field_map: object, field_planner: object
 ) -> None:
-    run = MissionRun(field_mission, voxel_map=field_map, planner=field_planner)  # type: ignore[arg-type]
+    run = dry_run(field_mission, voxel_map=field_map, planner=field_planner)  # type: ignore[arg-type]
     decoded: list[str] = []
     coordinator_in = run.transport.endpoint("coordinator")
     deliver = coordinator_in._deliver

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from missionctl.dry_run import dry_run
 from missionctl.errors import BadLocation, Conflict, UnknownEntity
 from missionctl.maps import VoxelMap
 from missionctl.mission import Event, MissionRun, MissionState
@@ -13,7 +14,7 @@ from missionctl.spec import Mission, Task
 
 @pytest.fixture
 def run(field_mission: Mission, field_map: VoxelMap, field_planner: Planner) -> MissionRun:
-    return MissionRun(field_mission, voxel_map=field_map, planner=field_planner)
+    return dry_run(field_mission, voxel_map=field_map, planner=field_planner)
 
 
 def _until(run: MissionRun, t_s: float) -> None:
@@ -120,7 +121,7 @@ def test_pause_holds_everyone_and_abort_brings_everyone_home(run: MissionRun) ->
 
 
 def test_a_paused_start_waits_at_mission_time_zero(run: MissionRun, field_mission: Mission) -> None:
-    paused = MissionRun(field_mission, voxel_map=run.grid, planner=run.planner, paused=True)
+    paused = dry_run(field_mission, voxel_map=run.grid, planner=run.planner, paused=True)
     paused.step()
     paused.advance()
     paused.step()

@@ -62,6 +62,7 @@ def test_exact_keys_and_execution_time() -> None:
     )
     t1, t2 = doc["tasks"]
     assert t1["execution_s"] == 38.75  # finished - first assigned
+    assert (t1["status"], t2["status"]) == ("finished", "assumed_done")
     assert t2["finished_s"] is None and t2["execution_s"] is None and t2["assigned_s"] is None
     assert doc["agents"][1] == {"name": "uav2", "distance_m": 100.123, "tasks": [], "failed": True}
     assert doc["events"] == [
@@ -147,3 +148,11 @@ def test_the_run_command_offers_exactly_the_plot_extents() -> None:
     from missionctl.report.plot import EXTENTS
 
     assert [e.value for e in PlotExtent] == list(EXTENTS)
+
+
+def test_execution_time_is_the_difference_of_the_times_as_written() -> None:
+    # Rounded apart, 20.0006 - 10.0004 gives 10.0 while the report shows 20.001 and 10.0.
+    task = TaskReport("T1", 0.0, 10.0004, 20.0006, "uav1")
+    doc = json.loads(report_json(dataclasses.replace(_report(), tasks=(task,))))
+    (t,) = doc["tasks"]
+    assert (t["assigned_s"], t["finished_s"], t["execution_s"]) == (10.0, 20.001, 10.001)

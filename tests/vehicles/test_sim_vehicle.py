@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from missionctl.bt.primitives import Outcome
@@ -107,6 +107,9 @@ def _crosses_pillar(a: tuple[float, ...], b: tuple[float, float]) -> bool:
     y=st.floats(0.5, 9.0),
     z=st.floats(1.0, 5.5),
 )
+# Sampling every quarter voxel missed this corner of the pillar: the vehicle was inside it at
+# step 38. The exact traversal refuses the goto.
+@example(x=14.6875, y=8.96875, z=1.0)
 def test_a_goto_either_stays_out_of_rock_or_is_refused(x: float, y: float, z: float) -> None:
     from missionctl.vehicles.sim import points_blocked
 

@@ -7,48 +7,18 @@ does not depend on how maps are loaded).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
+
+from missionctl.maps.occupancy import OCCUPIED, OccupancyGrid, cells_blocked, points_blocked
+from missionctl.planning.path import segment_pieces
 
 if TYPE_CHECKING:
     from missionctl.maps import VoxelMap
 
 __all__ = ["OCCUPIED", "OccupancyGrid", "first_above_ceiling", "first_blocked", "points_blocked"]
-
-#: The value of an occupied voxel in ``VoxelMap.state`` (FREE=0, OCCUPIED=1, UNKNOWN=2).
-OCCUPIED = 1
-
-
-class OccupancyGrid(Protocol):
-    """The part of a ``VoxelMap`` the simulator reads."""
-
-    @property
-    def state(self) -> npt.NDArray[np.uint8]: ...
-
-    @property
-    def origin_m(self) -> object: ...
-
-    @property
-    def resolution_m(self) -> float: ...
-
-
-def points_blocked(grid: OccupancyGrid, points_m: npt.ArrayLike) -> npt.NDArray[np.bool_]:
-    """For each point (N, 3), whether it lies in an occupied voxel or outside the map.
-
-    The centre of voxel (i, j, k) is ``origin + (i, j, k) * resolution``, so a point belongs to the
-    voxel whose centre is nearest.
-    """
-    pts = np.atleast_2d(np.asarray(points_m, dtype=float))
-    origin = np.asarray(grid.origin_m, dtype=float)
-    idx = np.rint((pts - origin) / float(grid.resolution_m)).astype(np.int64)
-    shape = np.asarray(grid.state.shape)
-    inside = np.all((idx >= 0) & (idx < shape), axis=1)
-    blocked = ~inside
-    ii = idx[inside]
-    blocked[inside] = grid.state[ii[:, 0], ii[:, 1], ii[:, 2]] == OCCUPIED
-    return blocked
 
 
 def _samples(
@@ -83,14 +53,34 @@ def first_above_ceiling(
 def first_blocked(
     grid: OccupancyGrid, start_m: npt.ArrayLike, end_m: npt.ArrayLike
 ) -> tuple[float, float] | None:
-    """Where the segment first enters rock, or None if it is clear.
+    """Where the segment first enters rock (or leaves the map), or None if it is clear.
 
-    Returns ``(blocked, clear)``: the fraction in [0, 1] of the first blocked sample and of the last
-    clear sample before it. Samples every quarter voxel, so a segment cannot cut a corner unseen.
+    Returns ``(blocked, clear)``: the fraction in [0, 1] where it first meets a blocked voxel,
+    and the fraction up to which it is clear (the same point, the face it meets). The check is
+    the exact voxel traversal of :func:`missionctl.planning.path.segment_pieces`: every voxel the
+    segment runs through, and every voxel at an edge or corner it passes exactly, so it cannot
+    cut a corner unseen. A segment lying in a voxel face counts the voxels on both sides. The
+    voxel the segment starts in is the vehicle's own: it is not checked here.
     """
-    fractions, points = _samples(grid, start_m, end_m)
-    hits = np.flatnonzero(points_blocked(grid, points))
-    if hits.size == 0:
+    origin = np.asarray(grid.origin_m, dtype=float)
+    res = float(grid.resolution_m)
+    a = (np.asarray(start_m, dtype=float) - origin) / res
+    b = (np.asarray(end_m, dtype=float) - origin) / res
+    if np.array_equal(a, b):
         return None
-    first = int(hits[0])
-    return float(fractions[first]), float(fractions[first - 1]) if first > 0 else 0.0
+    t, inner, at, cells = segment_pieces(a, b, ends=False)
+    starts = t[:-1]
+    # Lying in a face (constant on an axis, exactly between two voxels): both sides count.
+    for axis in np.flatnonzero((a == b) & (np.abs(a - np.floor(a) - 0.5) < 1e-12)):
+        other = inner.copy()
+        other[:, axis] -= 1
+        inner, starts = np.concatenate([inner, other]), np.concatenate([starts, starts])
+    hits = [starts[cells_blocked(grid, inner)], at[cells_blocked(grid, cells)] if len(at) else at]
+    found = np.concatenate(hits)
+    if found.size == 0:
+        return None
+    first = float(found.min())
+    # Stop a micrometre short of the face, so that the point is in the clear voxel whichever way
+    # a point on the face would be rounded.
+    clear = max(0.0, first - 1e-6 / max(float(np.linalg.norm(b - a)) * res, 1e-12))
+    return first, clear

@@ -6,8 +6,8 @@ from __future__ import annotations
 import json
 import math
 
+from missionctl.dry_run import run_mission
 from missionctl.maps import load_map
-from missionctl.mission import run_mission
 from missionctl.px4_session import px4_session
 from missionctl.report import report_json
 from missionctl.spec import load_mission

@@ -6,10 +6,10 @@ from __future__ import annotations
 import dataclasses
 import json
 
+from missionctl.dry_run import run_mission
 from missionctl.emulator import FaultPlan, VehicleFaults
 from missionctl.maps import load_map
 from missionctl.mavlink import Px4Mode
-from missionctl.mission import run_mission
 from missionctl.px4_session import px4_session
 from missionctl.report import report_json
 from missionctl.spec import load_mission
