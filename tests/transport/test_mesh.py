@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import logging
 
-import pytest
-
 from missionctl.protocol import COORDINATOR, Announce, Finished, Message, Started
 from missionctl.spec.model import CommsNode, Vec3
 from missionctl.transport import BROADCAST, SimulatedMesh
@@ -50,14 +48,19 @@ def test_messages_cross_only_links_that_are_up_and_are_counted() -> None:
     assert set(mesh.bytes_by_kind) == {"announce", "started"}
 
 
-def test_bytes_that_do_not_decode_are_logged_dropped_and_counted(
-    caplog: pytest.LogCaptureFixture,
-) -> None:
+def test_bytes_that_do_not_decode_are_logged_dropped_and_counted() -> None:
     mesh = _mesh({"a": (1.0, 0.0, 0.0)})
     coordinator = mesh.endpoint(COORDINATOR)
-    with caplog.at_level(logging.WARNING, logger="missionctl.transport"):
+    records: list[logging.LogRecord] = []
+    handler = logging.Handler()
+    handler.emit = records.append  # type: ignore[method-assign]
+    logger = logging.getLogger("missionctl.transport")
+    logger.addHandler(handler)  # on the logger itself: whatever other tests did to propagation
+    try:
         coordinator._deliver(b"\x93\x01\x63\xa1x")  # [1, 99, "x"]: an unknown kind
         coordinator._deliver(b"\xc1")
-    assert coordinator.receive() == []
+        assert coordinator.receive() == []  # a polling endpoint decodes here
+    finally:
+        logger.removeHandler(handler)
     assert coordinator.rejected == 2
-    assert "unknown message kind 99" in caplog.text
+    assert "unknown message kind 99" in records[0].getMessage()
