@@ -34,6 +34,13 @@ def validate(
             help="Do not check the agents' starts and the task points against the mission's map.",
         ),
     ] = False,
+    no_cache: Annotated[
+        bool,
+        typer.Option(
+            "--no-cache",
+            help="Neither read nor write the map cache (a scan's points are then not checked).",
+        ),
+    ] = False,
 ) -> None:
     """Check documents against their schemas and cross-references, and missions' points against
     their maps. Exit 1 if any is invalid."""
@@ -41,7 +48,7 @@ def validate(
 
     if as_json:
         output_format = ValidateFormat.json
-    report = validate_with_map(paths, check_map=not no_map)
+    report = validate_with_map(paths, check_map=not no_map, cache=not no_cache)
     for note in report.notes:
         stderr(f"note: {note}")
     if output_format is ValidateFormat.json:

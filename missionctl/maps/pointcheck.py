@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from missionctl.errors import Location, MapError
+from missionctl.maps.cache import MapCache
 from missionctl.maps.ceiling import default_ceiling_m, effective_ceiling_m
 from missionctl.maps.diagnosis import PointProblem, diagnose_points
 from missionctl.maps.voxelmap import VoxelMap
@@ -169,56 +170,97 @@ def point_lines(
 class MapPointCheck:
     """``validate``'s check of a mission's points against its map (a :data:`MissionCheck`).
 
-    Maps are loaded once per run, however many missions share one (the three cave scenarios
-    share a generator). A map that can only be had by voxelizing a mesh is not built: that takes
-    minutes, so the mission is noted as not checked.
+    The map is had as ``plan`` and ``run`` have it, without their cost where that is large: a
+    ``.npz`` or OctoMap is read, a generator runs (through ``cache``, the user's map cache, so
+    that ``plan`` and ``run`` find it there too), and a mesh, point cloud or SDF world is taken
+    from the cache if ``plan`` or ``run`` imported it before with the same starts. A scan that
+    was never imported is not voxelized here (that can take minutes): the mission is noted as
+    not checked. Each map is loaded once per run, however many missions share it.
     """
 
+    cache: MapCache | None = None
     notes: list[str] = field(default_factory=list)
-    _maps: dict[MapSpec, VoxelMap] = field(default_factory=dict, repr=False)
+    _maps: dict[tuple[MapSpec, tuple[Vec3, ...]], VoxelMap | None] = field(
+        default_factory=dict, repr=False
+    )
 
     def __call__(self, doc: Document) -> list[tuple[Location, str]]:
         m = doc.section("map")
         if not isinstance(m, dict) or ("file" in m) == ("generator" in m):
             return []  # failed the schema, or already reported by check_mission
         where: FieldPath = ("map", "file") if "file" in m else ("map", "generator")
+        scan = False
         if "file" in m:
             target = resolve(doc, m["file"])
             if not is_file(target):
                 return []  # reported by check_mission
-            if target.suffix.lower() not in VOXEL_SUFFIXES:
-                self.notes.append(
-                    f"{doc.location(where).prefix()}: points not checked: map.file "
-                    f"'{m['file']}' is a mesh or point cloud, which validate does not voxelize"
+            scan = target.suffix.lower() not in VOXEL_SUFFIXES
+            if scan and "resolution_m" not in m:
+                return []  # reported by check_mission
+        seeds: tuple[Vec3, ...] = ()
+        if scan:
+            if not doc.complete("agents"):
+                self._note(
+                    doc,
+                    where,
+                    "its free space is filled from every agent's start, and "
+                    "an agent failed the schema",
                 )
                 return []
-        spec = build_map_spec(doc)
+            seeds = tuple(
+                (float(a["start_m"][0]), float(a["start_m"][1]), float(a["start_m"][2]))
+                for _, a in doc.items("agents")
+            )
         try:
-            voxel_map = self._load(spec)
+            voxel_map = self._load(build_map_spec(doc), seeds, scan=scan)
         except MapError as exc:
             return [(doc.location(where), f"{format_path(where)}: {exc}")]
+        if voxel_map is None:
+            self._note(
+                doc,
+                where,
+                f"'{m['file']}' has not been imported with these starts yet (validate does not "
+                "voxelize scans; `missionctl plan` or `run` imports it once, into the map cache)",
+            )
+            return []
         return [
             (doc.location(p.field), f"{format_path(p.field)}: {problem}")
             for p, problem in bad_points(voxel_map, _document_points(doc, voxel_map))
             if p.field is not None
         ]
 
-    def _load(self, spec: MapSpec) -> VoxelMap:
-        from missionctl.maps.loading import load_map
+    def _note(self, doc: Document, where: FieldPath, why: str) -> None:
+        self.notes.append(
+            f"{doc.location(where).prefix()}: points not checked against the map: {why}"
+        )
+
+    def _load(self, spec: MapSpec, seeds: tuple[Vec3, ...], *, scan: bool) -> VoxelMap | None:
+        from missionctl.maps.loading import cached_map_for, load_map
 
         # Risk and ceiling do not change the voxels.
-        key = replace(spec, risk=RiskParams(), ceiling_m=None)
+        key = (replace(spec, risk=RiskParams(), ceiling_m=None), seeds)
         if key not in self._maps:
-            self._maps[key] = load_map(key)
+            if scan:
+                found = (
+                    cached_map_for(key[0], seeds, cache=self.cache)
+                    if self.cache is not None
+                    else None
+                )
+            else:
+                found = load_map(key[0], cache=self.cache)
+            self._maps[key] = found
         return self._maps[key]
 
 
-def validate_with_map(paths: Sequence[Path], *, check_map: bool = True) -> ValidationReport:
+def validate_with_map(
+    paths: Sequence[Path], *, check_map: bool = True, cache: bool = True
+) -> ValidationReport:
     """:func:`missionctl.spec.validate_paths`, plus every mission's points against its map.
 
-    With ``check_map`` false it is ``validate_paths`` alone. What could not be checked is in the
-    report's ``notes``.
+    With ``check_map`` false it is ``validate_paths`` alone; with ``cache`` false the user's map
+    cache is neither read nor written (a scan's points are then not checked). What could not be
+    checked is in the report's ``notes``.
     """
-    check = MapPointCheck()
+    check = MapPointCheck(MapCache.default() if cache else None)
     report = validate_paths(paths, mission_checks=[check] if check_map else [])
     return replace(report, notes=(*report.notes, *check.notes))

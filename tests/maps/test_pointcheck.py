@@ -108,9 +108,49 @@ def test_a_mesh_map_is_noted_as_not_checked(cli: CliRun, tmp_path: Path) -> None
     assert cli("validate", str(path)) == (
         0,
         "",
-        f"note: {path}:9:9: points not checked: map.file 'mine.stl' is a mesh or point cloud, "
-        "which validate does not voxelize\n1 file valid\n",
+        f"note: {path}:9:9: points not checked against the map: 'mine.stl' has not been "
+        "imported with these starts yet (validate does not voxelize scans; `missionctl plan` "
+        "or `run` imports it once, into the map cache)\n1 file valid\n",
     )
+
+
+def test_a_scan_in_the_map_cache_is_checked(cli: CliRun, tmp_path: Path) -> None:
+    from missionctl.maps.cache import MapCache
+    from missionctl.maps.loading import load_mission_map
+    from missionctl.spec import load_mission
+
+    # A closed 6 x 4 x 3 m box, as a mesh.
+    verts = [(x, y, z) for x in (0, 6) for y in (0, 4) for z in (0, 3)]
+    faces = [(1, 2, 4, 3), (5, 7, 8, 6), (1, 5, 6, 2), (3, 4, 8, 7), (1, 3, 7, 5), (2, 6, 8, 4)]
+    (tmp_path / "box.obj").write_text(
+        "\n".join(
+            [f"v {x} {y} {z}" for x, y, z in verts] + [f"f {a} {b} {c} {d}" for a, b, c, d in faces]
+        )
+    )
+    path = tmp_path / "m.yaml"
+    path.write_text(
+        f"""kind: Mission
+name: box
+map: {{file: box.obj, resolution_m: 0.5}}
+agents:
+  - {{name: a, start_m: [3, 2, 1.5], library: {LIB}, speed_mps: 1}}
+tasks:
+  - {{id: T1, location_m: [3, 2, 2.5]}}
+  - {{id: T2, location_m: [3, 2, 9]}}
+"""
+    )
+    code, _, err = cli("validate", str(path))
+    assert code == 0 and "has not been imported with these starts yet" in err
+    # What plan and run do on their first use of the map.
+    load_mission_map(load_mission(path), cache=MapCache.default())
+    code, out, err = cli("validate", str(path))
+    assert (code, err) == (1, "1 problem in 1 file checked\n")
+    assert out.startswith(
+        f"{path}:8:26: tasks[1].location_m: (3.00, 2.00, 9.00) is outside the map"
+    )
+    # Without the cache the scan is not checked again.
+    code, _, err = cli("validate", "--no-cache", str(path))
+    assert code == 0 and "has not been imported" in err
 
 
 def test_missions_that_share_a_map_load_it_once(
