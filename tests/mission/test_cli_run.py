@@ -72,15 +72,23 @@ def test_unknown_policy_is_named() -> None:
 
 def test_json_report_plot(tmp_path: Path) -> None:
     report = tmp_path / "r.json"
-    plot = tmp_path / "p.png"
+    plot = tmp_path / "p.svg"
     code, out, err = _run(
-        "--json", "--report", str(report), "--plot", str(plot), "--add-task", "T8:30,30,2@150"
+        "--json",
+        "--report",
+        str(report),
+        "--plot",
+        str(plot),
+        "--extent",
+        "map",
+        "--add-task",
+        "T8:30,30,2@150",
     )
     assert code == 0, err
     doc = json.loads(out)
     assert set(doc) == REPORT_KEYS
     assert report.read_text() == out
-    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert plot.read_text().startswith("<?xml")  # the format follows the suffix
     assert {t["id"] for t in doc["tasks"]} == {f"T{i}" for i in range(1, 9)}
     assert set(doc["agents"][0]) == {"name", "distance_m", "tasks", "failed"}
     assert set(doc["tasks"][0]) == {
