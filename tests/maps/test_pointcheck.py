@@ -45,20 +45,23 @@ def test_a_task_in_rock_is_an_error_with_its_line_and_the_nearest_free_point(
     assert cli("validate", "--no-map", str(path)) == (0, "", "1 file valid\n")
 
 
-def test_npz_map_rock_behind_a_surface_and_unknown_space(cli: CliRun, tmp_path: Path) -> None:
+def room_mission(tmp_path: Path, start_m: str, *locations: str) -> Path:
+    """A mission on ROOM (written as room.npz): agent ``a`` at ``start_m``, tasks T1, T2 ... at
+    ``locations`` (as written in YAML: ``[2.0, 2.0, 4.0]``); agents[0].start_m is at line 5,
+    column 24, and tasks[i].location_m at line 7 + i, column 26."""
     ROOM.save(tmp_path / "room.npz")
+    tasks = "".join(f"  - {{id: T{i}, location_m: {loc}}}\n" for i, loc in enumerate(locations, 1))
     path = tmp_path / "m.yaml"
     path.write_text(
-        f"""kind: Mission
-name: room
-map: {{file: room.npz}}
-agents:
-  - {{name: a, start_m: [5.0, 4.5, 1.5], library: {LIB}, speed_mps: 1}}
-tasks:
-  - {{id: T1, location_m: [2.0, 2.0, 4.0]}}
-  - {{id: T2, location_m: [2.0, 2.0, 2.0]}}
-"""
+        "kind: Mission\nname: room\nmap: {file: room.npz}\nagents:\n"
+        f"  - {{name: a, start_m: {start_m}, library: {LIB}, speed_mps: 1}}\n"
+        f"tasks:\n{tasks}"
     )
+    return path
+
+
+def test_npz_map_rock_behind_a_surface_and_unknown_space(cli: CliRun, tmp_path: Path) -> None:
+    path = room_mission(tmp_path, "[5.0, 4.5, 1.5]", "[2.0, 2.0, 4.0]", "[2.0, 2.0, 2.0]")
     code, out, _ = cli("validate", "--json", str(path))
     assert code == 1
     assert [(p["line"], p["column"], p["path"], p["message"]) for p in json.loads(out)] == [

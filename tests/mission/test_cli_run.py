@@ -9,8 +9,8 @@ import pytest
 from typer.testing import CliRunner
 
 from missionctl.cli import app
-from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY, CliRun
-from tests.maps.test_diagnosis import ROOM
+from tests.conftest import FIELD_DEMO, CliRun
+from tests.maps.test_pointcheck import room_mission
 
 REPORT_KEYS = {
     "duration_s",
@@ -136,18 +136,7 @@ def test_unwritable_outputs_are_refused_before_the_run(
 def test_bad_points_are_refused_in_validates_words(cli: CliRun, tmp_path: Path) -> None:
     # A scanned room (tests/maps/test_diagnosis.py): the inside of its pillar is unknown in the
     # map but rock in the mine, and it must be called rock, not "cannot be reached".
-    ROOM.save(tmp_path / "room.npz")
-    path = tmp_path / "m.yaml"
-    path.write_text(
-        f"""kind: Mission
-name: room
-map: {{file: room.npz}}
-agents:
-  - {{name: a, start_m: [2.0, 2.0, 0.5], library: {REFERENCE_LIBRARY.as_posix()}, speed_mps: 1}}
-tasks:
-  - {{id: T1, location_m: [5.0, 4.5, 1.5]}}
-"""
-    )
+    path = room_mission(tmp_path, "[2.0, 2.0, 0.5]", "[5.0, 4.5, 1.5]")
     pillar = (
         f"{path}:7:26: tasks[0].location_m: (5.00, 4.50, 1.50) is inside rock, 1.0 m from free "
         "space; nearest free point (5.00, 3.50, 1.50)"
