@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import re
 import tomllib
 
@@ -17,7 +18,21 @@ def _contract_layers() -> list[list[str]]:
 
 
 def test_no_import_goes_against_the_layers() -> None:
-    assert lint_imports(config_filename=str(ROOT / "pyproject.toml")) == 0
+    # import-linter configures logging with dictConfig, which disables every logger that exists
+    # already (missionctl's among them) for the rest of the session: give them back.
+    before = {name: log.disabled for name, log in _loggers().items()}
+    try:
+        assert lint_imports(config_filename=str(ROOT / "pyproject.toml")) == 0
+    finally:
+        for name, log in _loggers().items():
+            log.disabled = before.get(name, False)
+
+
+def _loggers() -> dict[str, logging.Logger]:
+    manager = logging.Logger.manager
+    return {
+        name: log for name, log in manager.loggerDict.items() if isinstance(log, logging.Logger)
+    }
 
 
 def test_the_documented_table_is_the_contract() -> None:
