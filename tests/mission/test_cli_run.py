@@ -9,7 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from missionctl.cli import app
-from tests.conftest import FIELD_DEMO, CliRun
+from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY, CliRun
 from tests.maps.test_pointcheck import room_mission
 
 REPORT_KEYS = {
@@ -151,3 +151,37 @@ def test_bad_points_are_refused_in_validates_words(cli: CliRun, tmp_path: Path) 
         "",
         f"error: {pillar}\n{unknown}\n",
     )
+
+
+def test_an_open_top_scan_names_a_pillar_rock_and_a_high_point_above_the_ceiling(
+    cli: CliRun, tmp_path: Path
+) -> None:
+    # The issue's mine: a scanned panel with no roof and a pillar, given as the mission's mesh.
+    # The pillar's inside joins the unknown space over the scan, yet it is rock; a point above
+    # the open-top height is above the flight ceiling that height sets.
+    from tests.maps.scans import room_and_pillar, write_stl
+
+    scan = room_and_pillar(size_m=(20.0, 20.0), pillar_m=4.0, spacing_m=10.0, wall_height_m=4.0)
+    write_stl(tmp_path / "panel.stl", scan.triangles)
+    path = tmp_path / "m.yaml"
+    path.write_text(
+        f"""kind: Mission
+name: panel
+map: {{file: panel.stl, resolution_m: 0.5}}
+agents:
+  - {{name: a, start_m: [3.0, 3.0, 0.5], library: {REFERENCE_LIBRARY.as_posix()}, speed_mps: 1}}
+tasks:
+  - {{id: T1, location_m: [10.0, 10.0, 1.5]}}
+  - {{id: T2, location_m: [5.0, 5.0, 3.8]}}
+  - {{id: T3, location_m: [5.0, 5.0, 1.5]}}
+"""
+    )
+    code, out, err = cli("run", str(path))
+    assert (code, out) == (1, "")
+    assert err.splitlines()[-2:] == [
+        f"error: {path}:7:26: tasks[0].location_m: (10.00, 10.00, 1.50) is inside rock, 2.5 m "
+        "from free space; nearest free point (10.00, 12.50, 1.50)",
+        f"{path}:8:26: tasks[1].location_m: (5.00, 5.00, 3.80) is above the flight ceiling (3 m "
+        "above the floor; 3.55 m here), 0.8 m from free space; nearest free point (5.00, 5.00, "
+        "3.00)",
+    ]
