@@ -47,6 +47,10 @@ def validate(
     from missionctl.maps.pointcheck import validate_with_map
 
     if as_json:
+        if output_format is ValidateFormat.github:
+            raise typer.BadParameter(
+                "--json is --format json; give one of them", param_hint="--json"
+            )
         output_format = ValidateFormat.json
     report = validate_with_map(paths, check_map=not no_map, cache=not no_cache)
     for note in report.notes:

@@ -190,3 +190,9 @@ def test_a_task_above_the_ceiling_of_every_agent_that_can_do_it(
         "(1 m above the floor; 1.25 m here), 0.5 m from free space; nearest free point "
         "(30.00, 10.00, 1.50)\n",
     )
+
+
+def test_json_and_github_formats_contradict(cli: CliRun) -> None:
+    code, out, err = cli("validate", "--json", "--format", "github", str(FIELD_DEMO))
+    assert (code, out) == (2, "")
+    assert "--json is --format json; give one of them" in err
