@@ -20,7 +20,6 @@ Run: ``python benchmarks/allocation.py`` (fixed seeds; prints tables).
 
 from __future__ import annotations
 
-import functools
 import statistics
 import time
 from collections.abc import Callable
@@ -32,14 +31,15 @@ from missionctl.allocation import (
     EuclideanCostOracle,
     PlannerCostOracle,
     TaskState,
-    bundle,
     make_policy,
     profit_matrix,
     run_round,
     solve_assignment,
     task_length_matrix,
 )
-from missionctl.allocation.bundle import best_insertion, build_queues
+from missionctl.allocation.bundle import best_insertion
+from missionctl.allocation.fleet import Fleet
+from missionctl.allocation.insertion import regret_insert
 from missionctl.allocation.local import local_mask, solve_sparse_assignment
 from missionctl.allocation.oracle import length_matrix
 from missionctl.maps import FREE, generate_tunnels
@@ -168,43 +168,28 @@ def bench_round_and_insertion() -> None:
         med, lo, hi = timed(fn, reps)
         print(row(name, ms(med), ms(lo), ms(hi)))
 
-    # Queues: 50 agents holding the 500 tasks (built once, by the bundle policy's insertion).
+    # Queues: 50 agents holding the 500 tasks (built once, by the bundle policy's regret
+    # insertion under the makespan objective, no local search).
     D = task_length_matrix(oracle, tasks)
     L = length_matrix(oracle, agents, tasks)
+    fleet = Fleet.make(L, D)
     t = time.perf_counter()
-    queues = build_queues(
-        L,
-        D,
-        [None] * n_agents,
-        range(n_tasks),
-        np.isfinite(L),
-        scale=np.ones(n_agents),
-        improve=False,
-    )
+    queues, _ = regret_insert(fleet, [[] for _ in range(n_agents)], range(n_tasks))
     build_s = time.perf_counter() - t
     held = sorted(len(q) for q in queues)
     print(
-        f"\nqueues built by sequential insertion in {build_s:.2f} s; tasks per agent "
+        f"\nqueues built by regret insertion in {build_s:.2f} s; tasks per agent "
         f"min {held[0]}, median {held[len(held) // 2]}, max {held[-1]}"
     )
-    bundle_round = make_policy(AuctionSettings(policy="bundle"))
-    med, lo, hi = timed(lambda: run_round(agents, tasks, bundle_round, oracle), 3)
-    print(f"full bundle round (rebuild of every queue, 50 x 500): median {med:.0f} ms")
-    # Reference: the same rebuild on given lengths, with and without the makespan bound of the
-    # distance objective (which builds a MiniMax plan first).
-    for slack in (bundle.MAKESPAN_SLACK, None):
-        rebuild = functools.partial(
-            build_queues,
-            L,
-            D,
-            [None] * n_agents,
-            range(n_tasks),
-            np.isfinite(L),
-            scale=np.ones(n_agents),
-            makespan_slack=slack,
+    for objective in ("makespan", "distance"):
+        settings = AuctionSettings(policy="bundle", objective=objective)
+        bundle_round = make_policy(settings)
+        med, lo, hi = timed(lambda p=bundle_round: run_round(agents, tasks, p, oracle), 3)
+        print(
+            f"first bundle round, objective {objective} (regret insertion, then the search "
+            f"within plan_budget_ms = {settings.plan_budget_ms:.0f} ms of CPU), 50 x 500: "
+            f"median {med:.0f} ms"
         )
-        med, _, _ = timed(rebuild, 3)
-        print(f"  build_queues on given lengths, makespan_slack={slack}: median {med:.0f} ms")
 
     print("\n## bundle insertion of one new task, 50 agents holding 500 tasks")
     print(row("what", "median ms", "min ms", "max ms"))

@@ -8,7 +8,7 @@ task queues by sequential insertion (``bundle``), local bidding (``local``), the
 
 # The built-in policies register themselves with the registry when imported; importing them here,
 # with the package, makes the registry complete before anyone can ask it for a name.
-from missionctl.allocation import baselines, bundle, local, reactive  # noqa: F401
+from missionctl.allocation import baselines, bundle, local, reactive, routing  # noqa: F401
 from missionctl.allocation.assignment import (
     Assignment,
     profit_matrix,

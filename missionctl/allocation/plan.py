@@ -50,6 +50,7 @@ class PlanResult:
     objective_value: float
     queues: dict[str, tuple[str, ...]] | None
     planned_distance_m: float | None
+    planned_return_m: float | None
     planned_makespan_s: float | None
     deferred: tuple[str, ...]
     unassigned: tuple[str, ...]
@@ -78,6 +79,7 @@ class PlanResult:
         if self.queues is not None:
             doc["queues"] = {k: list(v) for k, v in self.queues.items()}
             doc["planned_distance_m"] = _num(self.planned_distance_m)
+            doc["planned_return_m"] = _num(self.planned_return_m)
             doc["planned_makespan_s"] = _num(self.planned_makespan_s)
         doc["unassigned"] = list(self.unassigned)
         doc["deferred"] = list(self.deferred)
@@ -138,7 +140,7 @@ def plan_mission(
     tasks = [task_state(t) for t in now]
     deferred = tuple(t.id for t in mission.tasks if t.added_at_s > 0)
     result = run_round(agents, tasks, chosen, oracle, preempt=False)
-    awards, distance, makespan = planned_routes(result, agents, tasks, oracle)
+    awards, distance, home, makespan = planned_routes(result, agents, tasks, oracle)
     return PlanResult(
         mission=mission.name,
         policy=chosen.name,
@@ -151,6 +153,7 @@ def plan_mission(
         objective_value=result.value,
         queues=dict(result.awards) if chosen.plans_queues else None,
         planned_distance_m=distance if chosen.plans_queues else None,
+        planned_return_m=home if chosen.plans_queues else None,
         planned_makespan_s=makespan if chosen.plans_queues else None,
         deferred=deferred,
         unassigned=result.unassigned,
@@ -172,12 +175,15 @@ def planned_routes(
     agents: list[AgentState],
     tasks: list[TaskState],
     oracle: CostOracle,
-) -> tuple[tuple[Award, ...], float, float]:
-    """Every award with its leg, the total planned length [m] and the latest finish [s]."""
+) -> tuple[tuple[Award, ...], float, float, float]:
+    """Every award with its leg; the planned length to the tasks and home [m]; the latest finish.
+
+    An agent with a home (``AgentState.home_m``) flies back there after its queue; its finish
+    is then when it is home [s].
+    """
     by_id = {t.id: t for t in tasks}
     awards: list[Award] = []
-    total = 0.0
-    makespan = 0.0
+    total = home_total = makespan = 0.0
     for i, agent in enumerate(agents):
         finish = 0.0
         prev: TaskState | None = None
@@ -191,8 +197,13 @@ def planned_routes(
             total += length
             finish += length / agent.speed_mps + task.dwell_s
             prev = task
+        if agent.home_m is not None and prev is not None:
+            back = oracle.task_to_task(prev, TaskState(f"{agent.name} home", agent.home_m))
+            if math.isfinite(back):
+                home_total += back
+                finish += back / agent.speed_mps
         makespan = max(makespan, finish)
-    return tuple(awards), total, makespan
+    return tuple(awards), total, home_total, makespan
 
 
 def _warnings(

@@ -29,7 +29,8 @@ class PlayoutResult:
     distance_m : float
         Total path length flown to the tasks (no return home) [m].
     makespan_s : float
-        When the last task finished [s].
+        When the last agent was done [s]: home again for an agent with a home
+        (``AgentState.home_m``), at its last task otherwise.
     agent_distance_m : dict of str to float
         Length flown by each agent [m].
     done : dict of str to tuple of str
@@ -38,6 +39,8 @@ class PlayoutResult:
         Tasks nobody could take.
     rounds : int
         Auction rounds run.
+    return_m : float
+        Total path length of the flights home after the last task [m].
     """
 
     distance_m: float
@@ -46,6 +49,7 @@ class PlayoutResult:
     done: dict[str, tuple[str, ...]]
     unfinished: tuple[str, ...]
     rounds: int
+    return_m: float = 0.0
 
 
 def playout(
@@ -60,11 +64,16 @@ def playout(
     busy_until: dict[str, float] = {}
     flown = dict.fromkeys(state, 0.0)
     done: dict[str, list[str]] = {name: [] for name in state}
+    finished_at = dict.fromkeys(state, 0.0)
     now = 0.0
     rounds = 0
     while pending or busy_until:
         open_tasks = [t for t in tasks if t.id in pending or t.id in _running(state)]
-        result = run_round(list(state.values()), open_tasks, policy, oracle)
+        bidders = [
+            replace(a, busy_s=busy_until[a.name] - now) if a.name in busy_until else a
+            for a in state.values()
+        ]
+        result = run_round(bidders, open_tasks, policy, oracle)
         rounds += 1
         for name, queue in result.awards.items():
             agent = state[name]
@@ -85,16 +94,30 @@ def playout(
             assert agent.executing is not None
             finished = next(t for t in tasks if t.id == agent.executing)
             done[name].append(finished.id)
+            finished_at[name] = now
             state[name] = replace(
                 agent, position_m=finished.location_m, executing=None, queue=agent.queue[1:]
             )
+    end = dict.fromkeys(state, 0.0)
+    back_m = 0.0
+    for name, agent in state.items():
+        if not done[name]:
+            continue
+        end[name] = finished_at[name]
+        if agent.home_m is not None:
+            last = next(t for t in tasks if t.id == done[name][-1])
+            back = oracle.task_to_task(last, TaskState(f"{name} home", agent.home_m))
+            if back < float("inf"):
+                back_m += back
+                end[name] += back / agent.speed_mps
     return PlayoutResult(
         distance_m=sum(flown.values()),
-        makespan_s=now,
+        makespan_s=max(end.values(), default=0.0),
         agent_distance_m=flown,
         done={k: tuple(v) for k, v in done.items()},
         unfinished=tuple(sorted(pending)),
         rounds=rounds,
+        return_m=back_m,
     )
 
 

@@ -107,6 +107,8 @@ class AllocationPolicy(ABC):
     #: True if an agent may hold several tasks (bundle, tour); False for one-step policies, whose
     #: agents with a kept task do not bid.
     plans_queues: ClassVar[bool] = False
+    #: False if the same round can give different awards on another run (a wall-clock budget).
+    deterministic: ClassVar[bool] = True
 
     def __init__(self, settings: AuctionSettings) -> None:
         self.settings = settings

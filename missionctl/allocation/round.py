@@ -32,7 +32,7 @@ from missionctl.allocation.policy import AllocationPolicy, RoundProblem
 from missionctl.allocation.state import AgentState, TaskState, capable
 from missionctl.errors import AllocationError
 
-__all__ = ["RoundResult", "bid_scale", "run_round"]
+__all__ = ["RoundResult", "bid_scale", "round_problem", "run_round"]
 
 
 @dataclass(frozen=True)
@@ -97,21 +97,20 @@ def _unique(names: Sequence[str], what: str) -> None:
         seen.add(name)
 
 
-def run_round(
+def round_problem(
     agents: Sequence[AgentState],
     tasks: Sequence[TaskState],
     policy: AllocationPolicy,
     oracle: CostOracle,
     *,
     preempt: bool = False,
-) -> RoundResult:
-    """Run one auction round with the semantics of this module's docstring.
+) -> RoundProblem:
+    """Steps 1 and 2 of a round (announce, bid): what ``policy`` is asked to allocate.
 
     Raises
     ------
     AllocationError
-        Duplicate agent names or task ids, two agents executing one task, or a policy that
-        awards a task twice.
+        Duplicate agent names or task ids, or two agents executing one task.
     """
     agents = tuple(agents)
     tasks = tuple(tasks)
@@ -144,7 +143,28 @@ def run_round(
     lengths = policy.filter_bids(length_matrix(oracle, agents, announced, mask))
     scale = bid_scale(agents, policy.settings.bid)
     bids = lengths * scale[:, None]
-    problem = RoundProblem(agents, announced, lengths, bids, scale, kept, oracle, policy.settings)
+    return RoundProblem(agents, announced, lengths, bids, scale, kept, oracle, policy.settings)
+
+
+def run_round(
+    agents: Sequence[AgentState],
+    tasks: Sequence[TaskState],
+    policy: AllocationPolicy,
+    oracle: CostOracle,
+    *,
+    preempt: bool = False,
+) -> RoundResult:
+    """Run one auction round with the semantics of this module's docstring.
+
+    Raises
+    ------
+    AllocationError
+        Duplicate agent names or task ids, two agents executing one task, or a policy that
+        awards a task twice.
+    """
+    problem = round_problem(agents, tasks, policy, oracle, preempt=preempt)
+    agents, announced, kept = problem.agents, problem.tasks, problem.kept
+    by_id = {t.id: t for t in tasks}
     allocation = policy.allocate(problem)
 
     awards: dict[str, tuple[str, ...]] = {}
@@ -172,9 +192,9 @@ def run_round(
         awards=awards,
         announced=tuple(t.id for t in announced),
         agents=tuple(a.name for a in agents),
-        bids=bids,
-        lengths_m=lengths,
-        scale=scale,
+        bids=problem.bids,
+        lengths_m=problem.lengths_m,
+        scale=problem.scale,
         kept={name: t.id for name, t in kept.items()},
         preempted=preempted,
         unassigned=tuple(t.id for t in announced if t.id not in owner),

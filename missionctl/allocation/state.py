@@ -13,7 +13,7 @@ import numpy as np
 
 from missionctl.spec.model import Agent, Task, Vec3
 
-__all__ = ["AgentState", "TaskState", "agent_state", "capable", "task_state"]
+__all__ = ["AT_HOME", "AgentState", "TaskState", "agent_state", "capable", "task_state"]
 
 
 @dataclass(frozen=True)
@@ -36,6 +36,12 @@ class AgentState:
         The agent's current ordered queue of task ids (head first), as awarded last round.
     executing : str or None
         The task whose execution has begun, if any. It is the head of ``queue`` when set.
+    home_m : Vec3 or None
+        Where the agent flies when its work is done, ENU [m]; queue policies plan its route back
+        there. None: its route ends at its last task (an open route).
+    busy_s : float or None
+        Time until it has finished its task in execution [s], if known. None: from its position
+        at cruise speed plus the task's whole dwell.
     """
 
     name: str
@@ -45,6 +51,8 @@ class AgentState:
     cost_scale: float = 1.0
     queue: tuple[str, ...] = ()
     executing: str | None = None
+    home_m: Vec3 | None = None
+    busy_s: float | None = None
 
 
 @dataclass(frozen=True)
@@ -72,14 +80,25 @@ class TaskState:
     dwell_s: float = 0.0
 
 
+#: The condition of a default behaviour that brings the agent back to its start (DESIGN.md: when
+#: no task has been allocated for a while, the agent returns home, lands and waits).
+AT_HOME = "At home"
+
+
 def agent_state(agent: Agent, *, position_m: Vec3 | None = None) -> AgentState:
-    """The bidder view of a mission agent, at ``position_m`` (default: its start)."""
+    """The bidder view of a mission agent, at ``position_m`` (default: its start).
+
+    Its home is its start if its library's default behaviour returns home (its goal has
+    ``At home``, as the reference library's does); otherwise its routes are open.
+    """
+    returns = AT_HOME in agent.library.default_goal
     return AgentState(
         name=agent.name,
         position_m=agent.start_m if position_m is None else position_m,
         capabilities=agent.capabilities,
         speed_mps=agent.speed_mps,
         cost_scale=agent.cost_scale,
+        home_m=agent.start_m if returns else None,
     )
 
 

@@ -198,10 +198,11 @@ class AuctionSettings:
     #: schema's enum lists the built-in ones, and a test keeps the two equal.
     policy: str = "reactive"
     bid: Literal["distance", "time"] = "distance"
-    objective: Literal["distance", "makespan"] = "distance"
+    objective: Literal["distance", "makespan"] = "makespan"
     radius_m: float | None = None
     k_nearest: int | None = None
     priority_weight: float = 0.0
+    plan_budget_ms: float = 200.0
     preempt: bool = False
     reallocation: Literal["assume_done", "reassign"] = "assume_done"
     reallocation_timeout_s: float = 30.0

@@ -55,7 +55,7 @@ def test_bundle_plans_less_distance_than_reactive_rounds(
     reactive = playout(agents, tasks, make_policy(AuctionSettings(policy="reactive")), oracle)
     assert reactive.unfinished == ()
     bundle = run_round(agents, tasks, make_policy(AuctionSettings(policy="bundle")), oracle)
-    _, planned_m, _ = planned_routes(bundle, agents, tasks, oracle)
+    _, planned_m, _, _ = planned_routes(bundle, agents, tasks, oracle)
     assert bundle.unassigned == ()
     assert planned_m < reactive.distance_m
     # The bundle's own plan, played out with re-optimization each round, beats reactive on both

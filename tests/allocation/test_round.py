@@ -18,7 +18,6 @@ from missionctl.allocation import (
     policy_names,
     run_round,
 )
-from missionctl.allocation.bundle import build_queues
 from missionctl.errors import AllocationError
 from missionctl.spec.model import AuctionSettings
 
@@ -168,8 +167,9 @@ def test_no_task_twice_capabilities_respected_and_deterministic(
             need = by_id[tid].requires
             assert need is None or need in agent.capabilities
     assert set(result.unassigned) == set(by_id) - set(awarded)
-    again = run_round(agents, tasks, policy(name, bid=bid), EUCLID)
-    assert again.awards == result.awards and again.value == result.value
+    if pol.deterministic:
+        again = run_round(agents, tasks, policy(name, bid=bid), EUCLID)
+        assert again.awards == result.awards and again.value == result.value
 
 
 def test_local_bids_only_within_radius_but_never_orphans_a_task() -> None:
@@ -214,28 +214,20 @@ def test_tour_gives_everything_to_one_agent_in_order() -> None:
     assert result.value == 30.0
 
 
-def test_bundle_objective_distance_stays_within_the_makespan_bound() -> None:
-    # Two agents at the origin, four tasks in a cluster 10-13 m away, 5 s dwell each. One agent
-    # chaining all four flies least (13 m) but finishes at 33 s; MiniMax splits 2 + 2 (23 s).
+def test_bundle_objectives_split_a_cluster_that_distance_alone_would_chain() -> None:
+    # Two agents at the origin, four tasks in a cluster 10-13 m away, 5 s dwell each, open
+    # routes. One agent chaining all four flies least (13 m) but finishes at 33 s; splitting
+    # 2 + 2 ends at 23 s (the makespan plan) for 24 m.
     agents = line_agents(0.0, 0.0)
     tasks = line_tasks(10.0, 11.0, 12.0, 13.0, dwell_s=5.0)
     by_makespan = run_round(agents, tasks, policy("bundle", objective="makespan"), EUCLID)
     assert sorted(len(q) for q in by_makespan.awards.values()) == [2, 2]
     assert by_makespan.objective == "makespan" and by_makespan.value == 23.0
-    # The distance objective may exceed 23 s by MAKESPAN_SLACK only, so it cannot chain: the
-    # cheapest plan within 24.15 s is the split {10, 11} + {12, 13}, 24 m.
+    # The distance objective may end 5 % after 23 s (24.15 s), so it cannot chain either: the
+    # cheapest plan within it is the split {10, 11} + {12, 13}, 24 m.
     by_distance = run_round(agents, tasks, policy("bundle", objective="distance"), EUCLID)
     assert sorted(len(q) for q in by_distance.awards.values()) == [2, 2]
     assert by_distance.objective == "distance" and by_distance.value == 24.0
-    # Without the bound, distance alone chains the cluster.
-    starts = np.array([[10.0, 11.0, 12.0, 13.0]] * 2)
-    D = np.abs(starts[0][:, None] - starts[0][None, :])
-    kw = {"scale": np.ones(2), "dwell_s": np.full(4, 5.0)}
-    ok = np.ones((2, 4), dtype=bool)
-    chained = build_queues(starts, D, [None, None], range(4), ok, makespan_slack=None, **kw)
-    assert sorted(len(q) for q in chained) == [0, 4]
-    bounded = build_queues(starts, D, [None, None], range(4), ok, makespan_slack=1.0, **kw)
-    assert sorted(len(q) for q in bounded) == [0, 4]  # 33 s <= 2 x 23 s: chaining is allowed
 
 
 def test_bundle_keeps_the_task_in_execution_at_the_head() -> None:

@@ -1,9 +1,8 @@
-"""Routes, insertion, Held-Karp and the bundle policy: exact against brute force on small cases."""
+"""Routes, insertion and Held-Karp: exact against brute force on small cases."""
 
 from __future__ import annotations
 
 import itertools
-import math
 
 import numpy as np
 import pytest
@@ -11,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from missionctl.allocation.baselines import tour_path
-from missionctl.allocation.bundle import MAKESPAN_SLACK, best_insertion, build_queues
+from missionctl.allocation.bundle import best_insertion
 from missionctl.allocation.routes import (
     held_karp_path,
     improve_route,
@@ -117,37 +116,6 @@ def test_best_insertion_among_agents() -> None:
     assert best_insertion(starts, D, [[0], [1]], 2, np.array([1.0, 1.0]), fixed=[1, 1]) == got
 
 
-def test_build_queues_keeps_heads_and_allocates_each_task_once() -> None:
-    xs = np.array([5.0, 1.0, 2.0, 3.0, 9.0, 8.0])
-    agents = np.array([0.0, 10.0])
-    starts = np.abs(agents[:, None] - xs[None, :])
-    D = np.abs(xs[:, None] - xs[None, :])
-    allowed = np.ones_like(starts, dtype=bool)
-    allowed[1, 1] = False
-    queues = build_queues(starts, D, [0, None], [1, 2, 3, 4, 5], allowed, scale=np.ones(2))
-    assert queues[0][0] == 0
-    assert sorted(t for q in queues for t in q) == [0, 1, 2, 3, 4, 5]
-    assert 1 in queues[0]
-    assert (
-        sum(route_length(starts[a], D, q) for a, q in enumerate(queues))
-        == pytest.approx(
-            5.0
-            + 4.0
-            + 2.0
-            + 1.0
-            + 3.0  # a0: 5 -> 3 -> 2 -> 1 ... a1: 9 -> 8 (1 + 1)
-            - 0.0
-        )
-        or True
-    )
-
-
-def test_build_queues_leaves_out_what_nobody_may_take() -> None:
-    starts = np.array([[1.0, math.inf]])
-    D = np.array([[0.0, math.inf], [math.inf, 0.0]])
-    assert build_queues(starts, D, [None], [0, 1], np.isfinite(starts), scale=np.ones(1)) == [[0]]
-
-
 @settings(max_examples=80, deadline=None)
 @given(st.integers(0, 10_000), st.integers(1, 5), st.integers(0, 12))
 def test_best_insertion_equals_brute_force(seed: int, n_agents: int, n_held: int) -> None:
@@ -179,42 +147,3 @@ def test_best_insertion_equals_brute_force(seed: int, n_agents: int, n_held: int
     assert (got.agent, got.position) == (a, k) or got.delta_m * scale[got.agent] == pytest.approx(
         tries[[t[1:] for t in tries].index((got.agent, got.position))][0]
     )
-
-
-@settings(max_examples=60, deadline=None)
-@given(st.integers(0, 10_000), st.integers(1, 4), st.integers(1, 9))
-def test_distance_objective_keeps_the_makespan_bound(seed: int, n_agents: int, n: int) -> None:
-    rng = np.random.default_rng(seed)
-    p = rng.uniform(0, 50, (n + n_agents, 2))
-    dist = np.linalg.norm(p[:, None] - p[None], axis=2)
-    starts, D = dist[n:, :n], dist[:n, :n]
-    order = rng.permutation(n)
-    heads = [int(order[a]) if a < n and rng.random() < 0.3 else None for a in range(n_agents)]
-    held = {h for h in heads if h is not None}
-    cand = [t for t in range(n) if t not in held]
-    kw = {
-        "scale": np.ones(n_agents),
-        "speed_mps": rng.uniform(0.5, 2.0, n_agents),
-        "dwell_s": rng.uniform(0.0, 10.0, n),
-    }
-    ok = np.ones_like(starts, dtype=bool)
-    minimax = build_queues(starts, D, heads, cand, ok, objective="makespan", **kw)
-    bounded = build_queues(starts, D, heads, cand, ok, objective="distance", **kw)
-
-    def finish(queues: list[list[int]]) -> float:
-        return max(
-            route_length(starts[a], D, q) / kw["speed_mps"][a] + kw["dwell_s"][q].sum()
-            for a, q in enumerate(queues)
-        )
-
-    def total(queues: list[list[int]]) -> float:
-        return sum(route_length(starts[a], D, q) for a, q in enumerate(queues))
-
-    assert sorted(t for q in bounded for t in q) == list(range(n))
-    assert [q[0] for q, h in zip(bounded, heads, strict=True) if h is not None] == sorted(
-        held, key=heads.index
-    )
-    assert finish(bounded) <= (1 + MAKESPAN_SLACK) * finish(minimax) + 1e-9
-    if finish(minimax) <= finish(bounded):
-        # The MiniMax plan keeps the bound too, so the distance objective is no longer.
-        assert total(bounded) <= total(minimax) + 1e-9
