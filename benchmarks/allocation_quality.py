@@ -51,7 +51,7 @@ from missionctl.allocation.ortools_model import solve_routing
 from missionctl.allocation.problem import RoundFleet, round_fleet
 from missionctl.allocation.round import round_problem
 from missionctl.maps import load_map
-from missionctl.mission.runner import load_mission_map
+from missionctl.maps.loading import load_mission_map
 from missionctl.planning import Planner
 from missionctl.spec import MapSpec, Mission, load_mission
 

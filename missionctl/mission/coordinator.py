@@ -230,6 +230,11 @@ class Coordinator:
             view.lost = False
             self.log.append(now_s, "agent_recovered", agent=name)
             self._round_due = True
+        inspecting = hb.state == "inspecting" and hb.executing is not None
+        if not inspecting:
+            view.inspecting_since_s = None
+        elif view.inspecting_since_s is None or hb.executing != view.executing:
+            view.inspecting_since_s = hb.t_s
         view.executing, view.queue, view.position_m = hb.executing, hb.queue, hb.position_m
         view.state, view.battery, view.tree_type, view.tree = (
             hb.state,
@@ -322,7 +327,7 @@ class Coordinator:
         announceable = [r for r in pool if r.status != "executing" or self.settings.preempt]
         if not bidders or not announceable:
             return
-        states = [self._agent_state(n) for n in bidders]
+        states = [self._agent_state(n, now_s) for n in bidders]
         tstates = [task_state(r.task) for r in pool]
         oracle = BidOracle({n: bids[n] for n in bidders}, self.task_oracle)
         result = run_round(states, tstates, self.policy, oracle, preempt=self.settings.preempt)
@@ -332,13 +337,20 @@ class Coordinator:
         awards = {n: tuple(result.awards.get(n, ())) for n in bidders}
         self._apply(awards, now_s)
 
-    def _agent_state(self, name: str) -> AgentState:
+    def _agent_state(self, name: str, now_s: float) -> AgentState:
         view = self.views[name]
         queue = view.queue if view.executing is None else (view.executing, *view.queue)
+        # An agent dwelling at its task has only the rest of the dwell left: the queue policies
+        # plan with it (counting the whole dwell would make it look late and move work off it).
+        busy = None
+        rec = self.tasks.get(view.executing) if view.executing is not None else None
+        if rec is not None and view.inspecting_since_s is not None:
+            busy = max(0.0, rec.task.dwell_s - (now_s - view.inspecting_since_s))
         return dataclasses.replace(
             agent_state(self.specs[name], position_m=view.position_m),
             queue=queue,
             executing=view.executing,
+            busy_s=busy,
         )
 
     def _log_bids(self, result: RoundResult, now_s: float) -> None:

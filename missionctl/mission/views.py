@@ -72,6 +72,8 @@ class AgentView:
     """What the operator commanded (None: the agent takes part in the auction)."""
     seq: int = 0
     """The last sequence number sent to the agent (awards, cancels, commands)."""
+    inspecting_since_s: float | None = None
+    """When the agent's heartbeats began to say it dwells at its task in execution."""
 
 
 @dataclass(frozen=True)

@@ -23,9 +23,9 @@ from missionctl.allocation import (
     register_policy,
     unregister_policy,
 )
+from missionctl.dry_run import run_mission
 from missionctl.maps import load_map
-from missionctl.mission import run_mission
-from missionctl.mission.runner import load_mission_map
+from missionctl.maps.loading import load_mission_map
 from missionctl.planning import Planner
 from missionctl.report import MissionReport
 from missionctl.spec import MapSpec, Mission, load_mission
