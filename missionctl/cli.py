@@ -12,7 +12,7 @@ import sys
 
 import typer
 
-from missionctl.commands import emulate, plan, run, synth, validate
+from missionctl.commands import emulate, plan, remote, report, run, serve, synth, validate
 from missionctl.commands import map as map_commands
 from missionctl.commands._output import stderr
 from missionctl.commands._policy import PolicyCommand
@@ -39,6 +39,11 @@ app.add_typer(map_commands.map_app, name="map")
 app.command(cls=PolicyCommand)(plan.plan)
 app.command(cls=PolicyCommand)(run.run)
 app.command()(emulate.emulate)
+app.command(cls=PolicyCommand)(serve.serve)
+app.add_typer(remote.task_app, name="task")
+app.add_typer(remote.agent_app, name="agent")
+app.command()(remote.status)
+app.command()(report.report)
 
 
 def main() -> None:

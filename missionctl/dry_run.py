@@ -14,9 +14,11 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any
 
+from missionctl.errors import MissionError, MissionStopped
 from missionctl.mission.clock import Clock, PacedClock, VirtualClock
 from missionctl.mission.progress import MissionProgress
 from missionctl.mission.result import MissionReport
+from missionctl.mission.safestop import SafeStop
 from missionctl.mission.session import MissionRun
 from missionctl.mission.vehicle import VehicleBackend
 from missionctl.spec.model import Mission
@@ -68,13 +70,17 @@ def run_mission(
     vehicles: Mapping[str, VehicleBackend] | None = None,
     realtime: bool = False,
     progress: Callable[[MissionProgress], None] | None = None,
+    stop: SafeStop | None = None,
     **kwargs: Any,
 ) -> MissionReport:
     """Run ``mission`` to its end and return the report.
 
     Without ``vehicles``, in the simulator (:func:`dry_run`); ``realtime`` paces it to wall time.
     With ``vehicles`` (connected and ready, for example a PX4 session's), on them. ``progress``
-    is called with a :class:`MissionProgress` after every step; the other keyword arguments
+    is called with a :class:`MissionProgress` after every step. ``stop`` is the safe stop
+    (:mod:`missionctl.mission.safestop`): a signal it counts stops the mission and the report
+    is marked ``interrupted``; an error in flight brings the agents down and raises
+    :class:`~missionctl.errors.MissionStopped` with the report. The other keyword arguments
     are :class:`MissionRun`'s.
     """
     if vehicles is None:
@@ -83,10 +89,25 @@ def run_mission(
         run = dry_run(mission, **kwargs)
     else:
         run = MissionRun(mission, vehicles=vehicles, **kwargs)
-    while True:
-        run.step()
-        if progress is not None:
-            progress(run.progress())
-        if run.done:
-            return run.report()
-        run.advance()
+    try:
+        while True:
+            if stop is not None and stop.check(run):
+                break
+            try:
+                run.step()
+            except MissionError as exc:
+                if stop is None:
+                    raise
+                stop.failed(run, exc)
+            if progress is not None:
+                progress(run.progress())
+            if run.done:
+                break
+            run.advance()
+    except MissionError as exc:
+        if stop is None:
+            raise
+        raise MissionStopped(str(stop.error or exc), run.report()) from None
+    if stop is not None and stop.error is not None:
+        raise MissionStopped(str(stop.error), run.report())
+    return run.report()

@@ -7,17 +7,21 @@ Every message names the offending file, line, field or entity, so that a user kn
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 __all__ = [
     "AllocationError",
     "CyclicDependency",
     "DispatchError",
     "InputFileError",
+    "JournalError",
     "Location",
     "MapError",
     "MissionError",
+    "MissionStopped",
     "MissionctlError",
     "NoPath",
+    "ServerError",
     "SpecError",
     "SynthesisError",
     "TreeTooLarge",
@@ -108,6 +112,15 @@ class MissionError(MissionctlError):
     """A mission cannot be run as requested (bad fault specification, unknown agent, ...)."""
 
 
+class MissionStopped(MissionError):
+    """A mission that failed in flight and was brought down safely; ``report`` is its report so
+    far (marked interrupted), for the caller to write."""
+
+    def __init__(self, message: str, report: Any) -> None:
+        super().__init__(message)
+        self.report = report
+
+
 class DispatchError(MissionctlError):
     """A vehicle refused a command, or its link failed, during a real (PX4) mission."""
 
@@ -148,3 +161,11 @@ class BadLocation(OperatorError):
     def __init__(self, message: str, nearest_free_m: tuple[float, float, float] | None) -> None:
         super().__init__(message)
         self.nearest_free_m = nearest_free_m
+
+
+class JournalError(MissionctlError):
+    """A mission journal cannot be created, read or resumed (wrong file, other mission, ...)."""
+
+
+class ServerError(MissionctlError):
+    """A client command got no answer from ``missionctl serve``, or the server refused it."""

@@ -15,6 +15,7 @@ from missionctl.mavlink.modes import Profile
 from missionctl.mission.events import OperatorEvent
 from missionctl.mission.progress import MissionProgress
 from missionctl.mission.result import MissionReport
+from missionctl.mission.safestop import SafeStop
 from missionctl.spec.model import Fault, Mission
 
 if TYPE_CHECKING:
@@ -39,10 +40,12 @@ def fly(
     progress: Callable[[MissionProgress], None] | None = None,
     on_emulator_error: Callable[[str], None] | None = None,
     on_warning: Callable[[str], None] | None = None,
+    stop: SafeStop | None = None,
 ) -> MissionReport:
     """Fly ``mission`` to its end: a dry run, or on the agents' PX4s (``emulate``: emulated ones
     on loopback, ``time_scale`` times faster than real time; ``profile``, ``accept_failsafe``,
-    ``on_emulator_error`` and ``on_warning`` are :func:`missionctl.px4_session.px4_session`'s)."""
+    ``on_emulator_error`` and ``on_warning`` are :func:`missionctl.px4_session.px4_session`'s;
+    ``stop`` is :func:`missionctl.dry_run.run_mission`'s safe stop)."""
     if emulate and not px4:
         raise MissionError("--emulate needs --px4")
     if not px4:
@@ -54,6 +57,7 @@ def fly(
             operator_events=operator_events,
             progress=progress,
             voxel_map=voxel_map,
+            stop=stop,
         )
     from missionctl.px4_session import px4_session
 
@@ -76,4 +80,5 @@ def fly(
             operator_events=operator_events,
             progress=progress,
             voxel_map=voxel_map,
+            stop=stop,
         )

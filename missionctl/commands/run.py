@@ -88,8 +88,10 @@ def run(
     ] = False,
 ) -> None:
     """Run a mission: auction rounds, behaviour trees, faults, report (dry run unless --px4)."""
+    from missionctl.errors import MissionError, MissionStopped
     from missionctl.flight import fly
     from missionctl.mission import load_mission_map
+    from missionctl.mission.safestop import SafeStop, StopControl
     from missionctl.mission.scripting import parse_script
     from missionctl.report.live import LiveProgress, print_report
     from missionctl.report.output import check_outputs, write_results
@@ -107,26 +109,40 @@ def run(
     )
     check_outputs(report=report, plot=plot)  # before the flight: a result must not be lost
     grid = load_mission_map(mission)  # once: the run and the plot share it
-    with LiveProgress(every_s=0.0 if realtime else 1.0) as live:
-        result = fly(
-            mission,
-            grid,
-            policy=policy,
-            faults=faults,
-            operator_events=events,
-            realtime=realtime,
-            px4=px4,
-            emulate=emulate,
-            time_scale=time_scale,
-            profile=profile,
-            accept_failsafe=accept_failsafe,
-            progress=live.update,
-            on_emulator_error=stderr,
-            on_warning=lambda text: stderr(f"warning: {text}"),
-        )
+    control = StopControl()
+    failure: str | None = None
+    paced = realtime or px4
+    progress = LiveProgress(every_s=0.0 if paced else 1.0, lines_every_s=5.0 if paced else None)
+    # The safe stop: SIGINT and SIGTERM bring the fleet down, and the report is still written.
+    with progress as live, control.signals():
+        try:
+            result = fly(
+                mission,
+                grid,
+                policy=policy,
+                faults=faults,
+                operator_events=events,
+                realtime=realtime,
+                px4=px4,
+                emulate=emulate,
+                time_scale=time_scale,
+                profile=profile,
+                accept_failsafe=accept_failsafe,
+                progress=live.update,
+                on_emulator_error=stderr,
+                on_warning=lambda text: stderr(f"warning: {text}"),
+                stop=SafeStop(control, mission.stop),
+            )
+        except MissionStopped as exc:  # down safely after an error: the report is written
+            result, failure = exc.report, str(exc)
     written = write_results(
         result, grid, report=report, plot=plot, title=mission.name, extent=extent.value
     )
     for path in written:
         stderr(f"wrote {path}")
     print_report(result, as_json=as_json)
+    if failure is not None:
+        raise MissionError(failure)
+    if control.count:
+        stderr(f"interrupted by {control.reason}: the report is marked interrupted")
+        raise typer.Exit(130 if control.reason == "SIGINT" else 143)

@@ -249,6 +249,12 @@ class MissionAgent:
         elif command is AgentCommand.HOLD:
             self.primitives.halt_motion()
 
+    def restore_clock(self, now_s: float, *, flying: bool) -> None:
+        """A resumed mission at ``now_s``: idle since now, no landing to report for the restart."""
+        self._now_s = self._idle_since_s = now_s
+        self._was_flying = flying
+        self._dirty = True
+
     def _drop_current(self) -> None:
         self.task = None
         self._dwell_start_s = None
@@ -338,6 +344,9 @@ class MissionAgent:
     def _tick(self, now_s: float) -> None:
         if self.task is None and self.queue:
             self.task = self.queue.pop(0)
+            # The same task given back (after a land or a preemption) is planned afresh: the old
+            # path starts where the vehicle was then, and flying on along it can cross rock.
+            self.primitives.forget_task_path()
             self._dwell_start_s = None
             self._default_active = False
             self._log(now_s, "started", agent=self.name, task=self.task.id)

@@ -109,10 +109,11 @@ class MissionClock:
     def started(self) -> bool:
         return self._t0 is not None
 
-    def start(self) -> None:
-        """Mission time 0 is now (once; later calls change nothing)."""
+    def start(self, at_s: float = 0.0) -> None:
+        """Mission time ``at_s`` (0, or a resumed mission's) is now (once; later calls change
+        nothing)."""
         if self._t0 is None:
-            self._t0 = self.base.now_s()
+            self._t0 = self.base.now_s() - at_s
 
     def now_s(self) -> float:
         if self._t0 is None:

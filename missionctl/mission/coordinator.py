@@ -135,6 +135,15 @@ class Coordinator:
         self._announced = 0
         self._open: _OpenRound | None = None
 
+    def restore_views(self, now_s: float, *, lost: set[str]) -> None:
+        """A resumed mission at ``now_s``: every agent heard now except those lost before, and
+        the periodic rounds back on their cadence from t = 0."""
+        for name, view in self.views.items():
+            view.last_heard_s, view.lost = now_s, name in lost
+        while self._next_round_s <= now_s + 1e-9:
+            self._next_round_s += self._period_s
+        self._round_due = True
+
     @property
     def all_closed(self) -> bool:
         return all(r.closed for r in self.tasks.values())

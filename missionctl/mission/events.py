@@ -40,7 +40,7 @@ Event types (``Event.type``):
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from missionctl.spec.model import Task
@@ -99,6 +99,11 @@ class EventLog:
         for notify in tuple(self._subscribers):
             notify(event)
         return event
+
+    def restore(self, events: list[Event]) -> None:
+        """Start over from a journal's events, numbered as they were (a resumed mission; the
+        only rewrite of the log)."""
+        self._events[:] = [replace(e, seq=i + 1) for i, e in enumerate(events)]
 
     @property
     def last_seq(self) -> int:

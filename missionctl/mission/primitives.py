@@ -143,6 +143,10 @@ class AgentPrimitives:
         """
         self._home_path = None
 
+    def forget_task_path(self) -> None:
+        """A task (re)started: plan it from where the vehicle is now, never from an old path."""
+        self._task_path = None
+
     def halt_motion(self) -> None:
         """A pre-empted motion: hover, and forget the path home so that it is replanned."""
         self._home_path = None

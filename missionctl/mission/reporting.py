@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 from missionctl.mission.agent import MissionAgent
 from missionctl.mission.coordinator import Coordinator
-from missionctl.mission.events import EventLog
+from missionctl.mission.events import Event, EventLog
 from missionctl.mission.result import AgentReport, MissionReport, TaskReport
 from missionctl.spec.model import Mission, Vec3
 
@@ -23,10 +23,20 @@ class Tracker:
         self.track_m: dict[str, float] = dict.fromkeys(agents, 0.0)
         self.to_tasks_m: dict[str, float] = dict.fromkeys(agents, 0.0)
         self._finished: dict[str, int] = dict.fromkeys(agents, 0)
+        self._before_m: dict[str, float] = dict.fromkeys(agents, 0.0)
 
     def distance_m(self, name: str) -> float:
         value = self.agents[name].vehicle.odometer_m()
-        return float(value) if value is not None else self.track_m[name]
+        flown = float(value) if value is not None else self.track_m[name]
+        return self._before_m[name] + flown
+
+    def resume(self, name: str, *, distance_m: float, to_tasks_m: float) -> None:
+        """A resumed mission: the agent flew ``distance_m`` before (its vehicle's odometer, like
+        the process, starts again), and its finished list is already counted."""
+        self._before_m[name] = distance_m
+        self.to_tasks_m[name] = to_tasks_m
+        self.paths[name] = [self.agents[name].position_m()]
+        self._finished[name] = len(self.agents[name].finished)
 
     def record(self, now_s: float) -> None:
         for name, agent in self.agents.items():
@@ -39,6 +49,29 @@ class Tracker:
             if len(agent.finished) != self._finished[name]:
                 self._finished[name] = len(agent.finished)
                 self.to_tasks_m[name] = self.distance_m(name)
+
+
+def credited_tasks(
+    name: str,
+    finished: Sequence[tuple[str, float]],
+    holders: Mapping[str, tuple[str | None, str]],
+) -> tuple[str, ...]:
+    """The tasks an agent's report line lists: those it finished that the coordinator credits
+    to it (``holders``: task id -> (agent, status)), in the order it finished them."""
+    return tuple(tid for tid, _ in finished if holders.get(tid) == (name, "finished"))
+
+
+def interruption(
+    events: Sequence[Event], *, action: str | None, reason: str | None, settled: bool
+) -> dict[str, object] | None:
+    """The report's ``interrupted`` marker of a stopped mission (None if it was not stopped):
+    why, how the agents came down, when the stop began and whether they all were down."""
+    if action is None:
+        return None
+    # The first stop since the last resume (an escalation, a second signal, comes later).
+    last_resume = max((i for i, e in enumerate(events) if e.type == "resumed"), default=-1)
+    began = next(e.t_s for e in events[last_resume + 1 :] if e.type == "mission_aborted")
+    return {"reason": reason, "action": action, "at_s": round(began, 3), "settled": settled}
 
 
 def build_report(
@@ -60,11 +93,10 @@ def build_report(
         AgentReport(
             name=a.name,
             distance_m=tracker.distance_m(a.name),
-            tasks=tuple(
-                tid
-                for tid, _ in agents[a.name].finished
-                if coordinator.tasks[tid].agent == a.name
-                and coordinator.tasks[tid].status == "finished"
+            tasks=credited_tasks(
+                a.name,
+                agents[a.name].finished,
+                {tid: (r.agent, r.status) for tid, r in coordinator.tasks.items()},
             ),
             failed=agents[a.name].failed,
         )

@@ -5,6 +5,11 @@ The JSON has exactly these top-level keys: ``duration_s``, ``total_distance_m``,
 ``tasks``, ``failed``), ``tasks`` (``id``, ``added_s``, ``assigned_s``, ``finished_s``,
 ``execution_s``, ``agent``, ``status``) and ``events``. Floats are rounded to millimetres and
 milliseconds and keys are sorted, so the same mission gives the same bytes.
+
+A mission that was stopped before its end (an operator's abort, SIGINT or SIGTERM, a fatal
+error) has one more key, ``interrupted``: ``reason``, ``action`` (how the agents came down),
+``at_s`` (when the stop began) and ``settled`` (whether every agent was down and disarmed when
+the report was written).
 """
 
 from __future__ import annotations
@@ -82,6 +87,7 @@ class MissionReport:
     events: tuple[Event, ...]
     paths_m: dict[str, tuple[Vec3, ...]] = field(default_factory=dict, hash=False)
     homes_m: dict[str, Vec3] = field(default_factory=dict, hash=False)
+    interrupted: dict[str, Any] | None = field(default=None, hash=False)
 
     def to_json(self) -> dict[str, Any]:
         """The report as JSON-ready data (the documented contract)."""
@@ -113,6 +119,7 @@ class MissionReport:
                 for t in self.tasks
             ],
             "events": [e.to_json() for e in self.events],
+            **({} if self.interrupted is None else {"interrupted": self.interrupted}),
         }
 
 

@@ -30,7 +30,7 @@ import threading
 from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
-from missionctl.errors import MissionError
+from missionctl.errors import Conflict, MissionError
 from missionctl.maps.pointcheck import task_point_ceiling_m
 from missionctl.mission import operator
 from missionctl.mission.agent import MissionAgent
@@ -46,7 +46,7 @@ from missionctl.mission.preflight import (
     scripted_events,
 )
 from missionctl.mission.progress import MissionProgress, progress_of, timeout_message
-from missionctl.mission.reporting import Tracker, build_report
+from missionctl.mission.reporting import Tracker, build_report, interruption
 from missionctl.mission.result import MissionReport
 from missionctl.mission.vehicle import VehicleBackend
 from missionctl.mission.views import AgentSnapshot, MissionSnapshot, MissionState, TaskSnapshot
@@ -188,11 +188,25 @@ class MissionRun:
         self.clock = MissionClock(clock if clock is not None else WallClock())
         self.done = False
         self._state = MissionState.PAUSED if paused else MissionState.RUNNING
+        #: Set by :meth:`stop`: how the agents come down (``return_home``, ``land``,
+        #: ``hold_then_land``) and why (``abort``, ``SIGINT``, ``error: ...``).
+        self.stop_action: str | None = None
+        self.stop_reason: str | None = None
+        self._land_at_s: float | None = None
+        #: Bytes a resumed mission's first life exchanged (its transport starts at 0).
+        self.bytes_before = 0
         self._next_s = 0.0
         self._lock = threading.RLock()
         self._names: dict[tuple[str, str], tuple[str, ...]] = {}
 
     # -- the loop -----------------------------------------------------------------------------
+    def start_at(self, t_s: float) -> None:
+        """Start the clock at mission time ``t_s`` (a mission resumed from its journal), with
+        the scripted failures due by then left out: they already happened."""
+        self.clock.start(t_s)
+        self._next_s = t_s
+        self._fail_at = [(t, who) for t, who in self._fail_at if t > t_s + 1e-9]
+
     @property
     def state(self) -> MissionState:
         return self._state
@@ -236,10 +250,13 @@ class MissionRun:
 
     def _check_end(self, now: float) -> None:
         agents, pending = self.agents, self.pending
-        at_rest = all(a.failed or a.at_rest_home() for a in agents.values())
         if self._state is MissionState.ABORTED:
-            self.done = at_rest
+            if self._land_at_s is not None and now + 1e-9 >= self._land_at_s:
+                self._land_at_s = None
+                self._command_all(AgentCommand.LAND)
+            self.done = self._land_at_s is None and self._stopped_at_rest()
             return
+        at_rest = all(a.failed or a.at_rest_home() for a in agents.values())
         if not pending and self.coordinator.all_closed and at_rest:
             self.done = True
             self._state = MissionState.FINISHED
@@ -289,20 +306,27 @@ class MissionRun:
     def report(self) -> MissionReport:
         """The report, so far or at the end (the contract of ``run --report``)."""
         with self._lock:
-            return build_report(
+            report = build_report(
                 duration_s=self.clock.now_s(),
                 mission=self.mission,
                 coordinator=self.coordinator,
                 agents=self.agents,
                 tracker=self.tracker,
                 log=self.log,
-                bytes_exchanged=self.transport.bytes_sent,
+                bytes_exchanged=self.bytes_before + self.transport.bytes_sent,
             )
+            marker = interruption(
+                list(self.log), action=self.stop_action, reason=self.stop_reason, settled=self.done
+            )
+            return report if marker is None else dataclasses.replace(report, interrupted=marker)
 
     # -- the operator -------------------------------------------------------------------------
     def add_task(self, task: Task) -> None:
         """Add a task now (``Conflict`` for a taken id, ``BadLocation`` off free space)."""
         with self._lock:
+            if any(isinstance(e, AddTask) and e.task.id == task.id for e in self.pending):
+                # The mission adds it later itself: the operator's would be overwritten then.
+                raise Conflict(f"task id '{task.id}' is already taken")
             operator.add_task(
                 self.coordinator,
                 self.grid,
@@ -375,18 +399,54 @@ class MissionRun:
 
     def abort(self) -> None:
         """End the auction for good and send every agent home to land."""
+        self.stop("return_home", reason="abort")
+
+    def stop(self, action: str, *, reason: str, hold_s: float = 0.0) -> None:
+        """End the auction for good and bring every agent down (the safe stop).
+
+        ``action`` is ``return_home`` (fly home and land), ``land`` (where it is) or
+        ``hold_then_land`` (hover ``hold_s`` of mission time, then land). The run is done once
+        every agent that has not failed is on the ground and disarmed (and home, for
+        ``return_home``). A later call may change the action: a second signal turns a return
+        home into a landing where they are.
+        """
         with self._lock:
-            if self._state in (MissionState.FINISHED, MissionState.ABORTED):
+            if self.done or action == self.stop_action:
                 return
+            if action not in ("return_home", "land", "hold_then_land"):
+                raise ValueError(f"unknown stop action {action!r}")
             if not self.clock.started:
                 self.clock.start()
+            now = self.clock.now_s()
             self._state = MissionState.ABORTED
             self.coordinator.aborted = True
-            self.log.append(self.clock.now_s(), "mission_aborted")
-            for name in self.agents:
-                operator.command_agent(
-                    self.coordinator, name, AgentCommand.RETURN_HOME, self.clock.now_s()
-                )
+            self.pending.clear()
+            self.stop_action, self.stop_reason = action, reason
+            self.log.append(now, "mission_aborted", action=action, reason=reason)
+            self._land_at_s = now + hold_s if action == "hold_then_land" else None
+            self._command_all(
+                {
+                    "return_home": AgentCommand.RETURN_HOME,
+                    "land": AgentCommand.LAND,
+                    "hold_then_land": AgentCommand.HOLD,
+                }[action]
+            )
+
+    def _command_all(self, command: AgentCommand) -> None:
+        for name, agent in self.agents.items():
+            if not agent.failed:
+                operator.command_agent(self.coordinator, name, command, self.clock.now_s())
+
+    def _stopped_at_rest(self) -> bool:
+        for agent in self.agents.values():
+            if agent.failed:
+                continue
+            vehicle = agent.vehicle
+            if not vehicle.is_landed() or vehicle.is_armed():
+                return False
+            if self.stop_action == "return_home" and not agent.at_rest_home():
+                return False
+        return True
 
     def snapshot(self) -> MissionSnapshot:
         """The mission now, as the coordinator knows it (through the agents' messages)."""

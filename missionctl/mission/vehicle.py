@@ -53,6 +53,22 @@ class VehicleBackend(ABC):
     def is_landed(self) -> bool:
         """On the ground (landed state), armed or not."""
 
+    def restore_state(
+        self,
+        *,
+        position_m: Vec3,
+        home_m: Vec3 | None,
+        flying: bool,
+        armed: bool,
+        offboard: bool,
+    ) -> None:
+        """Take the state journaled before the mission process died (``serve --resume``).
+
+        A real vehicle is where it is and keeps its own state, so the default does nothing; the
+        simulator, whose vehicles died with the process, puts them back where they were.
+        """
+        return None
+
     def fault(self) -> str | None:
         """A reason when the vehicle left our control unasked (failsafe, RC override), else None."""
         return None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from types import TracebackType
 from typing import Any
 
@@ -47,18 +48,27 @@ class LiveProgress:
 
     ``update`` takes a snapshot after every step and redraws when ``every_s`` of mission time
     has gone by: rendering every simulated step would dominate a dry run (rich refreshes at 8 Hz).
+    When stderr is not a terminal, ``lines_every_s`` writes a :func:`progress_line` that often
+    instead (a paced or PX4 run logged to a file).
     """
 
-    def __init__(self, *, every_s: float = 1.0) -> None:
+    def __init__(self, *, every_s: float = 1.0, lines_every_s: float | None = None) -> None:
         err = Console(stderr=True)
         self._live = (
             Live(console=err, refresh_per_second=8, transient=True) if err.is_terminal else None
         )
         self._every_s = every_s
+        self._lines_every_s = lines_every_s
         self._last_s: float | None = None
 
     def update(self, snapshot: MissionProgress) -> None:
         if self._live is None:
+            # Not a terminal (a log, a pipe): with ``lines_every_s``, one plain line that often.
+            if self._lines_every_s is not None and (
+                self._last_s is None or snapshot.t_s - self._last_s >= self._lines_every_s
+            ):
+                self._last_s = snapshot.t_s
+                sys.stderr.write(progress_line(snapshot) + "\n")
             return
         if self._last_s is None or snapshot.t_s - self._last_s >= self._every_s:
             self._last_s = snapshot.t_s

@@ -21,6 +21,7 @@ from missionctl.spec.model import (
     MapSpec,
     Mission,
     RiskParams,
+    StopSettings,
     Task,
     Vec3,
 )
@@ -275,6 +276,7 @@ def build_mission(doc: Document, libraries: dict[int, CapabilityLibrary]) -> Mis
         heartbeat_timeout_s=float(a.get("heartbeat_timeout_s", 5)),
     )
     db = data.get("default_behaviour", {})
+    stop = data.get("stop", {})
     comms = tuple(
         CommsNode(
             position_m=_vec(n["position_m"]), range_m=float(n["range_m"]), name=n.get("name", "")
@@ -298,6 +300,11 @@ def build_mission(doc: Document, libraries: dict[int, CapabilityLibrary]) -> Mis
         tasks=tasks,
         auction=auction,
         default_behaviour=DefaultBehaviour(idle_timeout_s=float(db.get("idle_timeout_s", 30))),
+        stop=StopSettings(
+            action=stop.get("action", "return_home"),
+            hold_s=float(stop.get("hold_s", 5)),
+            settle_timeout_s=float(stop.get("settle_timeout_s", 120)),
+        ),
         comms_nodes=comms,
         faults=faults,
         signing_key_env=data.get("mavlink", {}).get("signing_key_env", "MISSIONCTL_MAVLINK_KEY"),

@@ -27,6 +27,7 @@ __all__ = [
     "MapSpec",
     "Mission",
     "RiskParams",
+    "StopSettings",
     "Task",
     "Vec3",
     "primitive_name",
@@ -217,6 +218,15 @@ class DefaultBehaviour:
 
 
 @dataclass(frozen=True)
+class StopSettings:
+    """The safe stop (see :mod:`missionctl.mission.safestop`): how agents come down on a stop."""
+
+    action: Literal["return_home", "land", "hold_then_land"] = "return_home"
+    hold_s: float = 5.0
+    settle_timeout_s: float = 120.0
+
+
+@dataclass(frozen=True)
 class CommsNode:
     """A Wi-Fi mesh node: agents within ``range_m`` of any node can talk to the coordinator."""
 
@@ -244,6 +254,7 @@ class Mission:
     tasks: tuple[Task, ...]
     auction: AuctionSettings = field(default_factory=AuctionSettings)
     default_behaviour: DefaultBehaviour = field(default_factory=DefaultBehaviour)
+    stop: StopSettings = field(default_factory=StopSettings)
     comms_nodes: tuple[CommsNode, ...] = ()
     faults: tuple[Fault, ...] = ()
     #: Environment variable that holds the MAVLink 2 signing key of PX4 missions.

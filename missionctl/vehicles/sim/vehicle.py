@@ -123,6 +123,27 @@ class SimVehicle(VehicleBackend):
     def fault(self) -> str | None:
         return "failed" if self._failed else None
 
+    def restore_state(
+        self,
+        *,
+        position_m: Vec3,
+        home_m: Vec3 | None,
+        flying: bool,
+        armed: bool,
+        offboard: bool,
+    ) -> None:
+        self._pos = np.asarray(position_m, dtype=float)
+        if bool(points_blocked(self._grid, self._pos)[0]):
+            raise MissionError(
+                f"agent '{self.name}': journaled position {_fmt(self._pos)} is in rock or "
+                "outside the map"
+            )
+        self._home = None if home_m is None else np.asarray(home_m, dtype=float)
+        if self._home is not None:
+            self._ground_z = float(self._home[2])
+        self._flying, self._armed, self._offboard = flying, armed, offboard
+        self._cmd = None
+
     def busy(self) -> bool:
         """True while a command is still moving the vehicle."""
         return self._cmd is not None and not self._cmd.done and not self._failed
@@ -176,6 +197,9 @@ class SimVehicle(VehicleBackend):
     def hold(self) -> None:
         # A hover: drop whatever was moving the vehicle, stay where it is.
         if self._cmd is not None and self._cmd.kind != "land":
+            if self._cmd.kind == "climb" and self._pos[2] > self._ground_z + _EPS_M:
+                # Held mid-take-off, it hovers off the ground: it is flying (PX4 would say so).
+                self._flying = True
             self._cmd = None
 
     def land(self) -> Outcome:

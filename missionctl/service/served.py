@@ -1,0 +1,358 @@
+"""A mission served live: one :class:`~missionctl.mission.MissionRun` stepped by the main thread,
+read and commanded by the API's threads, journaled as it goes.
+
+Concurrency: one lock covers the run and what is journaled of it. The mission loop holds it for
+a step; an API call holds it to read a view or to apply a command. A command's batch (the
+command and the events it caused) and every step's batch go, in the order taken, to the
+journal's writing thread; the API answers a command only once its batch is on disk
+(:class:`~missionctl.service.writer.Ticket`). The event feeds (``GET /api/events`` and the SSE
+stream) only show events already on disk, so no client ever sees an event that a crash could
+take back.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from typing import Any
+
+from missionctl.errors import Conflict, JournalError, MissionError, UnknownEntity
+from missionctl.mission import MissionRun
+from missionctl.mission.checkpoint import agent_row, progress_row, task_row
+from missionctl.mission.safestop import SafeStop
+from missionctl.mission.views import MissionState, TaskSnapshot
+from missionctl.report.model import report_json
+from missionctl.service.hub import EventHub
+from missionctl.service.journal import Journal, JournalBatch
+from missionctl.service.live import JournalUnavailable
+from missionctl.service.models import (
+    AgentView,
+    CommandResult,
+    EventView,
+    MissionView,
+    NewTask,
+    TaskEdit,
+    TaskView,
+    TreeNode,
+)
+from missionctl.service.writer import JournalWriter, Ticket
+from missionctl.spec.model import Task
+
+__all__ = ["ServedMission"]
+
+#: Longest wait of the loop [s] while the mission is not started or is over.
+_POLL_S = 0.05
+#: Agent positions and the figures of the report are journaled at least this often [s of wall].
+_AGENT_ROWS_EVERY_S = 1.0
+_STATUS = {"S": "SUCCESS", "F": "FAILURE", "R": "RUNNING", "-": "INVALID"}
+
+
+class ServedMission:
+    """The live mission behind the API (a :class:`~missionctl.service.live.LiveMission`).
+
+    Parameters
+    ----------
+    run:
+        The mission, built (or restored from a journal) and not stepped yet.
+    journal:
+        Where to journal it, or None.
+    journaled_seq:
+        Events already in the journal (a resumed mission's).
+    """
+
+    def __init__(
+        self, run: MissionRun, *, journal: Journal | None = None, journaled_seq: int = 0
+    ) -> None:
+        self.run = run
+        self.lock = threading.RLock()
+        self.hub = EventHub()
+        self.journal_path = None if journal is None else str(journal.path)
+        self.error: str | None = None
+        self._submitted_seq = journaled_seq
+        self._durable_seq = journaled_seq
+        self._task_rows: dict[str, dict[str, Any]] = {}
+        self._agent_rows: dict[str, dict[str, Any]] = {}
+        self._agents_at = -1e9
+        self._steps = 0
+        self._agents_cache: tuple[int, list[AgentView]] | None = None
+        self._trees: dict[tuple[str, str], list[tuple[str, str, int]]] = {}
+        self._writer = JournalWriter(journal, self._on_durable)
+        if journal is not None:
+            self._task_rows = {t["id"]: t for t in journal.tasks()}
+        self._submit(self._batch(force_rows=True))
+
+    # -- the loop ---------------------------------------------------------------------------
+    def step(self) -> None:
+        """One mission step, journaled (the move to the next step is :meth:`advance`)."""
+        with self.lock:
+            self.run.step()
+            self._steps += 1
+            self._submit(self._batch())
+
+    def loop(self, stop: SafeStop, *, exit_when_done: bool = False) -> None:
+        """Step the mission, paced by its clock, until it is done (then, unless
+        ``exit_when_done``, keep serving until a stop is asked), and journal its last state."""
+        run = self.run
+        while True:
+            with self.lock:
+                end = stop.check(run)
+            if end:
+                break
+            if run.done or (not run.clock.started and run.state is MissionState.PAUSED):
+                if (run.done and exit_when_done) or stop.control.count:
+                    break
+                time.sleep(_POLL_S)  # not started yet, or over: the API still answers
+                if not run.done:
+                    self.step()  # starts the clock once the operator starts the mission
+                continue
+            try:
+                self.step()
+            except MissionError as exc:
+                with self.lock:
+                    self.error = str(exc)
+                    try:
+                        stop.failed(run, exc)
+                    except MissionError:
+                        break
+            if not run.done:
+                # Simulated vehicles move and the clock sleeps to the next step: outside the
+                # lock, the API goes on answering meanwhile.
+                run.advance()
+        with self.lock:
+            self._submit(self._batch(force_rows=True))
+
+    def close(self) -> dict[str, Any]:
+        """The final report (also journaled under ``meta.report``); closes the journal."""
+        with self.lock:
+            report = json.loads(report_json(self.run.report()))
+            batch = self._batch(force_rows=True)
+            batch.meta["report"] = report
+            batch.meta["state"] = self.run.state.value
+            batch.meta["settled"] = self.run.done
+            self._submit(batch)
+        self._writer.close()
+        return report
+
+    # -- journal ----------------------------------------------------------------------------
+    def _on_durable(self, seq: int) -> None:
+        self._durable_seq = max(self._durable_seq, seq)
+        self.hub.notify()
+
+    def _batch(self, *, force_rows: bool = False) -> JournalBatch:
+        """What changed since the last batch (call with the lock held)."""
+        run, batch = self.run, JournalBatch()
+        for e in run.log.since(self._submitted_seq):
+            batch.events.append((e.seq, e.t_s, e.to_json()))
+        for rec in run.coordinator.tasks.values():
+            row = task_row(rec)
+            if self._task_rows.get(rec.task.id) != row:
+                self._task_rows[rec.task.id] = row
+                batch.tasks.append(row)
+        now = time.monotonic()
+        if force_rows or batch.events or now - self._agents_at >= _AGENT_ROWS_EVERY_S:
+            self._agents_at = now
+            for name in run.agents:
+                row = agent_row(run, name)
+                if self._agent_rows.get(name) != row:
+                    self._agent_rows[name] = row
+                    batch.agents[name] = row
+            batch.progress = progress_row(run)
+        return batch
+
+    def _submit(self, batch: JournalBatch) -> Ticket:
+        if batch.events:
+            self._submitted_seq = batch.events[-1][0]
+        return self._writer.submit(batch, self._submitted_seq)
+
+    def _journal(self, kind: str, body: dict[str, Any]) -> None:
+        """Journal a command just applied (lock held) and wait until it is on disk."""
+        self._agents_cache = None
+        batch = self._batch()
+        batch.commands.append((self.run.clock.now_s(), kind, body))
+        ticket = self._submit(batch)
+        self.lock.release()
+        try:
+            ticket.wait(30.0)
+        except JournalError as exc:
+            raise JournalUnavailable(f"the command was applied but not journaled: {exc}") from None
+        finally:
+            self.lock.acquire()
+
+    # -- views ------------------------------------------------------------------------------
+    def mission_view(self) -> MissionView:
+        with self.lock:
+            run = self.run
+            counts: dict[str, int] = {}
+            for rec in run.coordinator.tasks.values():
+                counts[rec.status] = counts.get(rec.status, 0) + 1
+            return MissionView(
+                name=run.mission.name,
+                state=run.state.value,
+                t_s=round(run.clock.now_s(), 3),
+                policy=run.settings.policy,
+                rounds=run.coordinator.rounds,
+                tasks=counts,
+                agents=len(run.agents),
+                started=run.clock.started,
+                last_event=self._durable_seq,
+                stop_action=run.stop_action,
+                settled=run.state is MissionState.ABORTED and run.done,
+                journal=self.journal_path,
+            )
+
+    def agents_view(self) -> list[AgentView]:
+        """Every agent as the coordinator last heard it (cached until the next step)."""
+        with self.lock:
+            if self._agents_cache is not None and self._agents_cache[0] == self._steps:
+                return self._agents_cache[1]
+            run = self.run
+            views = []
+            for a in run.snapshot().agents:
+                tree_type = run.coordinator.views[a.name].tree_type
+                nodes = self._tree_nodes(a.name, tree_type)
+                views.append(
+                    AgentView(
+                        name=a.name,
+                        position_m=list(a.position_m),
+                        state=a.state,
+                        executing=a.executing,
+                        queue=list(a.queue),
+                        link=a.link,
+                        lost=a.lost,
+                        command=None if a.command is None else a.command.value,
+                        battery=a.battery,
+                        last_heard_s=round(a.last_heard_s, 3),
+                        distance_m=round(run.tracker.distance_m(a.name), 3),
+                        home_m=list(run.agents[a.name].primitives.home_m()),
+                        tree_type=tree_type,
+                        tree=[
+                            TreeNode(name=name, type=kind, depth=depth, status=_STATUS[letter])  # type: ignore[arg-type]
+                            for (name, kind, depth), (_, letter) in zip(nodes, a.tree, strict=False)
+                        ],
+                    )
+                )
+            self._agents_cache = (self._steps, views)
+            return views
+
+    def _tree_nodes(self, agent: str, tree_type: str) -> list[tuple[str, str, int]]:
+        """The root tree's nodes in the order of a heartbeat's status letters."""
+        key = (agent, tree_type)
+        if key not in self._trees:
+            from missionctl.bt.mission_trees import mission_trees
+            from missionctl.bt.tree import walk
+
+            library = self.run.coordinator.specs[agent].library
+            root = mission_trees(library, tree_type or "inspect").root
+            self._trees[key] = [(n.name, n.type, depth) for depth, n in walk(root)]
+        return self._trees[key]
+
+    def tasks_view(self) -> list[TaskView]:
+        with self.lock:
+            return [_task_view(TaskSnapshot.of(r)) for r in self.run.coordinator.tasks.values()]
+
+    def task_view(self, task_id: str) -> TaskView:
+        with self.lock:
+            rec = self.run.coordinator.tasks.get(task_id)
+            if rec is None:
+                raise UnknownEntity(f"no task '{task_id}' in this mission")
+            return _task_view(TaskSnapshot.of(rec))
+
+    def events_since(self, seq: int, limit: int) -> list[EventView]:
+        """Journaled events after ``seq``, at most ``limit``."""
+        seq = max(seq, 0)
+        events = self.run.log.since(seq)[: max(0, min(limit, self._durable_seq - seq))]
+        return [EventView(seq=e.seq, **e.to_json()) for e in events]
+
+    def last_seq(self) -> int:
+        return self._durable_seq
+
+    def report(self) -> dict[str, Any]:
+        with self.lock:
+            return dict(json.loads(report_json(self.run.report())))
+
+    # -- commands ---------------------------------------------------------------------------
+    def _writable(self) -> None:
+        if self.run.state in (MissionState.FINISHED, MissionState.ABORTED):
+            raise Conflict(f"the mission is {self.run.state.value}; it takes no more commands")
+
+    def add_task(self, body: NewTask) -> TaskView:
+        with self.lock:
+            self._writable()
+            task = Task(
+                id=body.id,
+                location_m=_point(body.location_m),
+                type=body.type,
+                dwell_s=body.dwell_s,
+                requires=body.requires,
+                priority=body.priority,
+                added_at_s=self.run.clock.now_s(),
+            )
+            self.run.add_task(task)
+            self._journal("add_task", body.model_dump())
+            return self.task_view(body.id)
+
+    def edit_task(self, task_id: str, body: TaskEdit) -> TaskView:
+        with self.lock:
+            self._writable()
+            self.run.edit_task(
+                task_id,
+                location_m=None if body.location_m is None else _point(body.location_m),
+                priority=body.priority,
+                dwell_s=body.dwell_s,
+            )
+            self._journal("edit_task", {"id": task_id, **body.model_dump(exclude_none=True)})
+            return self.task_view(task_id)
+
+    def cancel_task(self, task_id: str) -> TaskView:
+        with self.lock:
+            self._writable()
+            self.run.cancel_task(task_id)
+            self._journal("cancel_task", {"id": task_id})
+            return self.task_view(task_id)
+
+    def command_agent(self, name: str, command: str) -> CommandResult:
+        with self.lock:
+            self._writable()
+            self.run.command_agent(name, command)
+            self._journal("agent_command", {"agent": name, "command": command})
+        return CommandResult(detail=f"{command} sent to {name}", mission=self.mission_view())
+
+    def control(self, action: str) -> CommandResult:
+        """``start``, ``pause``, ``resume`` or ``abort`` the mission."""
+        with self.lock:
+            run = self.run
+            if action == "start":
+                if run.clock.started or run.state is not MissionState.PAUSED:
+                    raise Conflict("the mission has already started")
+                run.resume()
+            elif action in ("pause", "resume"):
+                self._writable()
+                if not run.clock.started:
+                    raise Conflict("the mission has not started; start it first")
+                run.pause() if action == "pause" else run.resume()
+            else:
+                self._writable()
+                run.abort()
+            self._journal(action, {})
+        return CommandResult(detail=f"mission {action}", mission=self.mission_view())
+
+
+def _task_view(t: TaskSnapshot) -> TaskView:
+    return TaskView(
+        id=t.id,
+        type=t.type,
+        location_m=list(t.location_m),
+        dwell_s=t.dwell_s,
+        priority=t.priority,
+        requires=t.requires,
+        status=t.status,  # type: ignore[arg-type]
+        agent=t.agent,
+        added_s=round(t.added_s, 3),
+        assigned_s=None if t.assigned_s is None else round(t.assigned_s, 3),
+        finished_s=None if t.finished_s is None else round(t.finished_s, 3),
+    )
+
+
+def _point(p: list[float]) -> tuple[float, float, float]:
+    return (float(p[0]), float(p[1]), float(p[2]))
