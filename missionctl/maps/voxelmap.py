@@ -11,6 +11,7 @@ labelled (readers that do not know the key ignore it).
 from __future__ import annotations
 
 import json
+import math
 import zipfile
 import zlib
 from dataclasses import asdict, dataclass
@@ -247,7 +248,13 @@ class VoxelMap:
                 raise MapError("the map has no free voxel")
             tree = cKDTree(self.index_to_world(free))
             self._cache["free_tree"] = tree
-        dist, i = tree.query(np.asarray(point_m, dtype=float).reshape(3))
+        point = np.asarray(point_m, dtype=float).reshape(3)
+        dist, i = tree.query(point)
+        if not np.isfinite(dist):
+            # So far away that the squared distance overflows (the tree then answers no index):
+            # the nearest free voxel is found from the point brought to the map's box.
+            _, i = tree.query(np.clip(point, self.bounds_min_m, self.bounds_max_m))
+            dist = math.dist(point, tree.data[int(i)])
         return np.asarray(tree.data[int(i)], dtype=float), float(dist)
 
     # -- files ------------------------------------------------------------------------------

@@ -70,6 +70,16 @@ def test_nearest_free() -> None:
     assert centre.tolist() == [4.0, 4.0, 0.0] and dist == pytest.approx(np.sqrt(32))
 
 
+def test_nearest_free_of_a_point_too_far_for_a_squared_distance() -> None:
+    # 1.3e154 squared overflows: the k-d tree then answers no index (it was an IndexError).
+    state = np.full((4, 4, 4), OCCUPIED, dtype=np.uint8)
+    state[1, 2, 1] = FREE
+    grid = VoxelMap(state, origin_m=(0.0, 0.0, 0.0), resolution_m=1.0)
+    centre, dist = grid.nearest_free((1.34e154, 2.0, 1.0))
+    assert centre.tolist() == [1.0, 2.0, 1.0]
+    assert dist == pytest.approx(1.34e154)
+
+
 @pytest.mark.parametrize(
     ("name", "shape", "free", "occupied"),
     [
