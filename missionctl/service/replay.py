@@ -10,7 +10,7 @@ from __future__ import annotations
 from missionctl.errors import JournalError
 from missionctl.mission.events import Event
 from missionctl.mission.reporting import credited_tasks, interruption
-from missionctl.report.model import AgentReport, MissionReport, TaskReport
+from missionctl.mission.result import AgentReport, MissionReport, TaskReport
 from missionctl.service.journal import Journal
 
 __all__ = ["journal_report"]

@@ -20,9 +20,9 @@ from typing import Any
 from missionctl.errors import Conflict, JournalError, MissionError, UnknownEntity
 from missionctl.mission import MissionRun
 from missionctl.mission.checkpoint import agent_row, progress_row, task_row
+from missionctl.mission.result import report_json
 from missionctl.mission.safestop import SafeStop
 from missionctl.mission.views import MissionState, TaskSnapshot
-from missionctl.report.model import report_json
 from missionctl.service.hub import EventHub
 from missionctl.service.journal import Journal, JournalBatch
 from missionctl.service.live import JournalUnavailable

@@ -20,8 +20,8 @@ from typing import Any
 
 from missionctl.errors import JournalError, MissionctlError
 from missionctl.mission.clock import PacedClock
+from missionctl.mission.result import MissionReport
 from missionctl.mission.safestop import SafeStop, StopControl
-from missionctl.report.model import MissionReport
 from missionctl.service.journal import Journal, input_hashes
 
 __all__ = ["ServeOptions", "ServeResult", "check_bind", "serve"]
