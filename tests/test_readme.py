@@ -55,7 +55,8 @@ def test_help_does_not_import_heavy_libraries() -> None:
     code = (
         "import sys; from typer.testing import CliRunner; from missionctl.cli import app; "
         "CliRunner().invoke(app, ['--help']); "
-        "print(','.join(m for m in ('open3d','pymavlink','matplotlib','scipy','py_trees') "
+        "print(','.join(m for m in ('open3d','pymavlink','matplotlib','scipy','py_trees',"
+        "'fastapi','uvicorn','httpx','sqlite3') "
         "if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -16,7 +16,7 @@ from typing import Annotated, Any
 from fastapi import FastAPI, Header, Query, Request
 from fastapi import Path as PathParam
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse, StreamingResponse
+from fastapi.responses import JSONResponse, Response, StreamingResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from missionctl.errors import BadLocation, Conflict, OperatorError, UnknownEntity
@@ -122,9 +122,9 @@ def create_app(
         _control_route(app, live, action, doc, api)
 
     @app.get("/api/agents", response_model=list[AgentView], dependencies=api, responses=_ERRORS)
-    def get_agents() -> list[AgentView]:
+    def get_agents() -> Response:
         """Every agent: position, state, task and queue, link, battery, last heard, its tree."""
-        return live.agents_view()
+        return Response(live.agents_json(), media_type="application/json")
 
     @app.post(
         "/api/agents/{name}/commands",

@@ -17,6 +17,8 @@ import threading
 import time
 from typing import Any
 
+from pydantic import TypeAdapter
+
 from missionctl.errors import Conflict, JournalError, MissionError, UnknownEntity
 from missionctl.mission import MissionRun
 from missionctl.mission.checkpoint import agent_row, progress_row, task_row
@@ -46,6 +48,7 @@ _POLL_S = 0.05
 #: Agent positions and the figures of the report are journaled at least this often [s of wall].
 _AGENT_ROWS_EVERY_S = 1.0
 _STATUS = {"S": "SUCCESS", "F": "FAILURE", "R": "RUNNING", "-": "INVALID"}
+_AGENTS = TypeAdapter(list[AgentView])
 
 
 class ServedMission:
@@ -75,7 +78,7 @@ class ServedMission:
         self._agent_rows: dict[str, dict[str, Any]] = {}
         self._agents_at = -1e9
         self._steps = 0
-        self._agents_cache: tuple[int, list[AgentView]] | None = None
+        self._agents_cache: tuple[int, list[AgentView], bytes] | None = None
         self._trees: dict[tuple[str, str], list[tuple[str, str, int]]] = {}
         self._writer = JournalWriter(journal, self._on_durable)
         if journal is not None:
@@ -202,10 +205,18 @@ class ServedMission:
             )
 
     def agents_view(self) -> list[AgentView]:
-        """Every agent as the coordinator last heard it (cached until the next step)."""
+        """Every agent as the coordinator last heard it (built once per step)."""
+        return self._agents()[0]
+
+    def agents_json(self) -> bytes:
+        """:meth:`agents_view` as JSON, serialized once per step: fifty pollers at 2 Hz would
+        otherwise serialize twenty agents and their trees a hundred times a second."""
+        return self._agents()[1]
+
+    def _agents(self) -> tuple[list[AgentView], bytes]:
         with self.lock:
             if self._agents_cache is not None and self._agents_cache[0] == self._steps:
-                return self._agents_cache[1]
+                return self._agents_cache[1], self._agents_cache[2]
             run = self.run
             views = []
             for a in run.snapshot().agents:
@@ -232,8 +243,9 @@ class ServedMission:
                         ],
                     )
                 )
-            self._agents_cache = (self._steps, views)
-            return views
+            body = _AGENTS.dump_json(views)
+            self._agents_cache = (self._steps, views, body)
+            return views, body
 
     def _tree_nodes(self, agent: str, tree_type: str) -> list[tuple[str, str, int]]:
         """The root tree's nodes in the order of a heartbeat's status letters."""
