@@ -25,6 +25,9 @@ __all__ = ["ActionLeaf", "ConditionLeaf", "SharedSubtree", "TreeRunner", "build_
 _STATUS = {Outcome.RUNNING: Status.RUNNING, Outcome.SUCCESS: Status.SUCCESS}
 _OUTCOME = {Status.RUNNING: Outcome.RUNNING, Status.SUCCESS: Outcome.SUCCESS}
 _LETTER = {Status.SUCCESS: "S", Status.FAILURE: "F", Status.RUNNING: "R", Status.INVALID: "-"}
+#: The same, keyed by the members' ids: an enum's own hash is a Python call, and a snapshot is
+#: taken after every tick of every agent.
+_LETTER_OF_ID = {id(status): letter for status, letter in _LETTER.items()}
 
 
 class ConditionLeaf(py_trees.behaviour.Behaviour):
@@ -175,6 +178,23 @@ class TreeRunner:
         self.node = node
         self.root = build_behaviour(node, registry, library)
         self._tree = py_trees.trees.BehaviourTree(self.root)
+        # Pre-order, with each shared subtree's own nodes once, right after its first place.
+        self._preorder: list[py_trees.behaviour.Behaviour] = []
+        seen: set[int] = set()
+        stack = [self.root]
+        while stack:
+            b = stack.pop()
+            self._preorder.append(b)
+            below = list(b.children)
+            if isinstance(b, SharedSubtree) and id(b._target) not in seen:
+                seen.add(id(b._target))
+                below.append(b._target.root)
+            stack.extend(reversed(below))
+
+    @property
+    def preorder(self) -> tuple[str, ...]:
+        """The names of the nodes whose statuses :meth:`snapshot` gives, in its order."""
+        return tuple(str(b.name) for b in self._preorder)
 
     def tick(self) -> Outcome:
         """Tick once from the root: SUCCESS when the goal holds, RUNNING, or FAILURE."""
@@ -189,16 +209,11 @@ class TreeRunner:
     def snapshot(self) -> str:
         """Every node's status after the last tick, one letter per node in pre-order.
 
-        ``S`` success, ``F`` failure, ``R`` running, ``-`` not ticked; the order is that of
-        :func:`missionctl.bt.tree.walk` over :attr:`node`, which gives the names.
+        ``S`` success, ``F`` failure, ``R`` running, ``-`` not ticked, in the order of
+        :attr:`preorder` (each shared subtree's nodes once, after its first place).
         """
-        out: list[str] = []
-        stack = [self.root]
-        while stack:
-            b = stack.pop()
-            out.append(_LETTER[b.status])
-            stack.extend(reversed(b.children))
-        return "".join(out)
+        letter = _LETTER_OF_ID
+        return "".join([letter[id(b.status)] for b in self._preorder])
 
     @property
     def ticks(self) -> int:

@@ -119,6 +119,7 @@ class MissionAgent:
         self._last_signature: tuple[Any, ...] | None = None
         self._last_outcome = Outcome.FAILURE
         self._tree = ""
+        self._in_contact = True
         self._bids = PlannerCostOracle(planner)
         self._bidder = AgentState(name=spec.name, position_m=spec.start_m)
         self.primitives = AgentPrimitives(
@@ -143,8 +144,8 @@ class MissionAgent:
     # -- what the agent knows of itself -------------------------------------------------------
     @property
     def in_contact(self) -> bool:
-        """Whether the agent can reach the coordinator now (its transport's link)."""
-        return self.endpoint.in_contact()
+        """Whether the agent can reach the coordinator (its transport's link, read each step)."""
+        return self._in_contact
 
     def position_m(self) -> Vec3:
         return self.vehicle.position_m()
@@ -219,7 +220,6 @@ class MissionAgent:
     def _award(self, queue: Sequence[TaskInfo]) -> None:
         """The agent's new ordered queue; the task in execution, if kept, is at its head."""
         ids = [t.id for t in queue]
-        self._dirty = True
         if self.task is not None and self.task.id not in ids:
             self._log(self._now_s, "preempted", agent=self.name, task=self.task.id)
             self._drop_current()
@@ -227,7 +227,6 @@ class MissionAgent:
 
     def _cancel(self, task_id: str) -> None:
         """The operator cancelled the task, or another agent finished it first."""
-        self._dirty = True
         self.queue = [t for t in self.queue if t.id != task_id]
         if self.task is not None and self.task.id == task_id:
             self._drop_current()
@@ -256,6 +255,9 @@ class MissionAgent:
         self._dirty = True
 
     def _drop_current(self) -> None:
+        # What the tree reads changed; a new queue alone does not count: the next step takes
+        # its head before the tree is ticked, and the new task is in the tick's signature.
+        self._dirty = True
         self.task = None
         self._dwell_start_s = None
         self._idle_since_s = self._now_s
@@ -322,6 +324,7 @@ class MissionAgent:
         if self.failed:
             return
         self._now_s = now_s
+        self._in_contact = self.endpoint.in_contact()
         # A vehicle that left our control unasked (failsafe, mode change, RC override) ends the
         # agent: it stops speaking, so the coordinator's lost-agent policy takes over its task.
         fault = self.vehicle.fault()

@@ -46,8 +46,29 @@ def make_root_runner(
 
 
 def root_node_names(library: CapabilityLibrary, task_type: str) -> tuple[str, ...]:
-    """The names of the root tree's nodes in the order of a heartbeat's ``tree`` letters."""
-    from missionctl.bt.mission_trees import mission_trees
-    from missionctl.bt.tree import walk
+    """The names of the root tree's nodes in the order of a heartbeat's ``tree`` letters.
 
-    return tuple(node.name for _, node in walk(mission_trees(library, task_type).root))
+    The same runtime tree an agent ticks, built here with every primitive bound to a stand-in,
+    so that the coordinator reads the names from the library alone.
+    """
+    from missionctl.bt.mission_trees import mission_trees
+    from missionctl.bt.runtime import TreeRunner
+
+    registry = PrimitiveRegistry()
+    for action in library.actions:
+        registry.register_action(action.primitive, _never)
+        for cond in (*action.pre, *action.post):
+            registry.register_condition(library.condition_primitive(cond), _false)
+    for decl in library.conditions:
+        registry.register_condition(library.condition_primitive(decl.name), _false)
+    for name in ("has_task", "idle_timeout_elapsed"):
+        registry.register_condition(name, _false)
+    return TreeRunner(mission_trees(library, task_type).root, registry, library).preorder
+
+
+def _never() -> Outcome:
+    return Outcome.FAILURE
+
+
+def _false() -> bool:
+    return False

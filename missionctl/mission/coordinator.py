@@ -134,6 +134,10 @@ class Coordinator:
         self._round_due = False
         self._announced = 0
         self._open: _OpenRound | None = None
+        # Bumped by every change to the pool: a heartbeat that repeats the last one while the
+        # pool stands still has nothing to reconcile (the agents send one every step).
+        self._version = 0
+        self._reconciled: dict[str, tuple[int, str | None, tuple[str, ...]]] = {}
 
     def restore_views(self, now_s: float, *, lost: set[str]) -> None:
         """A resumed mission at ``now_s``: every agent heard now except those lost before, and
@@ -150,6 +154,7 @@ class Coordinator:
 
     # -- the task pool (the operator module checks requests before it calls these) ---------------
     def add_task(self, task: Task, now_s: float) -> None:
+        self._version += 1
         self.tasks[task.id] = TaskRecord(task=task, added_s=now_s)
         self.log.append(now_s, "task_added", task=task.id, location_m=list(task.location_m))
         self._round_due = True
@@ -159,6 +164,7 @@ class Coordinator:
         if rec.closed:
             return
         holder = rec.agent if rec.status in ("queued", "executing") else None
+        self._version += 1
         rec.status = "cancelled"
         self.log.append(now_s, "task_cancelled", task=task_id, agent=holder)
         if holder is not None:
@@ -170,6 +176,7 @@ class Coordinator:
         self._round_due = True
 
     def reopen(self, rec: TaskRecord) -> None:
+        self._version += 1
         rec.status, rec.reassign_at_s = "open", None
         self._round_due = True
 
@@ -227,6 +234,7 @@ class Coordinator:
         elif isinstance(message, Started):
             rec = self.tasks.get(message.task)
             if rec is not None and not rec.closed:
+                self._version += 1
                 rec.status, rec.agent, rec.reassign_at_s = "executing", message.agent, None
         elif isinstance(message, Finished):
             self._finished(message.agent, message.task, message.t_s, now_s)
@@ -251,6 +259,9 @@ class Coordinator:
             hb.tree_type,
             hb.tree,
         )
+        state = (self._version, hb.executing, hb.queue)
+        if self._reconciled.get(name) == state:
+            return  # the same holdings against the same pool: nothing can have changed
         held = {hb.executing, *hb.queue}
         for rec in self.tasks.values():
             if rec.agent != name:
@@ -261,7 +272,9 @@ class Coordinator:
                 self.log.append(now_s, "unassigned", task=rec.task.id, agent=name, reason="dropped")
                 self.reopen(rec)
             elif rec.task.id == hb.executing and rec.status == "open":
+                self._version += 1
                 rec.status, rec.reassign_at_s = "executing", None
+        self._reconciled[name] = (self._version, hb.executing, hb.queue)
 
     def _finished(self, name: str, task_id: str, at_s: float, now_s: float) -> None:
         rec = self.tasks.get(task_id)
@@ -271,6 +284,7 @@ class Coordinator:
             self.log.append(now_s, "finish_ignored", agent=name, task=task_id, status=rec.status)
             return
         other = rec.agent if rec.agent != name and rec.status in ("queued", "executing") else None
+        self._version += 1
         rec.status, rec.agent, rec.finished_s, rec.reassign_at_s = "finished", name, at_s, None
         data: dict[str, Any] = {} if at_s == now_s else {"finished_at_s": round(at_s, 3)}
         self.log.append(now_s, "finished", agent=name, task=task_id, **data)
@@ -285,6 +299,7 @@ class Coordinator:
             if view.lost or now_s - view.last_heard_s <= timeout:
                 continue
             view.lost = True
+            self._version += 1
             self.log.append(now_s, "agent_lost", agent=name, last_heard_s=view.last_heard_s)
             for rec in self.tasks.values():
                 if rec.agent != name or rec.closed:
@@ -373,6 +388,7 @@ class Coordinator:
                 self.log.append(now_s, "bid", agent=name, round=self.rounds, bids=bids)
 
     def _apply(self, awards: dict[str, tuple[str, ...]], now_s: float) -> None:
+        self._version += 1
         given = {tid: (name, k) for name, q in awards.items() for k, tid in enumerate(q)}
         for name, queue in awards.items():
             # Tasks this bidder held (not in execution) that went elsewhere or nowhere: back to

@@ -467,7 +467,7 @@ class MissionRun:
                         lost=view.lost,
                         link=self.transport.link_up(name),
                         command=view.command,
-                        tree=tuple(zip(names, view.tree, strict=False)),
+                        tree=tuple(zip(names, view.tree, strict=True)),
                     )
                 )
             return MissionSnapshot(

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from functools import lru_cache
 from typing import Any
 
 import msgpack
@@ -53,12 +54,26 @@ _CODE = {"-": 0, "S": 1, "F": 2, "R": 3}
 _LETTER = "-SFR"
 
 
-def _pack_tree(letters: str) -> list[Any]:
-    """Status letters as 2-bit codes, four to a byte: ``[count, bytes]``."""
+@lru_cache(maxsize=1024)
+def _packed(letters: str) -> bytes:
     out = bytearray((len(letters) + 3) // 4)
     for i, ch in enumerate(letters):
         out[i // 4] |= _CODE[ch] << (2 * (i % 4))
-    return [len(letters), bytes(out)]
+    return bytes(out)
+
+
+def _pack_tree(letters: str) -> list[Any]:
+    """Status letters as 2-bit codes, four to a byte: ``[count, bytes]``.
+
+    A tree's statuses change only when it is ticked, so heartbeats repeat a few strings: both
+    directions are memoized.
+    """
+    return [len(letters), _packed(letters)]
+
+
+@lru_cache(maxsize=1024)
+def _letters(n: int, packed: bytes) -> str:
+    return "".join(_LETTER[(packed[i // 4] >> (2 * (i % 4))) & 3] for i in range(n))
 
 
 def _unpack_tree(v: Any) -> str:
@@ -68,7 +83,7 @@ def _unpack_tree(v: Any) -> str:
     n, packed = _int(f[0], "tree count"), f[1]
     if not 0 <= n <= 4 * len(packed) or len(packed) != (n + 3) // 4:
         raise ProtocolError(f"tree: {len(packed)} bytes cannot hold {n} statuses")
-    return "".join(_LETTER[(packed[i // 4] >> (2 * (i % 4))) & 3] for i in range(n))
+    return _letters(n, packed)
 
 
 def _task(t: TaskInfo) -> list[Any]:
@@ -188,6 +203,40 @@ def _lengths(v: Any) -> dict[str, float]:
 
 
 def _heartbeat(f: list[Any]) -> Heartbeat:
+    # Fast path for the message every agent sends every step: exact types, finite numbers
+    # (x - x is 0.0 only for a finite x). Anything else takes the field-by-field path below,
+    # which accepts integers for numbers and names what is wrong.
+    agent, t_s, pos, state, executing, queue, battery, tree_type, tree, command = f
+    if (
+        type(agent) is str
+        and type(t_s) is float
+        and t_s - t_s == 0.0
+        and type(pos) is list
+        and len(pos) == 3
+        and type(pos[0]) is float
+        and type(pos[1]) is float
+        and type(pos[2]) is float
+        and pos[0] - pos[0] + pos[1] - pos[1] + pos[2] - pos[2] == 0.0
+        and type(state) is str
+        and (executing is None or type(executing) is str)
+        and type(queue) is list
+        and all(type(q) is str for q in queue)
+        and battery is None
+        and type(tree_type) is str
+        and command is None
+    ):
+        return Heartbeat(
+            agent,
+            t_s,
+            (pos[0], pos[1], pos[2]),
+            state,
+            executing,
+            tuple(queue),
+            None,
+            tree_type,
+            _unpack_tree(tree),
+            None,
+        )
     return Heartbeat(
         agent=_str(f[0], "agent"),
         t_s=_finite(f[1], "t_s"),
@@ -245,6 +294,10 @@ _DECODERS: dict[int, tuple[str, int, Callable[[list[Any]], Message]]] = {
 }
 
 
+#: The last bytes decoded and their message: a broadcast reaches every agent as the same bytes.
+_last: tuple[bytes, Message] | None = None
+
+
 def decode(data: bytes) -> Message:
     """The message encoded in ``data``.
 
@@ -254,6 +307,16 @@ def decode(data: bytes) -> Message:
         The bytes are not MessagePack, not an array ``[version, kind, ...]``, of another protocol
         version, of an unknown kind, or a field is missing, extra or of the wrong type.
     """
+    global _last
+    last = _last
+    if last is not None and last[0] == data:
+        return last[1]  # messages are immutable: the same bytes decode to the same message
+    message = _decode(data)
+    _last = (data, message)
+    return message
+
+
+def _decode(data: bytes) -> Message:
     try:
         items = msgpack.unpackb(data, strict_map_key=True)
     except Exception as exc:  # msgpack raises several unrelated types for garbage

@@ -68,6 +68,13 @@ def first_blocked(
     b = (np.asarray(end_m, dtype=float) - origin) / res
     if np.array_equal(a, b):
         return None
+    # Most segments cross open space: no blocked voxel in the box around them, nothing to trace.
+    lo = np.floor(np.minimum(a, b) + 0.5).astype(np.int64) - 1
+    hi = np.floor(np.maximum(a, b) + 0.5).astype(np.int64) + 2
+    if (lo >= 0).all() and (hi <= np.asarray(grid.state.shape)).all():
+        box = grid.state[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
+        if not (box == OCCUPIED).any():
+            return None
     t, inner, at, cells = segment_pieces(a, b, ends=False)
     starts = t[:-1]
     # Lying in a face (constant on an axis, exactly between two voxels): both sides count.

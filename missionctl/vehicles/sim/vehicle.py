@@ -40,6 +40,12 @@ class _Command:
     done: bool = False
 
 
+def _close(a: np.ndarray, b: Vec3) -> bool:
+    """``numpy.allclose(a, b)`` (rtol 1e-5, atol 1e-8) for three components, without its cost:
+    the agent asks every step whether its goto still targets the same point."""
+    return all(abs(float(x) - y) <= 1e-8 + 1e-5 * abs(y) for x, y in zip(a, b, strict=True))
+
+
 def _vec(p: np.ndarray) -> Vec3:
     return (float(p[0]), float(p[1]), float(p[2]))
 
@@ -87,6 +93,7 @@ class SimVehicle(VehicleBackend):
         self._speed_mps = float(speed_mps)
         self._vspeed_mps = float(vertical_speed_mps)
         self._pos = np.asarray(start_m, dtype=float)
+        self._pos_t: Vec3 | None = None
         if bool(points_blocked(grid, self._pos)[0]):
             raise MissionError(
                 f"agent '{name}': start position {_fmt(self._pos)} is in rock or outside the map"
@@ -103,7 +110,10 @@ class SimVehicle(VehicleBackend):
 
     # -- sensed state ----------------------------------------------------------------------
     def position_m(self) -> Vec3:
-        return _vec(self._pos)
+        # Read many times a step (tree conditions, heartbeat, tracker): converted once a move.
+        if self._pos_t is None:
+            self._pos_t = _vec(self._pos)
+        return self._pos_t
 
     def home_m(self) -> Vec3 | None:
         return None if self._home is None else _vec(self._home)
@@ -186,7 +196,7 @@ class SimVehicle(VehicleBackend):
             return Outcome.FAILURE
         target = np.asarray(target_m, dtype=float)
         cmd = self._cmd
-        if cmd is not None and cmd.kind == "goto" and np.allclose(cmd.target_m, target):
+        if cmd is not None and cmd.kind == "goto" and _close(cmd.target_m, target_m):
             return self._progress()
         if np.linalg.norm(target - self._pos) <= _EPS_M:
             self._cmd = _Command("goto", target, done=True)
@@ -230,10 +240,12 @@ class SimVehicle(VehicleBackend):
         if step >= dist - _EPS_M:
             self.distance_m += dist
             self._pos = cmd.target_m.copy()
+            self._pos_t = None
             self._finish(cmd)
         else:
             self.distance_m += step
             self._pos = self._pos + delta * (step / dist)
+            self._pos_t = None
 
     def _start(self, cmd: _Command) -> None:
         # Motion is a straight line to the target, so checking the whole segment once when the
