@@ -3,6 +3,7 @@ be free."""
 
 from __future__ import annotations
 
+import itertools
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
@@ -119,19 +120,28 @@ def map_points(
     """Well spread free points, printed as YAML tasks to paste into a mission.
 
     Farthest-point sampling over the free voxels at least --clearance-m from rock, in the
-    free region of a mission's agents (MAP is a mission), else in the largest free region.
+    free region of a mission's agents (MAP is a mission: the points also keep away from its
+    tasks and starts, and their ids from its ids), else in the largest free region.
     """
     from missionctl.maps.placement import pick_task_points
 
     voxel_map, mission = read_map(map_path)
     near = [a.start_m for a in mission.agents] if mission is not None else []
+    # Away from what the mission has: a candidate at a task or at the drones' home adds nothing.
+    taken = [*near, *(t.location_m for t in mission.tasks)] if mission is not None else []
     ceiling = _ceiling(voxel_map, mission, ceiling_m)
     points = pick_task_points(
-        voxel_map, count, seed=seed, clearance_m=clearance_m, near_m=near, ceiling_m=ceiling
+        voxel_map,
+        count,
+        seed=seed,
+        clearance_m=clearance_m,
+        near_m=near,
+        ceiling_m=ceiling,
+        taken_m=taken,
     )
-    tasks: list[dict[str, Any]] = [
-        {"id": f"{prefix}{i}", "location_m": list(p)} for i, p in enumerate(points, 1)
-    ]
+    used = {t.id for t in mission.tasks} if mission is not None else set()
+    ids = (f"{prefix}{i}" for i in itertools.count(1) if f"{prefix}{i}" not in used)
+    tasks: list[dict[str, Any]] = [{"id": next(ids), "location_m": list(p)} for p in points]
     if as_json:
         emit_json(
             {
@@ -145,9 +155,14 @@ def map_points(
         return
     region = "the agents' free region" if near else "the largest free region"
     under = "" if ceiling is None else f", under the {ceiling:g} m flight ceiling"
+    start = (
+        f"away from the mission's {len(mission.tasks)} tasks and {len(near)} starts"
+        if mission is not None
+        else f"seed {seed}"
+    )
     out = [
         f"# {count} points of {map_path}: free, at least {clearance_m:g} m from rock{under}, "
-        f"spread over {region} (seed {seed})",
+        f"spread over {region} ({start})",
         "tasks:",
     ]
     for t in tasks:

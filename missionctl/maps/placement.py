@@ -61,14 +61,28 @@ def free_region(voxel_map: VoxelMap, near_m: Sequence[Vec3] = ()) -> npt.NDArray
     return np.isin(labels, held)
 
 
-def spread(points: npt.NDArray[np.float64], n: int, first: int) -> npt.NDArray[np.int64]:
-    """Indices of ``n`` points chosen by farthest-point sampling, starting at index ``first``."""
-    chosen = [first]
-    d = np.linalg.norm(points - points[first], axis=1)
-    for _ in range(n - 1):
-        nxt = int(np.argmax(d))
+def spread(
+    points: npt.NDArray[np.float64],
+    n: int,
+    first: int | None,
+    taken: npt.NDArray[np.float64] | None = None,
+) -> npt.NDArray[np.int64]:
+    """Indices of ``n`` points chosen by farthest-point sampling.
+
+    It starts at index ``first``, or, given points already ``taken`` (a mission's tasks), at the
+    point farthest from them; every next point is the one farthest from all chosen and taken.
+    """
+    d = np.full(len(points), np.inf)
+    if taken is not None and len(taken):
+        for t in np.asarray(taken, dtype=float).reshape(-1, 3):
+            np.minimum(d, np.linalg.norm(points - t, axis=1), out=d)
+    chosen: list[int] = []
+    if first is None:
+        first = int(np.argmax(d))
+    for _ in range(n):
+        nxt = first if not chosen else int(np.argmax(d))
         chosen.append(nxt)
-        d = np.minimum(d, np.linalg.norm(points - points[nxt], axis=1))
+        np.minimum(d, np.linalg.norm(points - points[nxt], axis=1), out=d)
     return np.asarray(chosen, dtype=np.int64)
 
 
@@ -84,14 +98,16 @@ def pick_task_points(
     clearance_m: float = 1.5,
     near_m: Sequence[Vec3] = (),
     ceiling_m: float | None = None,
+    taken_m: Sequence[Vec3] = (),
 ) -> list[Vec3]:
     """``n`` inspection points spread over a free region, each ``clearance_m`` from rock and
     under the flight ceiling ``ceiling_m`` (None: none).
 
     The region is :func:`free_region` of ``near_m`` (by default the largest free region).
     Clearance is measured from voxel centre to voxel centre, as the risk field measures it. The
-    first point is drawn with ``seed``; each next one is the qualifying voxel farthest from the
-    points chosen so far, so the points cover the region evenly.
+    first point is drawn with ``seed`` (or, given points already ``taken_m``, such as a mission's
+    tasks, it is the qualifying voxel farthest from them); each next one is the qualifying voxel
+    farthest from the points chosen and taken so far, so the points cover the region evenly.
 
     Raises
     ------
@@ -111,6 +127,8 @@ def pick_task_points(
             + f"; need {n} (ask for fewer points or less clearance)"
         )
     pts = voxel_map.index_to_world(idx)
+    if taken_m:
+        return _vecs(pts[spread(pts, n, None, np.asarray(taken_m, dtype=float))])
     first = int(np.random.default_rng(seed).integers(len(pts)))
     return _vecs(pts[spread(pts, n, first)])
 

@@ -62,7 +62,7 @@ def test_points_are_yaml_tasks_that_validate_accepts(cli: CliRun, tmp_path: Path
     assert (code, err) == (0, "")
     assert out.splitlines()[0] == (
         f"# 12 points of {FIELD_DEMO}: free, at least 1 m from rock, spread over the agents' "
-        "free region (seed 0)"
+        "free region (away from the mission's 7 tasks and 3 starts)"
     )
     tasks = yaml.safe_load(out)["tasks"]
     assert [t["id"] for t in tasks] == [f"P{i}" for i in range(1, 13)]
@@ -123,3 +123,18 @@ def test_points_under_a_ceiling(cli: CliRun) -> None:
         "error: only 0 voxels of the agents' free region are 1.5 m or more from rock under the "
         "1 m ceiling; need 6 (ask for fewer points or less clearance)\n"
     )
+
+
+def test_points_for_a_mission_keep_away_from_its_tasks_and_ids(cli: CliRun, tmp_path: Path) -> None:
+    from missionctl.spec import load_mission
+
+    mission = load_mission(FIELD_DEMO)
+    path = field_demo(tmp_path, ("{id: T1,", "{id: P1,"))  # an id the points would take
+    code, out, _ = cli("map", "points", str(path), "-n", "5", "--clearance-m", "1", "--json")
+    assert code == 0
+    tasks = json.loads(out)["tasks"]
+    assert [t["id"] for t in tasks] == ["P2", "P3", "P4", "P5", "P6"]
+    old = [*(t.location_m for t in mission.tasks), *(a.start_m for a in mission.agents)]
+    nearest_old = min(math.dist(p["location_m"], q) for p in tasks for q in old)
+    # Spread away from what the mission has: no candidate next to a task or a start.
+    assert nearest_old > 5.0

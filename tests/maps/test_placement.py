@@ -44,3 +44,14 @@ def test_starts_sit_on_the_floor_apart() -> None:
 def test_too_many_points_is_a_map_error() -> None:
     with pytest.raises(MapError, match="need 5000"):
         pick_task_points(_two_rooms(), 5000, seed=0, clearance_m=1.0)
+
+
+def test_spread_from_taken_points_starts_at_the_farthest_and_keeps_away() -> None:
+    from missionctl.maps.placement import spread
+
+    line = np.array([[float(x), 0.0, 0.0] for x in range(11)])
+    taken = np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0]])
+    # The middle is farthest from both ends; then the first of the points 2 m from everything
+    # (2, 3, 7, 8), then the first of those still 2 m away (7).
+    assert spread(line, 3, None, taken).tolist() == [5, 2, 7]
+    assert 0 not in spread(line, 5, None, taken) and 10 not in spread(line, 5, None, taken)
