@@ -18,11 +18,12 @@ from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from typing import Any
 
-from missionctl.mavlink import REHEARSAL_MAX_STEP_S, ScaledClock, signing_key_from_env
+from missionctl.mavlink import REHEARSAL_MAX_STEP_S, ScaledClock
 from missionctl.mavlink.modes import Profile
 from missionctl.spec.model import Mission
 from missionctl.vehicles.px4.backend import Px4Tuning
 from missionctl.vehicles.px4.fleet import Px4Fleet, connect_fleet
+from missionctl.vehicles.px4.fleet import mission_key as _mission_key
 from missionctl.vehicles.px4.link import check_port_free
 
 __all__ = ["Px4Session", "px4_session"]
@@ -101,7 +102,7 @@ def px4_session(
         raise ValueError("a real PX4 runs on the wall clock: time_scale must be 1")
     # Emulated PX4s share this process and its stalls: an elastic clock pauses for them.
     clock = ScaledClock(time_scale, max_step_s=REHEARSAL_MAX_STEP_S if emulate else None)
-    key = signing_key if signing_key is not None else signing_key_from_env(mission.signing_key_env)
+    key = signing_key if signing_key is not None else _mission_key(mission)
     with ExitStack() as stack:
         emulators = None
         if emulate:

@@ -13,18 +13,18 @@ agents:
     library: ../../capability_libraries/px4_quadrotor.yaml
     start_m: [4.0, 30.0, 1.0]
     speed_mps: 1.0
-    link: udpin:0.0.0.0:14540
+    link: udpin:127.0.0.1:14540
   - name: uav2
     library: ../../capability_libraries/px4_quadrotor.yaml
     start_m: [4.0, 32.0, 1.0]
     speed_mps: 1.0
     capabilities: [gas_sensor]
-    link: udpin:0.0.0.0:14541
+    link: udpin:127.0.0.1:14541
   - name: uav3
     library: ../../capability_libraries/px4_quadrotor.yaml
     start_m: [4.0, 28.0, 1.0]
     speed_mps: 1.0
-    link: udpin:0.0.0.0:14542
+    link: udpin:127.0.0.1:14542
 tasks:
   - {id: T1, location_m: [30.0, 30.0, 2.0], dwell_s: 10}
   - {id: T2, location_m: [55.0, 30.0, 2.0], dwell_s: 10}

@@ -64,6 +64,7 @@ def emulate(
     """Run PX4-like vehicles on UDP (system id i+1, sending to HOST:BASE_PORT+i) until Ctrl-C."""
     from missionctl.emulator import load_faults, serve_until_stopped, start_fleet, start_for_mission
     from missionctl.mavlink import signing_key_from_env
+    from missionctl.vehicles.px4.fleet import mission_key
 
     world = None
     if map_path is not None:
@@ -87,7 +88,7 @@ def emulate(
                 faults=plan,
                 time_scale=time_scale,
                 seed=seed,
-                signing_key=signing_key_from_env(mission.signing_key_env),
+                signing_key=mission_key(mission),
                 count=n,
                 vehicle_ports=own,
                 on_error=stderr,

@@ -41,7 +41,7 @@ from missionctl.mavlink import (
     MsgId,
     ScaledClock,
 )
-from missionctl.mavlink.codec import common
+from missionctl.mavlink.codec import check_signature_first, common
 
 __all__ = ["VehicleServer"]
 
@@ -181,6 +181,7 @@ class VehicleServer:
             mav.signing.sign_outgoing = True
             mav.signing.link_id = 0
             mav.signing.timestamp = int((time.time() - 1420070400) * 100000)
+            check_signature_first(mav)
         return mav
 
     def _new_model(self, now_s: float) -> VehicleModel:

@@ -15,8 +15,10 @@ from typing import Any, ClassVar
 
 __all__ = [
     "SIGNING_KEY_ENV",
+    "check_signature_first",
     "common",
     "mavutil",
+    "mission_signing_key",
     "protocol_version_message",
     "signing_key_from_env",
     "signing_key_from_text",
@@ -60,6 +62,36 @@ def signing_key_from_env(variable: str = SIGNING_KEY_ENV) -> bytes | None:
     """The signing key from the environment variable (``$MISSIONCTL_MAVLINK_KEY``), or None."""
     secret = os.environ.get(variable, "")
     return signing_key_from_text(secret) if secret.strip() else None
+
+
+def mission_signing_key(
+    signing_key_env: str | None, require_signing: bool = False, where: str = ""
+) -> bytes | None:
+    """The signing key a mission flies with; a :class:`MissionError` when it would fly unsigned
+    against its own settings.
+
+    A mission that names ``mavlink.signing_key_env`` needs that variable set: unset, the links
+    would silently fly unsigned. One that names none uses ``$MISSIONCTL_MAVLINK_KEY`` if set.
+    ``mavlink.require_signing`` refuses to fly with no key at all. ``where`` prefixes the
+    message (the mission's file).
+    """
+    from missionctl.errors import MissionError
+
+    if signing_key_env is not None:
+        key = signing_key_from_env(signing_key_env)
+        if key is None:
+            raise MissionError(
+                f"{where}mavlink.signing_key_env names ${signing_key_env}, which is not set: "
+                "refusing to fly unsigned (set it, or remove signing_key_env)"
+            )
+        return key
+    key = signing_key_from_env(SIGNING_KEY_ENV)
+    if key is None and require_signing:
+        raise MissionError(
+            f"{where}mavlink.require_signing is true, but no signing key is set "
+            f"(${SIGNING_KEY_ENV}, or the variable mavlink.signing_key_env names)"
+        )
+    return key
 
 
 def protocol_version_message(mav: Any, version: int = 200) -> Any:
@@ -134,3 +166,37 @@ def _protocol_version_class() -> type:
 
     dialect.mavlink_map[300] = ProtocolVersion
     return ProtocolVersion
+
+
+def check_signature_first(mav: Any) -> None:
+    """Make ``mav`` (a pymavlink ``MAVLink`` codec) verify a signature before its timestamp.
+
+    pymavlink 2.4.50's ``check_signature`` stores a packet's timestamp for its stream (link id,
+    system, component) before it compares the hash. One forged packet with a junk signature,
+    the vehicle's stream key and timestamp 2^48 - 1 then makes every later genuine packet "old":
+    the link is cut by a stranger without the key. Here the hash comes first, and only a packet
+    that carries the key may move a stream's timestamp (and ours) forward.
+    """
+    signing = mav.signing
+    unpack = mav.mav_sign_unpacker.unpack
+
+    def check(msgbuf: bytearray, src_system: int, src_component: int) -> bool:
+        key = signing.secret_key
+        if key is None:
+            return False
+        digest = hashlib.sha256(bytes(key) + bytes(msgbuf[:-6])).digest()[:6]
+        if digest != bytes(msgbuf[-6:]):
+            return False
+        low, high = unpack(msgbuf[-12:-6])
+        timestamp = low + (high << 32)
+        stream = (msgbuf[-13], src_system, src_component)
+        last = signing.stream_timestamps.get(stream)
+        if last is not None and timestamp <= last:
+            return False  # a replay
+        if last is None and timestamp + 6000 * 1000 < signing.timestamp:
+            return False  # a new stream more than a minute behind our time
+        signing.stream_timestamps[stream] = timestamp
+        signing.timestamp = max(signing.timestamp, timestamp)
+        return True
+
+    mav.check_signature = check

@@ -307,6 +307,7 @@ def build_mission(doc: Document, libraries: dict[int, CapabilityLibrary]) -> Mis
         ),
         comms_nodes=comms,
         faults=faults,
-        signing_key_env=data.get("mavlink", {}).get("signing_key_env", "MISSIONCTL_MAVLINK_KEY"),
+        signing_key_env=data.get("mavlink", {}).get("signing_key_env"),
+        require_signing=bool(data.get("mavlink", {}).get("require_signing", False)),
         source=doc.path,
     )

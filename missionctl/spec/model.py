@@ -257,8 +257,11 @@ class Mission:
     stop: StopSettings = field(default_factory=StopSettings)
     comms_nodes: tuple[CommsNode, ...] = ()
     faults: tuple[Fault, ...] = ()
-    #: Environment variable that holds the MAVLink 2 signing key of PX4 missions.
-    signing_key_env: str = "MISSIONCTL_MAVLINK_KEY"
+    #: Environment variable that holds the MAVLink 2 signing key of PX4 missions, if the mission
+    #: names one (then it must be set); None: ``$MISSIONCTL_MAVLINK_KEY``, if set.
+    signing_key_env: str | None = None
+    #: Refuse to fly unsigned (``mavlink.require_signing``).
+    require_signing: bool = False
     source: Path | None = None
 
     def agent(self, name: str) -> Agent:

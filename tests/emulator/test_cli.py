@@ -10,13 +10,14 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import pytest
 from typer.testing import CliRunner
 
 from missionctl.cli import app
 from missionctl.emulator import free_udp_ports
 from missionctl.mavlink import ScaledClock, signing_key_from_text
 from missionctl.vehicles.px4 import Px4Vehicle
-from tests.conftest import FIELD_DEMO, LIBRARIES
+from tests.conftest import FIELD_DEMO, LIBRARIES, CliRun
 
 
 def test_emulate_serves_until_interrupted() -> None:
@@ -74,7 +75,7 @@ def test_emulate_mission_takes_system_ids_and_the_missions_signing_key(tmp_path:
     ports = free_udp_ports(3)
     text = FIELD_DEMO.read_text().replace("../../capability_libraries/", f"{LIBRARIES}/")
     for i, port in enumerate(ports):
-        text = text.replace(f"link: udpin:0.0.0.0:{14540 + i}", f"link: udpin:127.0.0.1:{port}")
+        text = text.replace(f"link: udpin:127.0.0.1:{14540 + i}", f"link: udpin:127.0.0.1:{port}")
     text = text.replace(
         f"link: udpin:127.0.0.1:{ports[1]}", f"link: udpin:127.0.0.1:{ports[1]}\n    system_id: 7"
     )
@@ -121,3 +122,24 @@ def _endpoints(proc: subprocess.Popen[str]) -> dict[str, Any]:
         lines.append(line)
     doc: dict[str, Any] = json.loads("".join(lines))
     return doc
+
+
+def test_emulate_prints_a_vehicles_error_at_once(
+    cli: CliRun, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # While it serves, an error of any vehicle (here: a message it could not handle) is
+    # printed on stderr as it happens, not kept until the end.
+    import missionctl.emulator as emulator
+
+    printed_while_serving: list[bool] = []
+
+    def serve(fleet: emulator.EmulatorFleet) -> None:
+        fleet.vehicle(0)._message_error("HEARTBEAT {...}", ZeroDivisionError("x"))
+        printed_while_serving.append(True)
+        fleet.stop()
+
+    monkeypatch.setattr(emulator, "serve_until_stopped", serve)
+    (base,) = free_udp_ports(1)
+    code, _, err = cli("emulate", "--base-port", str(base), "--vehicle-base-port", "0")
+    assert code == 0 and printed_while_serving == [True]
+    assert "px4-emulator-1: ZeroDivisionError('x') handling HEARTBEAT {...} (it goes on)" in err

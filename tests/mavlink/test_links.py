@@ -96,7 +96,7 @@ def test_str_is_a_url_that_parses_back() -> None:
 def test_a_bad_link_is_a_validate_error_at_its_line(tmp_path: Path, cli: CliRun) -> None:
     text = (
         FIELD_DEMO.read_text()
-        .replace("link: udpin:0.0.0.0:14541", "link: udpin:127.0.0.1:PORT")
+        .replace("link: udpin:127.0.0.1:14541", "link: udpin:127.0.0.1:PORT")
         .replace("../../capability_libraries/", f"{LIBRARIES}/")
     )
     mission = tmp_path / "mission.yaml"

@@ -6,12 +6,19 @@ from collections.abc import Callable, Mapping, Sequence
 from types import TracebackType
 
 from missionctl.errors import DispatchError, MissionError
-from missionctl.mavlink import ScaledClock, signing_key_from_env
+from missionctl.mavlink import ScaledClock
+from missionctl.mavlink.codec import mission_signing_key
 from missionctl.spec.model import Mission
 from missionctl.vehicles.px4.backend import Px4Tuning, Px4Vehicle
 from missionctl.vehicles.px4.params import WATCHED, failsafe_findings
 
-__all__ = ["Px4Fleet", "connect_fleet"]
+__all__ = ["Px4Fleet", "connect_fleet", "mission_key"]
+
+
+def mission_key(mission: Mission) -> bytes | None:
+    """The mission's signing key (see :func:`missionctl.mavlink.codec.mission_signing_key`)."""
+    where = f"{mission.source}: " if mission.source else ""
+    return mission_signing_key(mission.signing_key_env, mission.require_signing, where)
 
 
 class Px4Fleet(dict[str, Px4Vehicle]):
@@ -52,8 +59,9 @@ def connect_fleet(
     The link of an agent is ``urls[name]`` or the agent's ``link:``; its system id is
     ``system_ids[name]``, else the agent's ``system_id``, else, as PX4 SITL numbers instances, its
     index in the mission + 1. Its local NED frame starts at its ``start_m``. The signing key
-    defaults to the variable the mission names in ``mavlink.signing_key_env``
-    (``$MISSIONCTL_MAVLINK_KEY``). Raises :class:`MissionError` for an agent without a link and
+    defaults to the variable the mission names in ``mavlink.signing_key_env`` (which must then
+    be set; else ``$MISSIONCTL_MAVLINK_KEY``, if set; ``mavlink.require_signing`` needs one).
+    Raises :class:`MissionError` for an agent without a link or a key the mission needs, and
     :class:`DispatchError` for a vehicle that is not ready within ``ready_timeout_s``.
 
     Once ready, each vehicle's COM_OF_LOSS_T, COM_OBL_RC_ACT and NAV_DLL_ACT are read, and
@@ -62,7 +70,7 @@ def connect_fleet(
     :class:`DispatchError` unless ``accept_failsafe``.
     """
     clock = clock or ScaledClock(time_scale)
-    key = signing_key if signing_key is not None else signing_key_from_env(mission.signing_key_env)
+    key = signing_key if signing_key is not None else mission_key(mission)
     fleet = Px4Fleet()
     try:
         for index, agent in enumerate(mission.agents):
@@ -71,7 +79,7 @@ def connect_fleet(
                 where = f"{mission.source}: " if mission.source else ""
                 raise MissionError(
                     f"{where}agents.{agent.name}: no 'link:' URL to reach its PX4 "
-                    "(for example udpin:0.0.0.0:14540)"
+                    "(for example udpin:127.0.0.1:14540)"
                 )
             fleet[agent.name] = Px4Vehicle(
                 agent.name,

@@ -34,7 +34,8 @@ from missionctl.mavlink import (
     ScaledClock,
     parse_link,
 )
-from missionctl.mavlink.codec import mavutil
+from missionctl.mavlink.codec import check_signature_first, mavutil
+from missionctl.vehicles.px4.peer import UdpPeer
 
 __all__ = ["LinkState", "LocalPosition", "Px4Link", "check_port_free"]
 
@@ -127,9 +128,10 @@ class Px4Link:
         self._listeners: list[Callable[[Any, float], None]] = []
         self._services: list[Callable[[float], None]] = []
         try:
-            device, options = parse_link(url).pymavlink_args()
+            link = parse_link(url)
         except MissionError as exc:
             raise DispatchError(str(exc)) from None
+        device, options = link.pymavlink_args()
         check_port_free(url)
         try:
             self._conn = mavutil().mavlink_connection(
@@ -144,6 +146,10 @@ class Px4Link:
         if signing_key is not None:
             # The key itself is never logged or put in a message.
             self._conn.setup_signing(signing_key, sign_outgoing=True)
+            check_signature_first(self._conn.mav)
+        self.signed = signing_key is not None
+        self.udp_peer = UdpPeer(self._conn) if link.is_udp_listen else None
+        """The one address a udpin link talks to (locked at the first valid heartbeat)."""
         self._threads = [
             threading.Thread(
                 target=self.guarded(self._read), name=f"px4-read-{system_id}", daemon=True
@@ -218,12 +224,18 @@ class Px4Link:
                         return
                     self._clock_wait(0.05)  # a socket in trouble must not spin the CPU
                     continue
-                for msg in self._take():
-                    self._dispatch(msg)
+                for msg, address in self._take():
+                    self._dispatch(msg, address)
 
-    def _take(self) -> list[Any]:
-        """Up to ``_READ_BATCH`` parsed messages, read under the connection's lock."""
-        msgs: list[Any] = []
+    def _take(self) -> list[tuple[Any, tuple[str, int] | None]]:
+        """Up to ``_READ_BATCH`` parsed messages and their senders, under the connection's lock."""
+        if self.udp_peer is not None:
+            with self._io:
+                try:
+                    return list(self.udp_peer.read(_READ_BATCH))
+                except OSError:
+                    return []  # a closed socket: the next turn decides
+        msgs: list[tuple[Any, tuple[str, int] | None]] = []
         with self._io:
             while len(msgs) < _READ_BATCH:
                 try:
@@ -232,20 +244,27 @@ class Px4Link:
                     break  # a closed socket or a malformed packet: the next turn decides
                 if msg is None:
                     break
-                msgs.append(msg)
+                msgs.append((msg, None))
         return msgs
 
-    def _dispatch(self, msg: Any) -> None:
+    def _dispatch(self, msg: Any, address: tuple[str, int] | None = None) -> None:
         if msg.get_type() == "BAD_DATA":
             return
         now = self.clock.now_s()
+        px4_heartbeat = msg.get_type() == "HEARTBEAT" and msg.autopilot == MavAutopilot.PX4
         if msg.get_srcSystem() != self.system_id:
-            if msg.get_type() == "HEARTBEAT" and msg.autopilot == MavAutopilot.PX4:
+            if px4_heartbeat:
                 with self.lock:
                     self.state.other_systems |= {msg.get_srcSystem()}
             return
         if msg.get_srcComponent() != MavComponent.AUTOPILOT1:
             return
+        peer = self.udp_peer
+        if peer is not None and peer.peer is None:
+            if not px4_heartbeat or address is None:
+                return  # nothing counts, and nothing is answered, before the vehicle's heartbeat
+            with self._io:
+                peer.lock(address)
         self._update(msg, now)
         for fn in list(self._listeners):
             # One failing listener must not blind the others (or stop the reader).

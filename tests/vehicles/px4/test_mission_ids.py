@@ -21,11 +21,11 @@ def _mission_with_ids() -> Mission:
         dataclasses.replace(a, link=f"udpin:127.0.0.1:{port}", system_id=sysid)
         for a, port, sysid in zip(mission.agents, ports, (7, None, 9), strict=True)
     )
-    return dataclasses.replace(mission, agents=agents, signing_key_env="TEST_MISSION_KEY")
+    return dataclasses.replace(mission, agents=agents)
 
 
 def test_system_ids_come_from_the_mission(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.delenv("TEST_MISSION_KEY", raising=False)
+    monkeypatch.delenv("MISSIONCTL_MAVLINK_KEY", raising=False)
     mission = _mission_with_ids()
     with start_for_mission(mission, params=MINE_PARAMS) as emulators:
         assert [s.system_id for s in emulators.servers] == [7, 2, 9]
