@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Mapping, Sequence
 from types import TracebackType
 
@@ -23,6 +24,49 @@ def mission_key(mission: Mission) -> bytes | None:
 
 class Px4Fleet(dict[str, Px4Vehicle]):
     """Agent name -> :class:`Px4Vehicle`; closes every link on :meth:`close` or ``with`` exit."""
+
+    def land_all(
+        self,
+        *,
+        timeout_s: float = 120.0,
+        hold_s: float = 0.0,
+        abandon: threading.Event | None = None,
+    ) -> dict[str, str]:
+        """A safe stop: every vehicle holds where it is, then lands there; wait for the disarms.
+
+        This is what a mission that is stopped (a signal, a fatal error) does with its drones:
+        never leave them to the autopilot's own offboard-loss failsafe, which underground may
+        climb into the roof. ``hold_s`` first holds position (the mission's "hold, then land");
+        then each vehicle gets NAV_LAND (retried while PX4 refuses it, and after a fault too)
+        until it is disarmed on the ground, or ``timeout_s`` (clock seconds) has passed, or
+        ``abandon`` is set (a second signal). Returns agent name -> what became of it:
+        ``landed`` (disarmed on the ground), or why not.
+        """
+        result: dict[str, str] = {}
+        if not self:
+            return result
+        clock = next(iter(self.values())).clock
+        start = clock.now_s()
+        for vehicle in self.values():
+            vehicle.hold()
+        while True:
+            for name, vehicle in self.items():
+                if name not in result and vehicle.is_landed() and not vehicle.is_armed():
+                    result[name] = "landed"
+            pending = [name for name in self if name not in result]
+            elapsed = clock.now_s() - start
+            if not pending or (abandon is not None and abandon.is_set()) or elapsed > timeout_s:
+                break
+            if elapsed >= hold_s:
+                for name in pending:
+                    self[name].land()  # non-blocking; a refusal is tried again next turn
+            clock.sleep(0.1)
+        for name in self:
+            if name not in result:
+                why = "abandoned" if abandon is not None and abandon.is_set() else "timed out"
+                note = self[name].last_note("land") or self[name].fault() or "still flying"
+                result[name] = f"not landed ({why} after {clock.now_s() - start:.0f} s): {note}"
+        return result
 
     def close(self) -> None:
         for vehicle in self.values():

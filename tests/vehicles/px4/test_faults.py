@@ -139,8 +139,9 @@ def test_a_wrong_signing_key_hears_nothing(make_rig: Callable[..., Rig]) -> None
         rig.vehicle.wait_ready(2.0)
     rig.vehicle.commands.send(MavCmd.COMPONENT_ARM_DISARM, 1.0)
     rig.pass_time(1.0)
-    assert rig.server.packets_in > 0
-    assert list(rig.server.commands_seen) == []  # our badly signed command was dropped too
+    # Not even sent: a udpin link answers nobody before a validly signed heartbeat.
+    assert rig.server.packets_in == 0
+    assert list(rig.server.commands_seen) == []
 
 
 def test_a_flight_with_delay_both_ways(make_rig: Callable[..., Rig]) -> None:
