@@ -71,7 +71,7 @@ class Target:
         self._fly_up()
 
     def drive(self, fn: Callable[[], Any], limit_s: float = 30.0) -> Any:
-        from missionctl.bt.primitives import Outcome
+        from missionctl.outcome import Outcome
 
         t0 = self.clock.now_s()
         while (outcome := fn()) is Outcome.RUNNING and self.clock.now_s() - t0 < limit_s:
@@ -79,7 +79,7 @@ class Target:
         return outcome
 
     def _fly_up(self) -> None:
-        from missionctl.bt.primitives import Outcome
+        from missionctl.outcome import Outcome
 
         v = self.vehicle
         for step in (v.set_home, v.arm, v.set_offboard, lambda: v.takeoff(1.5)):
@@ -95,7 +95,7 @@ class Target:
 
     def check(self, case: str, goal_x: float) -> str | None:
         """What is wrong after ``case``, or None."""
-        from missionctl.bt.primitives import Outcome
+        from missionctl.outcome import Outcome
 
         v = self.vehicle
         with v.link.lock:

@@ -25,9 +25,9 @@ from missionctl.mavlink import (
     ScaledClock,
     mode_name,
 )
+from missionctl.mission.vehicle import VehicleBackend
 from missionctl.outcome import Outcome
 from missionctl.spec.model import Vec3
-from missionctl.vehicles.base import VehicleBackend
 from missionctl.vehicles.px4.commands import CommandChannel, CommandState, PendingCommand
 from missionctl.vehicles.px4.link import Px4Link
 from missionctl.vehicles.px4.params import ParamReader
@@ -201,6 +201,11 @@ class Px4Vehicle(VehicleBackend):
 
     def odometer_m(self) -> float:
         return self.distance_m
+
+    def battery_fraction(self) -> float | None:
+        """The charge PX4 reports (BATTERY_STATUS, else SYS_STATUS), or None before it has."""
+        with self.link.lock:
+            return self.link.state.battery_fraction
 
     def fault(self) -> str | None:
         # Check now, not only on the monitor thread's next turn, so a caller that just saw the

@@ -67,6 +67,8 @@ class LinkState:
     home_received_s: float | None = None
     landed_state: LandedState | int | None = None
     rebooted: bool = False
+    battery_fraction: float | None = None
+    """Remaining charge 0..1 (BATTERY_STATUS or SYS_STATUS ``battery_remaining``; -1: unknown)."""
     boot_ms: int | None = None
     """The newest boot time the vehicle reported (SYSTEM_TIME, LOCAL_POSITION_NED) [ms]."""
     other_systems: frozenset[int] = frozenset()
@@ -283,6 +285,9 @@ class Px4Link:
                 st.heartbeat_s = now_s
                 st.base_mode, st.custom_mode = msg.base_mode, msg.custom_mode
                 st.system_status = msg.system_status
+            elif kind in ("BATTERY_STATUS", "SYS_STATUS"):
+                if 0 <= msg.battery_remaining <= 100:
+                    st.battery_fraction = msg.battery_remaining / 100.0
             elif kind == "SYSTEM_TIME":
                 self._boot_clock(st, msg.time_boot_ms)
             elif kind == "LOCAL_POSITION_NED":

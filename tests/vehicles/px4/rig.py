@@ -7,10 +7,10 @@ from typing import Any
 
 import pytest
 
-from missionctl.bt.primitives import Outcome
 from missionctl.emulator import EmulatorFleet, FaultPlan, start_fleet
 from missionctl.emulator.fleet import free_udp_ports
 from missionctl.mavlink import REHEARSAL_MAX_STEP_S, ScaledClock
+from missionctl.outcome import Outcome
 from missionctl.vehicles.px4 import Px4Vehicle
 
 #: Emulator and dispatcher share this speed-up: 1 s of PX4 time is 0.2 s of wall time. Their

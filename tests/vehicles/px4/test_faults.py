@@ -8,10 +8,10 @@ from collections.abc import Callable
 
 import pytest
 
-from missionctl.bt.primitives import Outcome
 from missionctl.emulator import FaultPlan, VehicleFaults
 from missionctl.errors import DispatchError
 from missionctl.mavlink import MavCmd, MsgId, Px4Mode
+from missionctl.outcome import Outcome
 from missionctl.vehicles.px4.commands import CommandState
 from tests.vehicles.px4.rig import Rig
 

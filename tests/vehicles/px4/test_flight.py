@@ -7,9 +7,9 @@ from collections.abc import Callable
 
 import pytest
 
-from missionctl.bt.primitives import Outcome
 from missionctl.errors import DispatchError
 from missionctl.mavlink import Px4Mode, ScaledClock
+from missionctl.outcome import Outcome
 from tests.vehicles.px4.rig import ORIGIN, Rig
 
 
@@ -39,6 +39,10 @@ def test_set_home_arm_offboard_takeoff_goto_hold_land(make_rig: Callable[..., Ri
     assert math.dist(v.position_m()[:2], (11.0, 21.0)) < 0.3
     assert rig.model(lambda m: m.mode) is Px4Mode.AUTO_LAND
     assert v.fault() is None
+    # The battery PX4 reports, drained by the flight.
+    remaining = rig.model(lambda m: m.battery_remaining())
+    assert rig.until(lambda: v.battery_fraction() is not None)
+    assert abs((v.battery_fraction() or 0.0) - remaining) < 0.02 and remaining < 1.0
 
 
 def test_the_vehicle_flies_again_after_landing(make_rig: Callable[..., Rig]) -> None:

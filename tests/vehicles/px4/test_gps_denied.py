@@ -10,11 +10,11 @@ from collections.abc import Callable, Iterator
 
 import pytest
 
-from missionctl.bt.primitives import Outcome
 from missionctl.emulator import EmulatorFleet, free_udp_ports, start_for_mission
 from missionctl.emulator.params import MINE_PARAMS, Px4Params
 from missionctl.errors import DispatchError
 from missionctl.mavlink import MavCmd
+from missionctl.outcome import Outcome
 from missionctl.spec import Mission, load_mission
 from missionctl.vehicles.px4 import connect_fleet
 from tests.conftest import FIELD_DEMO

@@ -10,9 +10,9 @@ from typing import Any
 
 import pytest
 
-from missionctl.bt.primitives import Outcome
 from missionctl.mavlink import MavAutopilot, MavType
 from missionctl.mavlink.codec import common
+from missionctl.outcome import Outcome
 from tests.vehicles.px4.rig import ORIGIN, Rig
 
 KEY = bytes(range(32))

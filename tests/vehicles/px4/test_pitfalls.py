@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from missionctl.bt.primitives import Outcome
 from missionctl.mavlink import MavCmd, MavResult, Px4Mode, custom_mode_word
+from missionctl.outcome import Outcome
 from tests.vehicles.px4.rig import ORIGIN, NaiveClient, Rig
 
 OFFBOARD_WORD = custom_mode_word(Px4Mode.OFFBOARD)

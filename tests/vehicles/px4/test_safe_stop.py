@@ -7,8 +7,8 @@ import math
 import threading
 from collections.abc import Callable
 
-from missionctl.bt.primitives import Outcome
 from missionctl.mavlink import Px4Mode
+from missionctl.outcome import Outcome
 from missionctl.vehicles.px4 import Px4Fleet
 from tests.vehicles.px4.rig import ORIGIN, Rig
 
