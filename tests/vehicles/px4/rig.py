@@ -17,6 +17,8 @@ from missionctl.vehicles.px4 import Px4Vehicle
 #: clock is a rehearsal's, elastic: a stall of the whole test process (a busy 2-core machine) is
 #: a pause of PX4 time, not a jump past PX4's timers.
 TIME_SCALE = 5.0
+#: Mission-level rehearsals: the elastic clock slows them on a loaded machine, never PX4 timers.
+MISSION_TIME_SCALE = 10.0
 
 
 def rehearsal_clock() -> ScaledClock:

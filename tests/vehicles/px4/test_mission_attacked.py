@@ -13,13 +13,13 @@ from typing import Any
 
 import pytest
 
+from missionctl.dry_run import run_mission
 from missionctl.maps import load_map
-from missionctl.mission import run_mission
 from missionctl.px4_session import px4_session
 from missionctl.report import report_json
 from missionctl.spec import load_mission
 from tests.conftest import FIELD_DEMO
-from tests.vehicles.px4.rig import TIME_SCALE
+from tests.vehicles.px4.rig import MISSION_TIME_SCALE
 from tests.vehicles.px4.test_hostile_link import (
     KEY,
     TIMESTAMP_MAX,
@@ -64,7 +64,7 @@ def test_an_attacked_signed_mission_is_flown_as_if_nothing_happened(
     grid = load_map(mission.map, FIELD_DEMO.parent)
     stop = threading.Event()
     with px4_session(
-        mission, emulate=True, voxel_map=grid, time_scale=TIME_SCALE, free_ports=True
+        mission, emulate=True, voxel_map=grid, time_scale=MISSION_TIME_SCALE, free_ports=True
     ) as session:
         attacker = threading.Thread(target=_attack, args=(session, stop), daemon=True)
         attacker.start()

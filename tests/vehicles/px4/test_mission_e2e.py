@@ -12,7 +12,7 @@ from missionctl.px4_session import px4_session
 from missionctl.report import report_json
 from missionctl.spec import load_mission
 from tests.conftest import FIELD_DEMO
-from tests.vehicles.px4.rig import TIME_SCALE
+from tests.vehicles.px4.rig import MISSION_TIME_SCALE
 
 
 def test_field_demo_over_mavlink() -> None:
@@ -20,7 +20,7 @@ def test_field_demo_over_mavlink() -> None:
     grid = load_map(mission.map, FIELD_DEMO.parent)
     # The example's links are PX4 SITL's fixed ports; tests running in parallel need free ones.
     with px4_session(
-        mission, emulate=True, voxel_map=grid, time_scale=TIME_SCALE, free_ports=True
+        mission, emulate=True, voxel_map=grid, time_scale=MISSION_TIME_SCALE, free_ports=True
     ) as session:
         vehicles, clock, emulators = session.vehicles, session.clock, session.emulators
         assert [v.link.url for v in vehicles.values()] == emulators.urls

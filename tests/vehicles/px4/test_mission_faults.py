@@ -14,7 +14,7 @@ from missionctl.px4_session import px4_session
 from missionctl.report import report_json
 from missionctl.spec import load_mission
 from tests.conftest import FIELD_DEMO
-from tests.vehicles.px4.rig import TIME_SCALE
+from tests.vehicles.px4.rig import MISSION_TIME_SCALE
 
 
 def fly(policy: str, faults: FaultPlan) -> dict[str, object]:
@@ -28,7 +28,7 @@ def fly(policy: str, faults: FaultPlan) -> dict[str, object]:
     )
     grid = load_map(mission.map, FIELD_DEMO.parent)
     with px4_session(
-        mission, emulate=True, voxel_map=grid, faults=faults, time_scale=TIME_SCALE,
+        mission, emulate=True, voxel_map=grid, faults=faults, time_scale=MISSION_TIME_SCALE,
         free_ports=True,
     ) as s:  # fmt: skip
         report = run_mission(
