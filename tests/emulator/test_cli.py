@@ -143,3 +143,18 @@ def test_emulate_prints_a_vehicles_error_at_once(
     code, _, err = cli("emulate", "--base-port", str(base), "--vehicle-base-port", "0")
     assert code == 0 and printed_while_serving == [True]
     assert "px4-emulator-1: ZeroDivisionError('x') handling HEARTBEAT {...} (it goes on)" in err
+
+
+def test_a_mission_naming_an_unset_signing_variable_is_refused(
+    tmp_path: Path, cli: CliRun, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.delenv("TEST_UNSET_KEY", raising=False)
+    text = FIELD_DEMO.read_text().replace("../../capability_libraries/", f"{LIBRARIES}/")
+    mission = tmp_path / "mission.yaml"
+    mission.write_text(text + "mavlink: {signing_key_env: TEST_UNSET_KEY}\n")
+    code, _, err = cli("emulate", "--mission", str(mission), "--vehicle-base-port", "0")
+    assert code == 1
+    assert err.strip() == (
+        f"error: {mission}: mavlink.signing_key_env names $TEST_UNSET_KEY, which is not set: "
+        "refusing to fly unsigned (set it, or remove signing_key_env)"
+    )

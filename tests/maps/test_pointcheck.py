@@ -181,7 +181,10 @@ def test_a_task_above_the_ceiling_of_every_agent_that_can_do_it(
     path = field_demo(
         tmp_path,
         ("  risk: {", "  ceiling_m: 1.0\n  risk: {"),
-        ("    link: udpin:0.0.0.0:14540\n", "    link: udpin:0.0.0.0:14540\n    ceiling_m: 3.0\n"),
+        (
+            "    link: udpin:127.0.0.1:14540\n",
+            "    link: udpin:127.0.0.1:14540\n    ceiling_m: 3.0\n",
+        ),
     )
     code, out, _ = cli("validate", str(path))
     assert (code, out) == (
