@@ -210,7 +210,7 @@ class PlannerCostOracle(CostOracle):
         """Forget the goal-to-field map (call it with the planner's ``clear_cache``)."""
         self._fields.clear()
 
-    def _field(self, goal_m: Any) -> CostToGoField | None:
+    def _field(self, goal_m: Sequence[float]) -> CostToGoField | None:
         key = tuple(float(v) for v in goal_m)
         if key in self._fields:
             self._fields.move_to_end(key)
@@ -225,7 +225,7 @@ class PlannerCostOracle(CostOracle):
                 self._fields.popitem(last=False)
         return field
 
-    def _from_nodes(self, nodes: NDArray[np.int64], goal_m: Any) -> NDArray[np.float64]:
+    def _from_nodes(self, nodes: NDArray[np.int64], goal_m: Sequence[float]) -> NDArray[np.float64]:
         field = self._field(goal_m)
         if field is None:
             return np.full(len(nodes), math.inf)
@@ -233,7 +233,7 @@ class PlannerCostOracle(CostOracle):
         out[nodes < 0] = math.inf
         return _as_lengths(out, len(nodes))
 
-    def _lengths(self, starts: NDArray[np.float64], goal_m: Any) -> NDArray[np.float64]:
+    def _lengths(self, starts: NDArray[np.float64], goal_m: Sequence[float]) -> NDArray[np.float64]:
         return self._from_nodes(self.planner.nodes_at(starts), goal_m)
 
     def agent_to_task(self, agent: AgentState, task: TaskState) -> float:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +19,7 @@ from missionctl.spec.model import Fault, Mission, Task
 
 if TYPE_CHECKING:
     from missionctl.maps import VoxelMap
+    from missionctl.planning import Planner
 
 __all__ = ["check_faults", "check_points", "check_reachable", "mission_tasks", "scripted_events"]
 
@@ -95,7 +96,7 @@ def check_points(mission: Mission, pending: Sequence[OperatorEvent], grid: Voxel
         raise MissionError("\n".join(lines))
 
 
-def check_reachable(mission: Mission, tasks: Sequence[tuple[Task, str]], planner: Any) -> None:
+def check_reachable(mission: Mission, tasks: Sequence[tuple[Task, str]], planner: Planner) -> None:
     """A task no capable agent can reach from its start is never reachable (the map is fixed).
 
     Refused now rather than at the ``max_duration_s`` guard, an hour of mission time later.

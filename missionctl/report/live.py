@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import sys
 from types import TracebackType
-from typing import Any
 
 from rich.console import Console
 from rich.live import Live
@@ -17,7 +16,7 @@ from missionctl.mission.result import MissionReport, report_json
 __all__ = ["LiveProgress", "print_report", "progress_line", "progress_table"]
 
 
-def progress_table(snapshot: Any) -> Table:
+def progress_table(snapshot: MissionProgress) -> Table:
     """Mission clock, tasks done out of the total, and one row per agent.
 
     ``snapshot`` is a :class:`missionctl.mission.MissionProgress`.
@@ -35,7 +34,7 @@ def progress_table(snapshot: Any) -> Table:
     return table
 
 
-def progress_line(snapshot: Any) -> str:
+def progress_line(snapshot: MissionProgress) -> str:
     """The same in one line, for logs when stderr is not a terminal."""
     agents = ", ".join(
         f"{a.name}:{a.state}{'@' + a.task if a.task else ''}" for a in snapshot.agents
