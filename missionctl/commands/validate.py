@@ -44,6 +44,7 @@ def validate(
 ) -> None:
     """Check documents against their schemas and cross-references, and missions' points against
     their maps. Exit 1 if any is invalid."""
+    from missionctl.bt.checks import library_tree_problems
     from missionctl.maps.pointcheck import validate_with_map
 
     if as_json:
@@ -52,7 +53,12 @@ def validate(
                 "--json is --format json; give one of them", param_hint="--json"
             )
         output_format = ValidateFormat.json
-    report = validate_with_map(paths, check_map=not no_map, cache=not no_cache)
+    report = validate_with_map(
+        paths,
+        check_map=not no_map,
+        cache=not no_cache,
+        library_checks=[library_tree_problems],
+    )
     for note in report.notes:
         stderr(f"note: {note}")
     if output_format is ValidateFormat.json:

@@ -29,6 +29,7 @@ from typing import Any
 from missionctl.errors import InputFileError, MissionError, SpecError
 from missionctl.files import input_problem, read_input
 from missionctl.mavlink import Px4Mode
+from missionctl.spec.numbers import number_problem
 from missionctl.spec.yamlio import MAX_DOCUMENT_BYTES, load_yaml
 
 __all__ = ["FaultPlan", "VehicleFaults", "load_faults", "parse_faults"]
@@ -112,14 +113,13 @@ def _vehicle_faults(raw: object, base: VehicleFaults, where: str) -> VehicleFaul
                 raise MissionError(f"{here}: must be a list of MAV_CMD ids, got {value!r}")
             changes[key] = tuple(value)
         elif key == "link_loss_s":
-            ok = isinstance(value, list) and len(value) == 2 and isinstance(value[0], int | float)
-            if not ok or not (value[1] is None or isinstance(value[1], int | float)):
+            ok = isinstance(value, list) and len(value) == 2 and _is_number(value[0])
+            if not ok or not (value[1] is None or _is_number(value[1])):
                 raise MissionError(f"{here}: must be [start_s, end_s or null], got {value!r}")
-            changes[key] = (float(value[0]), None if value[1] is None else float(value[1]))
+            start = _seconds(value[0], here)
+            changes[key] = (start, None if value[1] is None else _seconds(value[1], here))
         else:
-            if not isinstance(value, int | float) or value < 0:
-                raise MissionError(f"{here}: must be a number of seconds >= 0, got {value!r}")
-            changes[key] = float(value)
+            changes[key] = _seconds(value, here)
     return replace(base, **changes)
 
 
@@ -138,8 +138,23 @@ def _mode_change(value: object, where: str) -> dict[str, Any]:
         ("after_takeoff_s", "mode_change_after_takeoff_s"),
     ):
         if key in value:
-            out[name] = float(value[key])
+            out[name] = _seconds(value[key], f"{where}.{key}")
     return out
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _seconds(value: object, where: str) -> float:
+    """A time or delay [s]: a number >= 0 under the rule of every mission time (finite, at
+    most :data:`~missionctl.spec.numbers.MAX_BY_UNIT` for ``_s``)."""
+    if not isinstance(value, int | float) or isinstance(value, bool) or value < 0:
+        raise MissionError(f"{where}: must be a number of seconds >= 0, got {value!r}")
+    problem = number_problem("delay_s", value)
+    if problem is not None:
+        raise MissionError(f"{where}: {problem}")
+    return float(value)
 
 
 def parse_faults(data: object, source: str = "<faults>") -> FaultPlan:

@@ -20,7 +20,12 @@ from missionctl.maps.cache import MapCache
 from missionctl.maps.ceiling import default_ceiling_m, effective_ceiling_m
 from missionctl.maps.diagnosis import PointProblem, diagnose_points
 from missionctl.maps.voxelmap import VoxelMap
-from missionctl.spec.loader import ValidationReport, locate_fields, validate_paths
+from missionctl.spec.loader import (
+    LibraryCheck,
+    ValidationReport,
+    locate_fields,
+    validate_paths,
+)
 from missionctl.spec.mission import VOXEL_SUFFIXES, build_map_spec, is_file, resolve
 from missionctl.spec.model import MapSpec, Mission, RiskParams, Task, Vec3
 from missionctl.spec.yamlio import Document, FieldPath, format_path
@@ -253,14 +258,20 @@ class MapPointCheck:
 
 
 def validate_with_map(
-    paths: Sequence[Path], *, check_map: bool = True, cache: bool = True
+    paths: Sequence[Path],
+    *,
+    check_map: bool = True,
+    cache: bool = True,
+    library_checks: Sequence[LibraryCheck] = (),
 ) -> ValidationReport:
     """:func:`missionctl.spec.validate_paths`, plus every mission's points against its map.
 
     With ``check_map`` false it is ``validate_paths`` alone; with ``cache`` false the user's map
     cache is neither read nor written (a scan's points are then not checked). What could not be
-    checked is in the report's ``notes``.
+    checked is in the report's ``notes``. ``library_checks`` go to ``validate_paths``.
     """
     check = MapPointCheck(MapCache.default() if cache else None)
-    report = validate_paths(paths, mission_checks=[check] if check_map else [])
+    report = validate_paths(
+        paths, mission_checks=[check] if check_map else [], library_checks=library_checks
+    )
     return replace(report, notes=(*report.notes, *check.notes))

@@ -21,7 +21,14 @@ if TYPE_CHECKING:
     from missionctl.maps import VoxelMap
     from missionctl.planning import Planner
 
-__all__ = ["check_faults", "check_points", "check_reachable", "mission_tasks", "scripted_events"]
+__all__ = [
+    "check_faults",
+    "check_points",
+    "check_reachable",
+    "check_trees",
+    "mission_tasks",
+    "scripted_events",
+]
 
 
 def check_faults(mission: Mission, faults: Sequence[Fault]) -> None:
@@ -120,3 +127,22 @@ def check_reachable(mission: Mission, tasks: Sequence[tuple[Task, str]], planner
                 f"task '{task.id}' ({where}): location_m ({point}) cannot be reached from the "
                 f"start of any agent that can do it ({names})"
             )
+
+
+def check_trees(mission: Mission, tasks: Sequence[tuple[Task, str]]) -> None:
+    """Every tree an agent will build can be synthesized: for each library and task type whose
+    goal the library produces, and the default behaviour. Raises the
+    :class:`~missionctl.errors.SynthesisError` (a cycle, a tree too big or too deep) now, as
+    ``validate`` reports it, rather than at an agent's first tick."""
+    from missionctl.bt.mission_trees import mission_trees
+
+    types = list(dict.fromkeys(task.type for task, _ in tasks)) or ["inspect"]
+    seen: set[int] = set()
+    for agent in mission.agents:
+        library = agent.library
+        if id(library) in seen:
+            continue
+        seen.add(id(library))
+        for task_type in types:
+            if set(library.goal_for_task_type(task_type)) <= library.produced_conditions:
+                mission_trees(library, task_type)

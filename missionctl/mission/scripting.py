@@ -12,12 +12,22 @@ from collections.abc import Sequence
 from missionctl.errors import MissionError
 from missionctl.mission.events import AddTask, CancelTask
 from missionctl.spec.model import Fault, Mission, Task
+from missionctl.spec.numbers import number_problem
 
 __all__ = ["parse_add_task", "parse_cancel_task", "parse_comm_loss", "parse_fail", "parse_script"]
 
 _NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)"
 #: Mission times are never negative (an unsigned number also keeps ``T0-T1`` unambiguous).
 _TIME = r"(?:\d+\.?\d*|\.\d+)"
+
+
+def _number(flag: str, field: str, text: str, whole: str) -> float:
+    """A number of a flag, under the same rule as the document field it stands for."""
+    value = float(text)
+    problem = number_problem(field, value)
+    if problem is not None:
+        raise MissionError(f"{flag}: {field} {problem} in '{whole}'")
+    return value
 
 
 def _agent(mission: Mission, flag: str, name: str) -> str:
@@ -32,7 +42,8 @@ def parse_fail(text: str, mission: Mission) -> Fault:
     m = re.fullmatch(rf"([^@\s]+)@({_TIME})", text.strip())
     if not m:
         raise MissionError(f"--fail: expected AGENT@T (for example uav2@120), got '{text}'")
-    return Fault(agent=_agent(mission, "--fail", m.group(1)), fail_at_s=float(m.group(2)))
+    at_s = _number("--fail", "fail_at_s", m.group(2), text)
+    return Fault(agent=_agent(mission, "--fail", m.group(1)), fail_at_s=at_s)
 
 
 def parse_comm_loss(text: str, mission: Mission) -> Fault:
@@ -42,7 +53,8 @@ def parse_comm_loss(text: str, mission: Mission) -> Fault:
         raise MissionError(
             f"--comm-loss: expected AGENT@T0-T1 (for example uav1@60-90), got '{text}'"
         )
-    t0, t1 = float(m.group(2)), float(m.group(3))
+    t0 = _number("--comm-loss", "comm_loss_s", m.group(2), text)
+    t1 = _number("--comm-loss", "comm_loss_s", m.group(3), text)
     if t1 <= t0:
         raise MissionError(f"--comm-loss: end {t1:g} must be after start {t0:g} in '{text}'")
     return Fault(agent=_agent(mission, "--comm-loss", m.group(1)), comm_loss_s=(t0, t1))
@@ -65,8 +77,9 @@ def parse_add_task(
         raise MissionError(f"--add-task: task id '{tid}' already exists in the mission")
     if any(a.task.id == tid for a in added):
         raise MissionError(f"--add-task: task id '{tid}' is added twice")
-    at_s = float(m.group(5))
-    location = (float(m.group(2)), float(m.group(3)), float(m.group(4)))
+    at_s = _number("--add-task", "added_at_s", m.group(5), text)
+    x, y, z = (_number("--add-task", "location_m", m.group(i), text) for i in (2, 3, 4))
+    location = (x, y, z)
     return AddTask(at_s, Task(id=tid, location_m=location, dwell_s=dwell_s, added_at_s=at_s))
 
 
@@ -78,7 +91,7 @@ def parse_cancel_task(text: str, mission: Mission, added: tuple[AddTask, ...] = 
     ids = [t.id for t in mission.tasks] + [a.task.id for a in added]
     if m.group(1) not in ids:
         raise MissionError(f"--cancel-task: unknown task '{m.group(1)}' (tasks: {', '.join(ids)})")
-    return CancelTask(float(m.group(2)), m.group(1))
+    return CancelTask(_number("--cancel-task", "cancel_at_s", m.group(2), text), m.group(1))
 
 
 def parse_script(

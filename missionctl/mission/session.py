@@ -42,6 +42,7 @@ from missionctl.mission.preflight import (
     check_faults,
     check_points,
     check_reachable,
+    check_trees,
     mission_tasks,
     scripted_events,
 )
@@ -133,9 +134,10 @@ class MissionRun:
             if policy is None
             else dataclasses.replace(mission.auction, policy=policy)
         )
+        tasks = mission_tasks(mission, self.pending)
+        check_trees(mission, tasks)  # before the map: it costs nothing next to loading one
         self.grid = voxel_map if voxel_map is not None else load_mission_map(mission)
         self.planner = planner if planner is not None else Planner(self.grid, mission.map.risk)
-        tasks = mission_tasks(mission, self.pending)
         check_points(mission, self.pending, self.grid)
         check_reachable(mission, tasks, self.planner)
         self.fleet = _fleet(mission, vehicles(self.grid) if callable(vehicles) else vehicles)

@@ -51,6 +51,8 @@ def _constraints(prop: dict[str, Any]) -> str:
         parts.append(f"> {prop['exclusiveMinimum']}")
     if "minimum" in prop:
         parts.append(f"≥ {prop['minimum']}")
+    if "maximum" in prop:
+        parts.append(f"≤ {prop['maximum']:,}")
     if "pattern" in prop:
         # A titled pattern names its form in words; the regular expression is for machines.
         parts.append(prop["title"] if "title" in prop else f"matches `{prop['pattern']}`")

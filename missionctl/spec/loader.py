@@ -20,6 +20,7 @@ from missionctl.spec.schema import check_kind, validate_schema
 from missionctl.spec.yamlio import Document, FieldPath, load_document
 
 __all__ = [
+    "LibraryCheck",
     "MissionCheck",
     "ValidationReport",
     "load_library",
@@ -32,6 +33,10 @@ __all__ = [
 #: (for example the points against the map, which lives in a layer above ``spec``). It reads
 #: the parts that passed the schema (:meth:`Document.items`) and returns located problems.
 MissionCheck = Callable[[Document], list[tuple[Location, str]]]
+#: A further check of a library that passed every check of its own (for example that its trees
+#: can be synthesized, which needs ``bt``, a layer above). A library with problems here is not
+#: used by the missions that name it, like one that failed its schema.
+LibraryCheck = Callable[[Document, CapabilityLibrary], list[tuple[Location, str]]]
 
 YAML_SUFFIXES = (".yaml", ".yml")
 
@@ -42,15 +47,20 @@ class _Session:
 
     libraries: dict[Path, CapabilityLibrary | None] = field(default_factory=dict)
     problems: list[tuple[Location, str]] = field(default_factory=list)
+    checks: Sequence[LibraryCheck] = ()
 
     def library(self, path: Path) -> CapabilityLibrary | None:
         key = path.resolve()
         if key not in self.libraries:
             try:
-                self.libraries[key] = _load_library(path)
+                doc, library = _library_document(path)
             except SpecError as exc:
                 self.problems.extend(exc.problems)
                 self.libraries[key] = None
+            else:
+                found = [problem for check in self.checks for problem in check(doc, library)]
+                self.problems.extend(found)
+                self.libraries[key] = None if found else library
         return self.libraries[key]
 
 
@@ -68,12 +78,16 @@ def _checked(path: Path, expect: str | None = None) -> tuple[Document, list[tupl
     return doc, problems
 
 
-def _load_library(path: Path) -> CapabilityLibrary:
+def _library_document(path: Path) -> tuple[Document, CapabilityLibrary]:
     doc, problems = _checked(path, "CapabilityLibrary")
     problems += check_library(doc)
     if problems:
         raise SpecError(problems)
-    return build_library(doc)
+    return doc, build_library(doc)
+
+
+def _load_library(path: Path) -> CapabilityLibrary:
+    return _library_document(path)[1]
 
 
 def load_library(path: str | Path) -> CapabilityLibrary:
@@ -177,16 +191,20 @@ def _collect(paths: list[Path]) -> tuple[list[Path], list[tuple[Location, str]]]
 
 
 def validate_paths(
-    paths: Sequence[Path], *, mission_checks: Sequence[MissionCheck] = ()
+    paths: Sequence[Path],
+    *,
+    mission_checks: Sequence[MissionCheck] = (),
+    library_checks: Sequence[LibraryCheck] = (),
 ) -> ValidationReport:
     """Validate files and folders (recursively, ``*.yaml`` and ``*.yml``), collecting all problems.
 
     A mission's libraries are validated with it; problems in a library are reported once, at the
     library's own file, however many missions and folders reach it. Each of ``mission_checks``
-    runs on every mission document that could be read.
+    runs on every mission document that could be read, each of ``library_checks`` on every
+    library that passed its own checks.
     """
     files, problems = _collect(list(paths))
-    session = _Session()
+    session = _Session(checks=library_checks)
     for path in files:
         try:
             doc, schema_problems = _checked(path)

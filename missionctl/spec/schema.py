@@ -10,6 +10,7 @@ from __future__ import annotations
 import difflib
 import functools
 import json
+import math
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,7 @@ from jsonschema import Draft202012Validator
 from jsonschema.exceptions import ValidationError, best_match
 
 from missionctl.errors import Location, SpecError
+from missionctl.spec.numbers import show_number
 from missionctl.spec.yamlio import Document, FieldPath, format_path
 
 __all__ = ["KINDS", "did_you_mean", "schema_for", "schema_path", "validate_schema"]
@@ -95,6 +97,9 @@ def _quote(value: Any) -> str:
     return f"'{value}'" if isinstance(value, str) else _describe(value)
 
 
+_BOUNDS = {"exclusiveMinimum": "greater than", "minimum": "at least", "maximum": "at most"}
+
+
 def _message(error: ValidationError, doc: Document) -> tuple[FieldPath, str, bool]:
     """(path, message, point-at-key) for one schema error."""
     path: FieldPath = tuple(error.absolute_path)
@@ -128,12 +133,10 @@ def _message(error: ValidationError, doc: Document) -> tuple[FieldPath, str, boo
         return path, f"{where}: {_quote(value)} is not one of {choices}{hint}", False
     if v == "const":
         return path, f"{where}: expected '{error.validator_value}', got {_describe(value)}", False
-    if v == "exclusiveMinimum":
-        return path, f"{where}: must be greater than {error.validator_value}, got {value}", False
-    if v == "minimum":
-        return path, f"{where}: must be at least {error.validator_value}, got {value}", False
-    if v == "maximum":
-        return path, f"{where}: must be at most {error.validator_value}, got {value}", False
+    if v in _BOUNDS:
+        got = show_number(value) if isinstance(value, int | float) else _describe(value)
+        bound = show_number(expected)
+        return path, f"{where}: must be {_BOUNDS[v]} {bound}, got {got}", False
     if v in ("minItems", "maxItems") and isinstance(value, list):
         if schema.get("minItems") == schema.get("maxItems"):
             n = schema.get("minItems")
@@ -154,20 +157,51 @@ def _message(error: ValidationError, doc: Document) -> tuple[FieldPath, str, boo
     return path, f"{where}: {error.message}", False
 
 
+def _not_finite(data: Any) -> list[tuple[FieldPath, float]]:
+    """Every NaN or infinity in the data, with its path (iterative: the document is bounded)."""
+    found: list[tuple[FieldPath, float]] = []
+    stack: list[tuple[FieldPath, Any]] = [((), data)]
+    seen: set[int] = set()  # an alias is one object: look at it once
+    while stack:
+        path, value = stack.pop()
+        if isinstance(value, float) and not math.isfinite(value):
+            found.append((path, value))
+        elif isinstance(value, dict | list) and id(value) not in seen:
+            seen.add(id(value))
+            items = value.items() if isinstance(value, dict) else enumerate(value)
+            stack.extend(((*path, k), v) for k, v in items)
+    return found
+
+
 def validate_schema(doc: Document, kind: str) -> tuple[list[tuple[Location, str]], Document]:
     """Every schema problem of a document, located and sorted by position, and the document
-    with the parts that hold them marked failed (see :meth:`Document.with_failures`)."""
+    with the parts that hold them marked failed (see :meth:`Document.with_failures`).
+
+    On top of the schema, no number anywhere may be NaN or infinite: JSON Schema's range
+    checks let NaN through (see :mod:`missionctl.spec.numbers`).
+    """
     problems: list[tuple[Location, str]] = []
     failed: list[FieldPath] = []
     seen: set[tuple[int, int, str]] = set()
-    for error in _validator(kind).iter_errors(doc.data):
-        failed.append(tuple(error.absolute_path))
-        path, message, at_key = _message(error, doc)
-        loc = doc.location(path, key=at_key)
+
+    def add(path: FieldPath, message: str, loc: Location) -> None:
+        failed.append(path)
         ident = (loc.line, loc.column, message)
         if ident not in seen:
             seen.add(ident)
             problems.append((loc, message))
+
+    not_finite = _not_finite(doc.data)
+    for path, value in not_finite:
+        where = format_path(path) or "top level"
+        message = f"{where}: must be a finite number, got {show_number(value)}"
+        add(path, message, doc.location(path))
+    reported = {path for path, _ in not_finite}
+    for error in _validator(kind).iter_errors(doc.data):
+        if tuple(error.absolute_path) in reported:
+            continue  # an infinity is also past the maximum: one message is enough
+        path, message, at_key = _message(error, doc)
+        add(tuple(error.absolute_path), message, doc.location(path, key=at_key))
     problems.sort(key=lambda p: (p[0].line, p[0].column))
     return problems, doc.with_failures(failed)
 

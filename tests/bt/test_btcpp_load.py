@@ -31,8 +31,9 @@ from missionctl.bt.mission_trees import (
 from missionctl.bt.tree import library_primitive
 from missionctl.spec import Action, CapabilityLibrary, ConditionDecl, load_library, load_mission
 from tests.bt import btcpp_rules, strategies
+from tests.bt.libraries import with_chain
 from tests.bt.world import World
-from tests.conftest import EXAMPLES, LIBRARIES, REFERENCE_LIBRARY, CliRun
+from tests.conftest import EXAMPLES, LIBRARIES, CliRun
 
 LIBRARY_FILES = sorted(LIBRARIES.glob("*.yaml"))
 MISSION_FILES = sorted(
@@ -242,16 +243,7 @@ def test_a_145_deep_chain_loads_and_ticks(
     # near the limit of 300 (BT.CPP 4.10 refused 256, 4.6 100). Without dot on the PATH:
     # drawing trees of 600 nodes takes seconds and is not tested here.
     monkeypatch.setenv("PATH", str(tmp_path / "no-dot"))
-    text = REFERENCE_LIBRARY.read_text()
-    text = text.replace(
-        "  - name: Update path\n    post: [Has path]\n",
-        "  - name: Update path\n    pre: [Mapped 144]\n    post: [Has path]\n"
-        + "".join(
-            f"  - name: Map part {i}\n    pre: [Mapped {i - 1}]\n    post: [Mapped {i}]\n"
-            for i in range(1, 145)
-        )
-        + "  - name: Map part 0\n    post: [Mapped 0]\n",
-    )
+    text = with_chain(145, name="Map part", condition="Mapped ")
     (tmp_path / "deep.yaml").write_text(text)
     mission = (EXAMPLES / "field_demo" / "mission.yaml").read_text()
     mission = mission.replace("../../capability_libraries/px4_quadrotor.yaml", "deep.yaml")

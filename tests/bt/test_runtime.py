@@ -220,10 +220,8 @@ def test_a_diamond_library_runs_once_per_distinct_subtree() -> None:
     assert world.violations == [] and world.halted == []
 
 
-def test_a_shared_action_taken_over_by_another_branch_is_not_halted() -> None:
-    # 'Go' (a shared subtree) runs under 'second'; when 'first' becomes possible, the same
-    # running subtree is ticked there first, then 'second' is stopped. Separate copies would
-    # start Go again and then halt it; one shared subtree simply goes on running.
+def two_places() -> tuple[Node, World, TreeRunner]:
+    """'Go' (a shared subtree) under 'first' (if Early) and under 'second' (if Late)."""
     go = Node.fallback("There", Node.condition("There"), Node.action("Go"))
     tree = Node.fallback(
         "Root",
@@ -232,7 +230,14 @@ def test_a_shared_action_taken_over_by_another_branch_is_not_halted() -> None:
     )
     library = CapabilityLibrary("share", (Action("Go", post=("There",)),))
     world = World(library, true={"Late"}, durations={"Go": 3})
-    runner = TreeRunner(tree, world.registry(extra=("Early", "Late")))
+    return tree, world, TreeRunner(tree, world.registry(extra=("Early", "Late")))
+
+
+def test_a_shared_action_taken_over_by_another_branch_is_not_halted() -> None:
+    # 'Go' (a shared subtree) runs under 'second'; when 'first' becomes possible, the same
+    # running subtree is ticked there first, then 'second' is stopped. Separate copies would
+    # start Go again and then halt it; one shared subtree simply goes on running.
+    _tree, world, runner = two_places()
     assert runner.tick() == Outcome.RUNNING and runner.running_action == "Go"
     world.true.add("Early")
     assert runner.tick() == Outcome.RUNNING and runner.running_action == "Go"

@@ -58,6 +58,28 @@ def test_json_fault_file(tmp_path: Path) -> None:
             "f.yaml: all.link_loss_s: must be [start_s, end_s or null], got [1]",
         ),
         ({"oops": 1}, "f.yaml: unknown top-level key(s) ['oops']"),
+        # Numbers under the rule of every mission time: finite, at most 1,000,000 s.
+        (
+            {"all": {"delay_out_s": float("nan")}},
+            "f.yaml: all.delay_out_s: must be a finite number, got .nan",
+        ),
+        (
+            {"vehicles": {1: {"reboot_at_s": float("inf")}}},
+            "f.yaml: vehicles.1.reboot_at_s: must be a finite number, got .inf",
+        ),
+        (
+            {"all": {"link_loss_s": [float("nan"), None]}},
+            "f.yaml: all.link_loss_s: must be a finite number, got .nan",
+        ),
+        (
+            {"all": {"mode_change": {"at_s": "soon"}}},
+            "f.yaml: all.mode_change.at_s: must be a number of seconds >= 0, got 'soon'",
+        ),
+        (
+            {"all": {"heartbeat_stop_at_s": 10**400}},
+            "f.yaml: all.heartbeat_stop_at_s: must be at most 1000000 in size, got an integer of "
+            "401 digits",
+        ),
     ],
 )
 def test_bad_fault_files_name_the_key(doc: object, message: str) -> None:

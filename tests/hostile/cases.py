@@ -11,12 +11,12 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from tests.bt.libraries import with_chain, with_diamonds
 from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY
 
 MISSION_TEXT = FIELD_DEMO.read_text().replace(
     "../../capability_libraries/px4_quadrotor.yaml", REFERENCE_LIBRARY.as_posix()
 )
-LIBRARY_TEXT = REFERENCE_LIBRARY.read_text()
 
 
 @dataclass(frozen=True)
@@ -149,4 +149,53 @@ def yaml_cases(folder: Path) -> dict[str, Case]:
     cases["validate-anchors_and_merge_keys"] = Case(
         ("validate", "--no-map", str(folder / "anchors.yaml")), 0, ""
     )
+    cases.update(number_cases(folder))
+    cases.update(tree_cases(folder))
+    return cases
+
+
+def number_cases(folder: Path) -> dict[str, Case]:
+    """Numbers that are not numbers, through validate and run: refused before anything runs."""
+    edits = {
+        "nan_priority": ("dwell_s: 10}", "dwell_s: 10, priority: .nan}", "must be a finite number"),
+        "inf_rate": ("rate_hz: 0.2", "rate_hz: .inf", "must be a finite number"),
+        "huge_rate": ("rate_hz: 0.2", "rate_hz: 1.0e+308", "must be at most 10"),
+        "huge_integer": ("seed: 7", "seed: " + "9" * 400, "an integer of 400 digits"),
+        "nan_speed": ("speed_mps: 1.0", "speed_mps: .nan", "must be a finite number"),
+        "inf_idle": ("idle_timeout_s: 20", "idle_timeout_s: .inf", "must be a finite number"),
+    }
+    cases: dict[str, Case] = {}
+    for name, (old, new, message) in edits.items():
+        path = folder / f"number_{name}.yaml"
+        assert old in MISSION_TEXT, old
+        path.write_text(MISSION_TEXT.replace(old, new, 1))
+        cases[f"validate-{name}"] = Case(("validate", "--no-map", str(path)), 1, message)
+        cases[f"run-{name}"] = Case(("run", str(path)), 1, message)
+    flags = {
+        "fail": ("--fail", "uav1@" + "9" * 400, "must be a finite number"),
+        "comm_loss": ("--comm-loss", "uav1@1-9999999", "must be at most 1000000"),
+    }
+    for name, (flag, value, message) in flags.items():
+        cases[f"run-flag-{name}"] = Case(("run", str(FIELD_DEMO), flag, value), 1, message)
+    return cases
+
+
+def tree_cases(folder: Path) -> dict[str, Case]:
+    """Libraries whose trees are exponential or too deep: refused at once, in bounded memory."""
+    diamonds, chain = with_diamonds(30), with_chain(400)
+    cases: dict[str, Case] = {}
+    for name, text, message in (
+        ("diamonds", diamonds, "nodes (limit 100,000): 'd15' (a subtree of 491,508 nodes)"),
+        ("deep_chain", chain, "is 804 levels deep (limit 300)"),
+    ):
+        library = folder / f"tree_{name}.yaml"
+        library.write_text(text)
+        mission = folder / f"tree_mission_{name}.yaml"
+        mission.write_text(MISSION_TEXT.replace(REFERENCE_LIBRARY.as_posix(), str(library)))
+        cases[f"synth-{name}"] = Case(("synth", str(library), "-g", "At goal point"), 1, message)
+        cases[f"synth_mission-{name}"] = Case(
+            ("synth", str(mission), "-o", str(folder / f"out_{name}")), 1, message
+        )
+        cases[f"validate-{name}"] = Case(("validate", "--no-map", str(library)), 1, message)
+        cases[f"run-{name}"] = Case(("run", str(mission)), 1, message)
     return cases

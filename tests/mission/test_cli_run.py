@@ -50,6 +50,23 @@ def _run(*args: str) -> tuple[int, str, str]:
         ("--comm-loss", "uav1@-5-10", "--comm-loss: expected AGENT@T0-T1"),
         ("--cancel-task", "T1@-3", "--cancel-task: expected ID@T (for example T3@60)"),
         ("--add-task", "T9:30,30,2@-1", "--add-task: expected ID:x,y,z@T"),
+        # The rule of the documents' fields: finite, within the unit's bound.
+        (
+            "--fail",
+            "uav1@" + "9" * 400,
+            "--fail: fail_at_s must be a finite number, got .inf in 'uav1@999",
+        ),
+        (
+            "--comm-loss",
+            "uav1@10-2000000",
+            "--comm-loss: comm_loss_s must be at most 1000000 in size, got 2000000",
+        ),
+        (
+            "--add-task",
+            "T9:30,3000000000,2@5",
+            "--add-task: location_m must be at most 100000 in size, got 3000000000",
+        ),
+        ("--cancel-task", "T1@1e99", "--cancel-task: expected ID@T"),
         (
             "--cancel-task",
             "T7@50",
