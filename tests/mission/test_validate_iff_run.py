@@ -1,6 +1,6 @@
 """``validate`` accepts a mission if and only if ``run`` can start on it.
 
-"Start" is the pre-flight: loading the mission, and building the :class:`MissionRun` (faults and
+"Start" is the pre-flight: loading the mission, and building its dry run's ``MissionRun`` (faults and
 scripted events, the map, every point against it, reachability, the agents' trees, the fleet),
 all before the first step. Hypothesis changes one thing at a time in a small valid mission on a
 small map, from the values that broke the two apart (NaN, infinities, 400-digit integers, the
@@ -21,10 +21,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from missionctl.bt.checks import library_tree_problems
+from missionctl.dry_run import dry_run
 from missionctl.errors import MissionctlError
 from missionctl.maps import FREE, OCCUPIED, VoxelMap
 from missionctl.maps.pointcheck import validate_with_map
-from missionctl.mission import MissionRun
 from missionctl.spec import load_mission
 from tests.bt.libraries import CYCLE_TEXT, REFERENCE_TEXT, with_chain, with_diamonds
 
@@ -140,7 +140,7 @@ def validate_ok(path: Path) -> bool:
 
 def run_starts(path: Path) -> bool:
     try:
-        MissionRun(load_mission(path))
+        dry_run(load_mission(path))
     except MissionctlError:
         return False
     return True
