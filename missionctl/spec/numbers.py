@@ -19,6 +19,8 @@ __all__ = ["MAX_BY_NAME", "MAX_BY_UNIT", "max_for", "number_problem", "show_numb
 MAX_BY_UNIT: dict[str, float] = {
     # Mission times, durations and timeouts: 1,000,000 s is 11.6 days.
     "_s": 1_000_000.0,
+    # The same in milliseconds (planning budgets).
+    "_ms": 1_000_000_000.0,
     # Coordinates (either sign), lengths, radii and resolutions: 100 km.
     "_m": 100_000.0,
     # Speeds of a multirotor.

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -44,7 +45,9 @@ def test_every_number_in_the_schemas_has_its_units_bound(kind: str) -> None:
             bound = MAX_BY_UNIT["_m"]
             assert (schema["minimum"], schema["maximum"]) == (-bound, bound)
         else:
-            assert schema.get("maximum") == max_for(name), name
+            # A field may be tighter than its unit (settle_timeout_s: an hour), never looser.
+            bound = max_for(name)
+            assert bound is not None and schema.get("maximum", math.inf) <= bound, name
 
 
 CASES = {
