@@ -147,6 +147,13 @@ class Coordinator:
         while self._next_round_s <= now_s + 1e-9:
             self._next_round_s += self._period_s
         self._round_due = True
+        self.pool_changed()
+
+    def pool_changed(self) -> None:
+        """Say that the task pool was changed from outside (a restore): every agent's next
+        heartbeat is reconciled against it, even one that repeats the last."""
+        self._version += 1
+        self._reconciled.clear()
 
     @property
     def all_closed(self) -> bool:

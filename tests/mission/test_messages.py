@@ -108,3 +108,40 @@ def test_coordinator_and_agent_know_each_other_only_through_messages(module: str
         for m in imported
         if m.startswith("missionctl.transport.") and m != "missionctl.transport.base"
     }
+
+
+def test_on_a_transport_that_is_not_synchronous_a_round_waits_for_its_bids(
+    field_mission: Mission, field_map: object, field_planner: object
+) -> None:
+    # As over a network: the bids of a round are read at the coordinator's next step, so the
+    # awards come a step (0.2 s) after the announce; the mission is still done in full.
+    run = dry_run(field_mission, voxel_map=field_map, planner=field_planner)  # type: ignore[arg-type]
+    run.coordinator.synchronous = False
+    report = run.run()
+    assert {t.status for t in report.tasks} == {"finished"}
+    first = next(e for e in report.events if e.type == "announced")
+    awarded = next(e for e in report.events if e.type == "awarded")
+    assert (first.t_s, awarded.t_s) == (0.2, 0.2)  # announced at 0, closed with the bids at 0.2
+    assert report.rounds > 0
+
+
+def test_a_round_closes_without_an_agent_that_never_bids(
+    field_mission: Mission, field_map: object, field_planner: object
+) -> None:
+    # uav3 hears nothing and answers nothing from 0 s (its radio is down): the round closes at
+    # bid_timeout_s with the two others' bids, and uav3 gets nothing until it is back.
+    from missionctl.spec import Fault
+
+    run = dry_run(
+        field_mission,
+        voxel_map=field_map,
+        planner=field_planner,  # type: ignore[arg-type]
+        faults=[Fault(agent="uav3", comm_loss_s=(0.0, 3.0))],
+    )
+    run.coordinator.synchronous = False
+    while run.now_s() < 2.0:
+        run.step()
+        run.advance()
+    awarded = [e for e in run.log.since(0) if e.type == "awarded"]
+    assert awarded and {e.agent for e in awarded} <= {"uav1", "uav2"}
+    assert min(e.t_s for e in awarded) == pytest.approx(1.0)  # bid_timeout_s after 0 s

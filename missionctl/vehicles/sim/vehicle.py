@@ -143,6 +143,7 @@ class SimVehicle(VehicleBackend):
         offboard: bool,
     ) -> None:
         self._pos = np.asarray(position_m, dtype=float)
+        self._pos_t = None
         if bool(points_blocked(self._grid, self._pos)[0]):
             raise MissionError(
                 f"agent '{self.name}': journaled position {_fmt(self._pos)} is in rock or "
