@@ -18,6 +18,7 @@ from missionctl.emulator.params import DataLinkLossAction, OffboardLossAction
 from missionctl.mavlink import Px4Mode
 
 __all__ = [
+    "MODE_NAMES",
     "PREVENTS_ARMING",
     "Sensors",
     "arming_refusal",
@@ -39,6 +40,21 @@ class Sensors:
     manual_control: bool
     offboard_signal: bool
 
+
+#: PX4's names of the modes, as its messages say them.
+MODE_NAMES = {
+    Px4Mode.MANUAL: "Manual",
+    Px4Mode.ALTCTL: "Altitude",
+    Px4Mode.POSCTL: "Position",
+    Px4Mode.AUTO_TAKEOFF: "Takeoff",
+    Px4Mode.AUTO_LOITER: "Hold",
+    Px4Mode.AUTO_MISSION: "Mission",
+    Px4Mode.AUTO_RTL: "Return",
+    Px4Mode.AUTO_LAND: "Land",
+    Px4Mode.OFFBOARD: "Offboard",
+    Px4Mode.STABILIZED: "Stabilized",
+    Px4Mode.ACRO: "Acro",
+}
 
 _MANUAL = {Px4Mode.MANUAL, Px4Mode.ALTCTL, Px4Mode.POSCTL, Px4Mode.ACRO, Px4Mode.STABILIZED}
 _LOCAL = {

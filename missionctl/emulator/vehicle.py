@@ -26,10 +26,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from missionctl.emulator import commander
-from missionctl.emulator.commander import Sensors
+from missionctl.emulator.commander import MODE_NAMES, Sensors
+from missionctl.emulator.failsafes import Failsafes, PendingFailsafe
 from missionctl.emulator.geo import ORIGIN_ALT_M
 from missionctl.emulator.motion import Motion
-from missionctl.emulator.params import DataLinkLossAction, Profile, Px4Params, RcInMode
+from missionctl.emulator.params import Profile, Px4Params, RcInMode
 from missionctl.mavlink import (
     FORCE_DISARM_MAGIC,
     LandedState,
@@ -51,20 +52,6 @@ _JOYSTICK_MODES = (
     RcInMode.RC_AND_JOYSTICK_FALLBACK,
     RcInMode.RC_OR_JOYSTICK_KEEP_FIRST,
 )
-#: PX4's names of the modes, as its messages say them.
-_NAMES = {
-    Px4Mode.MANUAL: "Manual",
-    Px4Mode.ALTCTL: "Altitude",
-    Px4Mode.POSCTL: "Position",
-    Px4Mode.AUTO_TAKEOFF: "Takeoff",
-    Px4Mode.AUTO_LOITER: "Hold",
-    Px4Mode.AUTO_MISSION: "Mission",
-    Px4Mode.AUTO_RTL: "Return",
-    Px4Mode.AUTO_LAND: "Land",
-    Px4Mode.OFFBOARD: "Offboard",
-    Px4Mode.STABILIZED: "Stabilized",
-    Px4Mode.ACRO: "Acro",
-}
 
 
 def finite_or(value: float, default: float) -> float:
@@ -86,13 +73,7 @@ class Statustext:
 
 
 @dataclass
-class _Failsafe:
-    lost_at_s: float
-    action_at_s: float
-
-
-@dataclass
-class VehicleModel(Motion):
+class VehicleModel(Failsafes, Motion):
     """One PX4 quadrotor. Call :meth:`step` at the physics rate with the emulator time."""
 
     system_id: int
@@ -128,7 +109,7 @@ class VehicleModel(Motion):
         self.data_link_lost = False
         self.hold_pos: Ned = (0.0, 0.0, 0.0)
         self.takeoff_z: float | None = None
-        self.failsafe: _Failsafe | None = None
+        self.failsafe: PendingFailsafe | None = None
         self.rtl_phase = "climb"
         self.collided = False
         self.consumed_mah = 0.0
@@ -356,7 +337,9 @@ class VehicleModel(Motion):
         if why is not None:
             if wanted is Px4Mode.OFFBOARD:
                 return self._reject("Switching to Offboard is currently not available")
-            return self._reject(f"Switching to {_NAMES[wanted]} is currently not available", why)
+            return self._reject(
+                f"Switching to {MODE_NAMES[wanted]} is currently not available", why
+            )
         if wanted is not self.mode:
             self._enter(wanted)
         self.failsafe = None
@@ -387,65 +370,3 @@ class VehicleModel(Motion):
         self.rtl_phase = "climb"
         if mode is not Px4Mode.AUTO_TAKEOFF:
             self.takeoff_z = None
-
-    def _failsafe_to(self, mode: Px4Mode | None, cause: str) -> None:
-        """Take a failsafe action: fly ``mode``, or (None) cut the motors."""
-        if mode is None:
-            self._do_disarm(f"Failsafe: {cause}, disarming")
-            return
-        self._enter(mode)
-        self.say(_CRITICAL, f"Failsafe: {cause}, {_NAMES.get(mode, mode.name)}")
-
-    def takeoff_done(self, now_s: float) -> None:
-        """TAKEOFF reached its height: PX4 goes to Hold, which without GPS falls back to Land."""
-        hold = commander.fallback(Px4Mode.AUTO_LOITER, self.sensors(now_s))
-        self._enter(hold)
-        if hold is not Px4Mode.AUTO_LOITER:
-            self.say(_CRITICAL, "Failsafe: Hold not available, Land")
-
-    def _auto_home(self, now_s: float) -> None:
-        if self.home is None and self.lpos_valid(now_s):
-            self._set_home()  # PX4 sets a home once the estimator has a position
-
-    def check_failsafes(self, now_s: float) -> None:
-        self._auto_home(now_s)
-        self._check_offboard(now_s)
-        self._check_data_link(now_s)
-
-    def _check_offboard(self, now_s: float) -> None:
-        p = self.params
-        s = self.sensors(now_s)
-        if self.failsafe is not None:
-            if s.offboard_signal and now_s < self.failsafe.action_at_s:
-                self.failsafe = None
-                self.mode = Px4Mode.OFFBOARD
-                self.say(_INFO, "Offboard signal regained")
-            elif now_s >= self.failsafe.action_at_s:
-                self.failsafe = None
-                self._failsafe_to(commander.offboard_loss_mode(p.com_obl_rc_act, s), "no offboard")
-            return
-        if self.mode is not Px4Mode.OFFBOARD or s.offboard_signal:
-            return
-        if not self.armed:
-            self._enter(Px4Mode.AUTO_LOITER)
-            return
-        if commander.can_run(Px4Mode.AUTO_LOITER, s) and p.com_fail_act_t_s > 0:
-            self._enter(Px4Mode.AUTO_LOITER)
-            self.failsafe = _Failsafe(now_s, now_s + p.com_fail_act_t_s)
-            self.say(_CRITICAL, "Failsafe: offboard signal lost, holding")
-            return
-        # Hold cannot run without a global position: PX4 skips the delay and acts at once.
-        self._failsafe_to(commander.offboard_loss_mode(p.com_obl_rc_act, s), "no offboard")
-
-    def _check_data_link(self, now_s: float) -> None:
-        p, last = self.params, self.last_gcs_heartbeat_s
-        if last is None or self.data_link_lost or now_s - last <= p.com_dl_loss_t_s:
-            return
-        self.data_link_lost = True
-        if p.nav_dll_act is DataLinkLossAction.DISABLED or not self.armed:
-            return
-        if self.mode is Px4Mode.AUTO_LAND:
-            return  # PX4 lets a landing finish
-        self._failsafe_to(
-            commander.data_link_loss_mode(p.nav_dll_act, self.sensors(now_s)), "no GCS link"
-        )
