@@ -63,6 +63,7 @@ def emulate(
 ) -> None:
     """Run PX4-like vehicles on UDP (system id i+1, sending to HOST:BASE_PORT+i) until Ctrl-C."""
     from missionctl.emulator import load_faults, serve_until_stopped, start_fleet, start_for_mission
+    from missionctl.emulator.params import MINE_PARAMS
     from missionctl.mavlink import signing_key_from_env
     from missionctl.vehicles.px4.fleet import mission_key
 
@@ -93,6 +94,8 @@ def emulate(
                 vehicle_ports=own,
                 on_error=stderr,
                 profile=profile,
+                # A rehearsal of the mission: vehicles set up for a mine, as run --px4 wants.
+                params=MINE_PARAMS,
             )
         else:
             fleet = start_fleet(

@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +18,7 @@ from missionctl.cli import app
 from missionctl.emulator import free_udp_ports
 from missionctl.mavlink import ScaledClock, signing_key_from_text
 from missionctl.vehicles.px4 import Px4Vehicle
+from missionctl.vehicles.px4.params import WATCHED
 from tests.conftest import FIELD_DEMO, LIBRARIES, CliRun
 
 
@@ -104,6 +106,12 @@ def test_emulate_mission_takes_system_ids_and_the_missions_signing_key(tmp_path:
             signing_key=signing_key_from_text("a mine's passphrase"),
         )
         vehicle.wait_ready(20.0)  # signed heartbeats from system 7: only then is it ready
+        # A rehearsal's vehicles are set up for a mine, so that run --px4 flies them.
+        deadline = time.monotonic() + 10.0
+        while vehicle.params.missing(WATCHED) and time.monotonic() < deadline:
+            vehicle.params.request(WATCHED)
+            time.sleep(0.2)
+        assert vehicle.params.values["COM_OBL_RC_ACT"] == 4  # Land
     finally:
         if vehicle is not None:
             vehicle.close()
