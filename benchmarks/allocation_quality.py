@@ -252,7 +252,7 @@ def main(argv: list[str]) -> int:
         "agents x tasks",
         "reactive s / m",
         "bundle s / m",
-        "routing s / m",
+        f"routing ({ROUTING_MS / 1000:g} s) s / m",
         f"OR-Tools {_ms_label(0.2)} s / m",
         f"OR-Tools {args.seconds:.0f} s: s / m",
         "bound: s / m",

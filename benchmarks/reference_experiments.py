@@ -132,16 +132,17 @@ def field_scenario(vm: Any) -> Mission:
     return _mission("field", MINE, starts, tasks, speed_mps=FIELD_SPEED_MPS)
 
 
-#: Policies compared: name -> (auction.policy, auction.objective).
+#: Policies compared: name -> (auction.policy, auction.objective). ``bundle`` is the default
+#: objective (makespan); ``bundle/distance`` the least distance within 5 % of it.
 POLICIES: dict[str, tuple[str, str]] = {
-    "reactive": ("reactive", "distance"),
-    "bundle": ("bundle", "distance"),
-    "bundle/makespan": ("bundle", "makespan"),
+    "reactive": ("reactive", "makespan"),
+    "bundle": ("bundle", "makespan"),
+    "bundle/distance": ("bundle", "distance"),
 }
 
 
 def _with_policy(mission: Mission, policy: str) -> Mission:
-    name, objective = POLICIES.get(policy, (policy, "distance"))
+    name, objective = POLICIES.get(policy, (policy, "makespan"))
     auction = dataclasses.replace(mission.auction, policy=name, objective=objective)  # type: ignore[arg-type]
     return dataclasses.replace(mission, auction=auction)
 

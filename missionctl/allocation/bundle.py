@@ -69,9 +69,10 @@ def iterations_for(n_tasks: int, n_agents: int) -> int:
 
     An iteration costs about ``n_tasks * n_agents``: 20 iterations at 5 x 25 (about 0.1 s of CPU
     on the reference machine, half the default budget, so that the budget does not end the
-    search and the plan does not depend on the machine's speed), up to 60 for small rounds.
+    search and the plan does not depend on the machine's speed), up to 30 for small rounds (an
+    iteration costs at least about 3 ms there).
     """
-    return max(4, min(60, 2500 // max(n_tasks * n_agents, 1)))
+    return max(4, min(30, 2500 // max(n_tasks * n_agents, 1)))
 
 
 @dataclass(frozen=True)

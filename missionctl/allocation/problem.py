@@ -74,7 +74,10 @@ def home_lengths(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Lengths from every task to each agent's home, and from each agent to its home [m].
 
-    Zero for an agent without a home (an open route) or whose home cannot be reached.
+    Zero for an agent without a home (an open route) or whose home some task cannot reach. An
+    oracle that knows only the round's bids (the mission's: the agents bid, and the
+    coordinator knows task-to-task lengths) has no length from an agent to its home; the
+    straight line, a lower bound, stands in for it (it counts only for an agent with no task).
     """
     home = np.zeros((len(agents), len(tasks)))
     now = np.zeros(len(agents))
@@ -83,10 +86,11 @@ def home_lengths(
             continue
         goal = TaskState(id=f"{agent.name} home", location_m=agent.home_m)
         col = oracle.tasks_to_task(tasks, goal) if tasks else np.zeros(0)
-        here = float(oracle.agent_to_task(agent, goal))
-        if not (math.isfinite(here) and np.isfinite(col).all()):
+        if not np.isfinite(col).all():
             continue
-        home[a], now[a] = col, here
+        here = float(oracle.agent_to_task(agent, goal))
+        home[a] = col
+        now[a] = here if math.isfinite(here) else math.dist(agent.position_m, agent.home_m)
     return home, now
 
 

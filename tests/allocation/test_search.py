@@ -15,7 +15,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from missionctl.allocation import search
-from missionctl.allocation.bundle import iterations_for
 from missionctl.allocation.fleet import PENALTY, Fleet, Layout, Plan
 from missionctl.allocation.insertion import regret_insert
 
@@ -186,7 +185,7 @@ def small_fleet(seed: int, *, home: bool) -> Fleet:
 def test_improve_finds_the_optimum_of_small_fleets(seed: int) -> None:
     fl = small_fleet(seed, home=seed % 2 == 0)
     plan, _ = regret_insert(fl, [[], [], []], range(6))
-    found, _ = search.improve(fl, plan, iterations=iterations_for(6, 3))
+    found, _ = search.improve(fl, plan, iterations=60)
     assert objective(fl, found) == pytest.approx(optimum(fl), rel=1e-9)
 
 
