@@ -70,6 +70,8 @@ def _prices(
 def insert_prices(layout: Layout, tasks: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The best place of each task in each agent's queue, and what it costs.
 
+    Every place of every queue is priced in one numpy expression over the layout's gaps.
+
     Returns
     -------
     price : array (n_agents, len(tasks))
@@ -81,11 +83,21 @@ def insert_prices(layout: Layout, tasks: np.ndarray) -> tuple[np.ndarray, np.nda
     """
     fleet = layout.fleet
     t = np.asarray(tasks, dtype=np.int64)
-    added = np.empty((fleet.n_agents, t.size))
-    where = np.empty((fleet.n_agents, t.size), dtype=np.int64)
-    for a, q in enumerate(layout.plan):
-        added[a], where[a] = _agent_row(fleet, a, q, t)
-    return _prices(fleet, added, t, layout.length, layout.busy), where, added
+    own = layout.gap_owner
+    added = (
+        fleet.leg_in(own[:, None], layout.gap_prev[:, None], t[None, :])
+        + fleet.leg_out(own[:, None], t[None, :], layout.gap_next[:, None])
+        - layout.gap_cost[:, None]
+    )
+    added = np.where(np.isfinite(added), added, np.inf)
+    # Gaps are grouped by agent, in agent order, and every agent has at least one.
+    first = np.searchsorted(own, np.arange(fleet.n_agents))
+    best = np.minimum.reduceat(added, first, axis=0)
+    # The first gap of each agent that holds its minimum.
+    at_min = np.where(added <= best[own], np.arange(own.size)[:, None], own.size)
+    gap = np.minimum(np.minimum.reduceat(at_min, first, axis=0), own.size - 1)
+    best = np.where(fleet.allowed[:, t], best, np.inf)
+    return _prices(fleet, best, t, layout.length, layout.busy), layout.gap_pos[gap], best
 
 
 def regret_insert(
