@@ -88,7 +88,11 @@ def mission_trees(
 
 
 def _safe(name: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
+    """A file or folder name from a name: other characters become '_', and one of dots only
+    (the schema refuses '.' and '..' as names, but a Mission may be built in code) gets a '_'
+    in front, so that nothing is written outside the output folder."""
+    safe = re.sub(r"[^A-Za-z0-9_.-]+", "_", name)
+    return f"_{safe}" if not safe.strip(".") else safe
 
 
 def _task_types(mission: Mission) -> list[str]:

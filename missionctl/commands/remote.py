@@ -81,15 +81,14 @@ def task_list(
     url: Url = None, token_env: TokenEnv = "MISSIONCTL_TOKEN", as_json: Json = False
 ) -> None:
     """Every task with its status, agent and times."""
-    from rich.console import Console
-
+    from missionctl.report.console import PrintableConsole
     from missionctl.service.tables import tasks_table
 
     tasks = _client(url, token_env).tasks()
     if as_json:
         emit_json(tasks)
     else:
-        Console().print(tasks_table(tasks))
+        PrintableConsole().print(tasks_table(tasks))
 
 
 @task_app.command("edit")
@@ -153,14 +152,13 @@ def status(
     url: Url = None, token_env: TokenEnv = "MISSIONCTL_TOKEN", as_json: Json = False
 ) -> None:
     """The served mission's state, clock and task counts, and every agent."""
-    from rich.console import Console
-
+    from missionctl.report.console import PrintableConsole
     from missionctl.service.tables import agents_table, mission_line
 
     answer = _client(url, token_env).status()
     if as_json:
         emit_json(answer)
         return
-    console = Console()
+    console = PrintableConsole()
     console.print(mission_line(answer["mission"]), markup=False, highlight=False)
     console.print(agents_table(answer["agents"]))

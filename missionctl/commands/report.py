@@ -23,9 +23,8 @@ def report(
     ] = False,
 ) -> None:
     """Rebuild a mission's report from its journal alone (no mission file is read)."""
-    from rich.console import Console
-
     from missionctl.report import agent_table, mission_table, report_json, task_table
+    from missionctl.report.console import PrintableConsole
     from missionctl.report.output import check_output_path, write_text
     from missionctl.service.server import report_from_journal
 
@@ -35,7 +34,7 @@ def report(
     if output is not None:
         write_text(output, report_json(result), "--output")
         stderr(f"wrote {output}")
-    out = Console(stderr=True) if as_json else Console()
+    out = PrintableConsole(stderr=True) if as_json else PrintableConsole()
     for table in (mission_table(result), task_table(result), agent_table(result)):
         out.print(table)
     if as_json:

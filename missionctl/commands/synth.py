@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import sys
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from missionctl.commands._output import emit_json, stderr
+from missionctl.commands._output import emit_json, stderr, stdout
 
 
 class SynthFormat(StrEnum):
@@ -89,7 +88,7 @@ def synth(
             for agent in summary["agents"]:
                 for tree in agent["trees"]:
                     sensed = ", ".join(tree["unexpanded"]) or "-"
-                    sys.stdout.write(f"{agent['agent']}/{tree['tree']}: unexpanded {sensed}\n")
+                    stdout(f"{agent['agent']}/{tree['tree']}: unexpanded {sensed}")
         return
     if not goal:
         raise typer.BadParameter("name the goal condition of a library", param_hint="--goal")
@@ -99,7 +98,7 @@ def synth(
     if result.unexpanded:
         stderr(f"note: unexpanded (sensed) conditions: {', '.join(result.unexpanded)}")
     if output is None:
-        sys.stdout.write(text if text.endswith("\n") else text + "\n")
+        stdout(text)
     else:
         write_text(output, text)
         stderr(f"wrote {output}")

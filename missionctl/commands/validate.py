@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import sys
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from missionctl.commands._output import emit_json, stderr
+from missionctl.commands._output import emit_json, stderr, stdout
 
 
 class ValidateFormat(StrEnum):
@@ -64,9 +63,9 @@ def validate(
     if output_format is ValidateFormat.json:
         emit_json(report.to_json())
     else:
-        sys.stdout.write(
-            report.to_github() if output_format is ValidateFormat.github else report.to_text()
-        )
+        text = report.to_github() if output_format is ValidateFormat.github else report.to_text()
+        if text:
+            stdout(text)
     stderr(report.summary())
     if not report.ok:
         raise typer.Exit(1)

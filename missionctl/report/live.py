@@ -5,13 +5,13 @@ from __future__ import annotations
 import sys
 from types import TracebackType
 
-from rich.console import Console
 from rich.live import Live
 from rich.markup import escape
 from rich.table import Table
 
 from missionctl.mission.progress import MissionProgress
 from missionctl.mission.result import MissionReport, report_json
+from missionctl.report.console import PrintableConsole
 
 __all__ = ["LiveProgress", "print_report", "progress_line", "progress_table"]
 
@@ -52,7 +52,7 @@ class LiveProgress:
     """
 
     def __init__(self, *, every_s: float = 1.0, lines_every_s: float | None = None) -> None:
-        err = Console(stderr=True)
+        err = PrintableConsole(stderr=True)
         self._live = (
             Live(console=err, refresh_per_second=8, transient=True) if err.is_terminal else None
         )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from rich.markup import escape
 from rich.table import Table
 
 if TYPE_CHECKING:
@@ -19,7 +20,8 @@ def _cell(value: float | None) -> str:
 def plan_tables(doc: dict[str, Any], *, queues: bool) -> tuple[Table, Table]:
     """The bid matrix and the awards (or queues) of a plan's JSON document."""
     unit = "s" if doc["bid"] == "time" else "m"
-    title = f"{doc['mission']}: bids ({doc['bid']}, {unit} x cost_scale)"
+    # The mission's name is text, not rich markup: "[/]" in it would raise, "[blink]" style.
+    title = f"{escape(doc['mission'])}: bids ({doc['bid']}, {unit} x cost_scale)"
     # At least as wide as its title, which rich would otherwise wrap over a narrow table.
     costs = Table(title=title, min_width=len(title))
     costs.add_column("agent")

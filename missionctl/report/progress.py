@@ -21,14 +21,15 @@ class DelayedProgress:
         if self._progress is None:
             if time.monotonic() - self._t0 < self._delay_s:
                 return
-            from rich.console import Console
             from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+            from missionctl.report.console import PrintableConsole
 
             self._progress = Progress(
                 TextColumn("{task.description}"),
                 BarColumn(),
                 TimeElapsedColumn(),
-                console=Console(stderr=True),
+                console=PrintableConsole(stderr=True),
                 transient=True,
             )
             self._progress.start()

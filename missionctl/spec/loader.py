@@ -18,6 +18,7 @@ from missionctl.spec.mission import (
 from missionctl.spec.model import CapabilityLibrary, Mission
 from missionctl.spec.schema import check_kind, validate_schema
 from missionctl.spec.yamlio import Document, FieldPath, load_document
+from missionctl.terminal import github_data, github_property, printable
 
 __all__ = [
     "LibraryCheck",
@@ -150,13 +151,19 @@ class ValidationReport:
         ]
 
     def to_text(self) -> str:
-        """One ``FILE:LINE:COLUMN: message`` line per problem, as editors parse them."""
-        return "".join(f"{loc.prefix()}: {msg}\n" for loc, msg in self.problems)
+        """One ``FILE:LINE:COLUMN: message`` line per problem, as editors parse them (control
+        characters in a path or a name spelled out, see :mod:`missionctl.terminal`)."""
+        return "".join(
+            f"{printable(loc.prefix(), newlines=False)}: {printable(msg, newlines=False)}\n"
+            for loc, msg in self.problems
+        )
 
     def to_github(self) -> str:
-        """One GitHub Actions ``::error`` annotation per problem."""
+        """One GitHub Actions ``::error`` annotation per problem, escaped by GitHub's rules: a
+        crafted file name cannot close the annotation and start another."""
         return "".join(
-            f"::error file={loc.file},line={loc.line},col={loc.column}::{_github_escape(msg)}\n"
+            f"::error file={github_property(loc.file)},line={loc.line},col={loc.column}"
+            f"::{github_data(msg)}\n"
             for loc, msg in self.problems
         )
 
@@ -168,10 +175,6 @@ class ValidationReport:
             return f"{files} valid"
         p = len(self.problems)
         return f"{p} problem{'s' if p != 1 else ''} in {files} checked"
-
-
-def _github_escape(text: str) -> str:
-    return text.replace("%", "%25").replace("\r", "%0D").replace("\n", "%0A")
 
 
 def _collect(paths: list[Path]) -> tuple[list[Path], list[tuple[Location, str]]]:

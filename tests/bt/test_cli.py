@@ -200,3 +200,21 @@ def test_alternatives_flag(cli, tmp_path: Path) -> None:
     assert [c["name"] for c in json.loads(out)["children"]] == ["There", "Fly", "Walk"]
     code, out, _ = cli("synth", str(library), "-g", "There", "--json")
     assert [c["name"] for c in json.loads(out)["children"]] == ["There", "Fly"]
+
+
+def test_synth_never_writes_outside_its_folder(tmp_path: Path) -> None:
+    # The schema refuses '.' and '..' as agent names; a mission built in code is kept in too.
+    import dataclasses
+
+    from missionctl.bt import write_mission_trees
+    from missionctl.spec import load_mission
+
+    mission = load_mission(FIELD_DEMO)
+    agents = tuple(
+        dataclasses.replace(a, name=n)
+        for a, n in zip(mission.agents, ["..", ".", "a/b"], strict=True)
+    )
+    out = tmp_path / "out"
+    write_mission_trees(dataclasses.replace(mission, agents=agents), out, renders=False)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+    assert sorted(p.name for p in out.iterdir()) == ["_.", "_..", "a_b", "summary.json"]
