@@ -122,8 +122,10 @@ def create_app(
         _control_route(app, live, action, doc, api)
 
     @app.get("/api/agents", response_model=list[AgentView], dependencies=api, responses=_ERRORS)
-    def get_agents() -> Response:
+    async def get_agents() -> Response:
         """Every agent: position, state, task and queue, link, battery, last heard, its tree."""
+        # In the event loop, not the thread pool: the answer is the fleet as of the last step
+        # (cached), so a poll never queues behind commands waiting for a long step.
         return Response(live.agents_json(), media_type="application/json")
 
     @app.post(

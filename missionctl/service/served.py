@@ -75,6 +75,7 @@ class ServedMission:
         self._submitted_seq = journaled_seq
         self._durable_seq = journaled_seq
         self._task_rows: dict[str, dict[str, Any]] = {}
+        self._task_keys: dict[str, tuple[Any, ...]] = {}
         self._agent_rows: dict[str, dict[str, Any]] = {}
         self._agents_at = -1e9
         self._steps = 0
@@ -148,6 +149,12 @@ class ServedMission:
         for e in run.log.since(self._submitted_seq):
             batch.events.append((e.seq, e.t_s, e.to_json()))
         for rec in run.coordinator.tasks.values():
+            # A row is built only for a task that changed: its definition (a new object when
+            # edited), status, holder or times. A thousand tasks, five steps a second.
+            key = (id(rec.task), rec.status, rec.agent, rec.assigned_s, rec.finished_s)
+            if self._task_keys.get(rec.task.id) == key:
+                continue
+            self._task_keys[rec.task.id] = key
             row = task_row(rec)
             if self._task_rows.get(rec.task.id) != row:
                 self._task_rows[rec.task.id] = row
@@ -214,7 +221,14 @@ class ServedMission:
         return self._agents()[1]
 
     def _agents(self) -> tuple[list[AgentView], bytes]:
+        cache = self._agents_cache
+        if cache is not None and not self.lock.acquire(blocking=False):
+            # A step is running (a round over many tasks can take a while): the fleet as of the
+            # last step, rather than a poll that waits for the step to end.
+            return cache[1], cache[2]
         with self.lock:
+            if cache is not None:
+                self.lock.release()  # the non-blocking acquire above
             if self._agents_cache is not None and self._agents_cache[0] == self._steps:
                 return self._agents_cache[1], self._agents_cache[2]
             run = self.run
