@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StringConstraints
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, StringConstraints
 
 __all__ = [
     "AgentCommand",
@@ -24,8 +24,20 @@ __all__ = [
     "TaskView",
 ]
 
-#: Task ids and names as the mission schema allows them (and no longer than 64 characters).
-Name = Annotated[str, StringConstraints(pattern=r"^[A-Za-z0-9_.-]+$", min_length=1, max_length=64)]
+
+def _not_dots(value: str) -> str:
+    if set(value) == {"."}:
+        raise ValueError("'.' and '..' are not names")
+    return value
+
+
+#: Task ids and names as the mission schema allows them (no longer than 64 characters, and not
+#: '.' or '..', which could name a folder).
+Name = Annotated[
+    str,
+    StringConstraints(pattern=r"^[A-Za-z0-9_.-]+$", min_length=1, max_length=64),
+    AfterValidator(_not_dots),
+]
 Coordinate = Annotated[float, Field(allow_inf_nan=False, ge=-1e6, le=1e6)]
 #: A point [m], ENU. A list of three (a tuple would need OpenAPI's prefixItems, which not every
 #: OpenAPI 3.1 tool reads).

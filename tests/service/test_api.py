@@ -226,6 +226,8 @@ def test_errors_are_json_one_line_messages(client: Any) -> None:
     assert r.status_code == 422 and isinstance(r.json()["detail"], str)
     r = client.post("/api/tasks", json={"id": "T9", "location_m": [1, 2]})
     assert r.status_code == 422 and "location_m" in r.json()["detail"]
+    dots = client.post("/api/tasks", json={"id": "..", "location_m": [30, 30, 2]})
+    assert dots.status_code == 422 and "'.' and '..' are not names" in dots.json()["detail"]
     r = client.post("/api/tasks", json={"id": "T9", "location_m": [1, 2, 3], "colour": "red"})
     assert r.status_code == 422 and "colour" in r.json()["detail"]
     nan = client.post(
