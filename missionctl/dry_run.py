@@ -31,7 +31,10 @@ __all__ = ["dry_run", "run_mission", "sim_fleet"]
 
 
 def sim_fleet(mission: Mission, grid: VoxelMap) -> dict[str, VehicleBackend]:
-    """A ``SimVehicle`` per agent, at its start, with its speeds."""
+    """A ``SimVehicle`` per agent, at its start, with its speeds, held to its flight ceiling
+    (the ceiling its planner plans under, :func:`missionctl.maps.effective_ceiling_m`)."""
+    from missionctl.maps.ceiling import effective_ceiling_m
+
     return {
         a.name: SimVehicle(
             a.name,
@@ -39,6 +42,7 @@ def sim_fleet(mission: Mission, grid: VoxelMap) -> dict[str, VehicleBackend]:
             grid=grid,
             speed_mps=a.speed_mps,
             vertical_speed_mps=a.vertical_speed_mps,
+            ceiling_m=effective_ceiling_m(grid, mission.map, a),
         )
         for a in mission.agents
     }

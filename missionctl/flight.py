@@ -20,6 +20,8 @@ from missionctl.spec.model import Fault, Mission
 
 if TYPE_CHECKING:
     from missionctl.maps import VoxelMap
+    from missionctl.maps.cache import MapCache
+    from missionctl.maps.progress import Report
 
 __all__ = ["fly"]
 
@@ -41,11 +43,15 @@ def fly(
     on_emulator_error: Callable[[str], None] | None = None,
     on_warning: Callable[[str], None] | None = None,
     stop: SafeStop | None = None,
+    cache: MapCache | None = None,
+    report: Report | None = None,
 ) -> MissionReport:
     """Fly ``mission`` to its end: a dry run, or on the agents' PX4s (``emulate``: emulated ones
     on loopback, ``time_scale`` times faster than real time; ``profile``, ``accept_failsafe``,
     ``on_emulator_error`` and ``on_warning`` are :func:`missionctl.px4_session.px4_session`'s;
-    ``stop`` is :func:`missionctl.dry_run.run_mission`'s safe stop)."""
+    ``stop`` is :func:`missionctl.dry_run.run_mission`'s safe stop). ``cache`` and ``report``
+    are :class:`~missionctl.mission.MissionRun`'s: where the planner graphs are kept, and the
+    set-up's progress."""
     if emulate and not px4:
         raise MissionError("--emulate needs --px4")
     if not px4:
@@ -58,6 +64,8 @@ def fly(
             progress=progress,
             voxel_map=voxel_map,
             stop=stop,
+            cache=cache,
+            report=report,
         )
     from missionctl.px4_session import px4_session
 
@@ -81,4 +89,6 @@ def fly(
             progress=progress,
             voxel_map=voxel_map,
             stop=stop,
+            cache=cache,
+            report=report,
         )

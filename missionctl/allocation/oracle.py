@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -30,6 +30,7 @@ __all__ = [
     "CostOracle",
     "EuclideanCostOracle",
     "MatrixCostOracle",
+    "PerAgentCostOracle",
     "PlannerCostOracle",
     "length_matrix",
     "task_length_matrix",
@@ -282,6 +283,51 @@ class PlannerCostOracle(CostOracle):
         """Lengths [m] from one task to each of ``tasks`` (its voxel resolved once)."""
         starts = np.asarray([a.location_m], dtype=float)
         return self._matrix(starts, [t.location_m for t in tasks], None)[0]
+
+
+class PerAgentCostOracle(CostOracle):
+    """Each agent's lengths from its own planner (its own flight ceiling); task-to-task lengths
+    from ``tasks_planner`` (the map's).
+
+    Agents that share a planner share one :class:`PlannerCostOracle`, so their bids on a task
+    still cost one cached field.
+    """
+
+    def __init__(self, by_agent: Mapping[str, Any], tasks_planner: Any) -> None:
+        oracles: dict[int, PlannerCostOracle] = {}
+        self._tasks = oracles.setdefault(id(tasks_planner), PlannerCostOracle(tasks_planner))
+        self._by_agent = {
+            name: oracles.setdefault(id(p), PlannerCostOracle(p)) for name, p in by_agent.items()
+        }
+
+    def agent_to_task(self, agent: AgentState, task: TaskState) -> float:
+        return self._by_agent[agent.name].agent_to_task(agent, task)
+
+    def task_to_task(self, a: TaskState, b: TaskState) -> float:
+        return self._tasks.task_to_task(a, b)
+
+    def tasks_to_task(self, tasks: Sequence[TaskState], b: TaskState) -> NDArray[np.float64]:
+        return self._tasks.tasks_to_task(tasks, b)
+
+    def task_task_lengths(self, tasks: Sequence[TaskState]) -> NDArray[np.float64]:
+        return self._tasks.task_task_lengths(tasks)
+
+    def agent_task_lengths(
+        self,
+        agents: Sequence[AgentState],
+        tasks: Sequence[TaskState],
+        mask: NDArray[np.bool_] | None = None,
+    ) -> NDArray[np.float64]:
+        """Lengths [m], shape (n_agents, n_tasks), each row from its agent's own planner."""
+        out = np.full((len(agents), len(tasks)), math.inf)
+        groups: dict[int, list[int]] = {}
+        for i, a in enumerate(agents):
+            groups.setdefault(id(self._by_agent[a.name]), []).append(i)
+        for rows in groups.values():
+            oracle = self._by_agent[agents[rows[0]].name]
+            sub = None if mask is None else mask[rows]
+            out[rows] = oracle.agent_task_lengths([agents[i] for i in rows], tasks, sub)
+        return out
 
 
 def length_matrix(

@@ -11,15 +11,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from missionctl.allocation.oracle import CostOracle, PlannerCostOracle
+from missionctl.allocation.oracle import CostOracle, PerAgentCostOracle, PlannerCostOracle
 from missionctl.allocation.policy import make_policy
 from missionctl.allocation.round import RoundResult, run_round
 from missionctl.allocation.state import AgentState, TaskState, agent_state, capable, task_state
 from missionctl.spec.model import Mission
+
+if TYPE_CHECKING:
+    from missionctl.maps import VoxelMap
+    from missionctl.maps.cache import MapCache
+    from missionctl.maps.progress import Report
 
 __all__ = ["Award", "PlanResult", "plan_mission", "planned_routes"]
 
@@ -101,6 +106,9 @@ def plan_mission(
     k_nearest: int | None = None,
     planner: Any = None,
     oracle: CostOracle | None = None,
+    voxel_map: VoxelMap | None = None,
+    cache: MapCache | None = None,
+    report: Report | None = None,
 ) -> PlanResult:
     """Plan ``mission`` from its start state with ``policy`` (default: ``auction.policy``).
 
@@ -117,6 +125,13 @@ def plan_mission(
         is given.
     oracle : CostOracle, optional
         Path lengths to use instead of a planner (tests).
+    voxel_map : VoxelMap, optional
+        The mission's map, already loaded; by default loaded from ``mission.map``. Each agent
+        bids from the planner of its own flight ceiling (:mod:`missionctl.maps.ceiling`).
+    cache : MapCache, optional
+        The map cache to find (and keep) the map and its planner graphs in.
+    report : callable(stage, fraction), optional
+        Progress of loading the map and building the planners.
 
     Raises
     ------
@@ -131,10 +146,21 @@ def plan_mission(
     if given:
         settings = replace(settings, **given)  # type: ignore[arg-type]
     chosen = make_policy(settings)
+    map_warnings: tuple[str, ...] = ()
     if oracle is None:
         if planner is None:
-            planner = _planner_for(mission)
-        oracle = PlannerCostOracle(planner)
+            from missionctl.maps.loading import load_mission_map
+            from missionctl.planning import fleet_planners
+
+            if voxel_map is None:
+                voxel_map = load_mission_map(mission, cache=cache, report=report)
+            if voxel_map.labelling is not None:
+                map_warnings = voxel_map.labelling.warnings
+            fleet = fleet_planners(mission, voxel_map, cache=cache, report=report)
+            planner = fleet.map_planner
+            oracle = PerAgentCostOracle(fleet.by_agent, planner)
+        else:
+            oracle = PlannerCostOracle(planner)
     agents = [agent_state(a) for a in mission.agents]
     now = [t for t in mission.tasks if t.added_at_s <= 0]
     tasks = [task_state(t) for t in now]
@@ -157,17 +183,8 @@ def plan_mission(
         planned_makespan_s=makespan if chosen.plans_queues else None,
         deferred=deferred,
         unassigned=result.unassigned,
-        warnings=_warnings(mission, result, agents, tasks, planner),
+        warnings=map_warnings + _warnings(mission, result, agents, tasks, planner),
     )
-
-
-def _planner_for(mission: Mission) -> Any:
-    from missionctl.maps import load_map
-    from missionctl.planning import Planner
-
-    base = mission.source.parent if mission.source is not None else None
-    voxel_map = load_map(mission.map, base, free_seeds_m=[a.start_m for a in mission.agents])
-    return Planner(voxel_map, mission.map.risk)
 
 
 def planned_routes(

@@ -44,13 +44,39 @@ def plan(
             "--strict", help="Warnings are errors: print them as errors and exit 1 if any."
         ),
     ] = False,
+    no_cache: Annotated[
+        bool,
+        typer.Option(
+            "--no-cache",
+            help="Import the map and build its planner graphs afresh, without the user's map "
+            "cache (neither read nor written).",
+        ),
+    ] = False,
 ) -> None:
     """Plan the first auction from the mission's start state, for the tasks available at t = 0."""
     from missionctl.allocation import plan_mission
+    from missionctl.commands._maps import mission_map_cache, print_labelling
+    from missionctl.maps.loading import load_mission_map
+    from missionctl.report.progress import DelayedProgress
     from missionctl.spec import load_mission
 
     mission = load_mission(mission_path)
-    result = plan_mission(mission, policy=policy, radius_m=radius_m, k_nearest=k_nearest)
+    cache = mission_map_cache(no_cache)
+    setup = DelayedProgress()  # the map and planner set-up, when it takes over a second
+    try:
+        grid = load_mission_map(mission, cache=cache, report=setup)
+        result = plan_mission(
+            mission,
+            policy=policy,
+            radius_m=radius_m,
+            k_nearest=k_nearest,
+            voxel_map=grid,
+            cache=cache,
+            report=setup,
+        )
+    finally:
+        setup.stop()
+    print_labelling(grid, warnings=False)  # the map's warnings lead the plan's warnings
     if as_json:
         emit_json(result.to_json())
     else:

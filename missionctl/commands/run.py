@@ -86,8 +86,17 @@ def run(
             help="With --px4: fly even if a vehicle's own failsafe would climb or need GPS.",
         ),
     ] = False,
+    no_cache: Annotated[
+        bool,
+        typer.Option(
+            "--no-cache",
+            help="Import the map and build its planner graphs afresh, without the user's map "
+            "cache (neither read nor written).",
+        ),
+    ] = False,
 ) -> None:
     """Run a mission: auction rounds, behaviour trees, faults, report (dry run unless --px4)."""
+    from missionctl.commands._maps import mission_map_cache, print_labelling
     from missionctl.errors import MissionError, MissionStopped
     from missionctl.flight import fly
     from missionctl.mission import load_mission_map
@@ -95,6 +104,7 @@ def run(
     from missionctl.mission.scripting import parse_script
     from missionctl.report.live import LiveProgress, print_report
     from missionctl.report.output import check_outputs, write_results
+    from missionctl.report.progress import DelayedProgress
     from missionctl.spec import load_mission
 
     if emulate and not px4:
@@ -108,11 +118,20 @@ def run(
         cancel_task=cancel_task or [],
     )
     check_outputs(report=report, plot=plot)  # before the flight: a result must not be lost
-    grid = load_mission_map(mission)  # once: the run and the plot share it
+    cache = mission_map_cache(no_cache)
+    setup = DelayedProgress()  # the map and planner set-up, when it takes over a second
+    try:
+        grid = load_mission_map(mission, cache=cache, report=setup)  # the run and plot share it
+    except BaseException:
+        setup.stop()  # the bar goes before the error is printed
+        raise
+    print_labelling(grid)
     control = StopControl()
     failure: str | None = None
     paced = realtime or px4
-    progress = LiveProgress(every_s=0.0 if paced else 1.0, lines_every_s=5.0 if paced else None)
+    progress = LiveProgress(
+        every_s=0.0 if paced else 1.0, lines_every_s=5.0 if paced else None, setup=setup
+    )
     # The safe stop: SIGINT and SIGTERM bring the fleet down, and the report is still written.
     with progress as live, control.signals():
         try:
@@ -132,6 +151,8 @@ def run(
                 on_emulator_error=stderr,
                 on_warning=lambda text: stderr(f"warning: {text}"),
                 stop=SafeStop(control, mission.stop),
+                cache=cache,
+                report=setup,
             )
         except MissionStopped as exc:  # down safely after an error: the report is written
             result, failure = exc.report, str(exc)

@@ -7,13 +7,15 @@ the operator event) and what to fix, so a bad input never surfaces mid-mission o
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from missionctl.errors import MissionError, NoPath
+from missionctl.maps.voxelmap import format_point
 from missionctl.mission.events import AddTask, CancelTask, OperatorEvent
 from missionctl.spec.model import Fault, Mission, Task
 
@@ -22,6 +24,7 @@ if TYPE_CHECKING:
     from missionctl.planning import Planner
 
 __all__ = [
+    "check_ceilings",
     "check_faults",
     "check_points",
     "check_reachable",
@@ -103,10 +106,29 @@ def check_points(mission: Mission, pending: Sequence[OperatorEvent], grid: Voxel
         raise MissionError("\n".join(lines))
 
 
-def check_reachable(mission: Mission, tasks: Sequence[tuple[Task, str]], planner: Planner) -> None:
+def check_ceilings(mission: Mission, grid: VoxelMap, planners: Mapping[str, Planner]) -> None:
+    """An agent whose take-off would climb above its flight ceiling cannot fly: say so now."""
+    from missionctl.maps.ceiling import above_ceiling, ceiling_words
+
+    source = _source(mission)
+    for i, a in enumerate(mission.agents):
+        ceiling = planners[a.name].ceiling_m
+        top = (a.start_m[0], a.start_m[1], a.start_m[2] + a.takeoff_height_m)
+        if ceiling is not None and bool(above_ceiling(grid, [top], ceiling)[0]):
+            raise MissionError(
+                f"agent '{a.name}' (agents[{i}]{source}): takeoff_height_m "
+                f"{a.takeoff_height_m:g} climbs to {format_point(top)}, "
+                f"{ceiling_words(grid, top, ceiling)}; lower takeoff_height_m or raise ceiling_m"
+            )
+
+
+def check_reachable(
+    mission: Mission, tasks: Sequence[tuple[Task, str]], planners: Mapping[str, Planner]
+) -> None:
     """A task no capable agent can reach from its start is never reachable (the map is fixed).
 
-    Refused now rather than at the ``max_duration_s`` guard, an hour of mission time later.
+    ``planners`` maps each agent to its planner (agents fly under their own ceilings). Refused
+    now rather than at the ``max_duration_s`` guard, an hour of mission time later.
     """
     for task, where in tasks:
         able = [
@@ -114,12 +136,11 @@ def check_reachable(mission: Mission, tasks: Sequence[tuple[Task, str]], planner
         ]
         if not able:
             continue  # the spec refuses a task whose capability no agent carries
-        try:
-            lengths = planner.lengths_m(
-                np.asarray([a.start_m for a in able], float), task.location_m
-            )
-        except NoPath:
-            lengths = np.full(len(able), math.inf)
+        lengths = np.full(len(able), math.inf)
+        for i, a in enumerate(able):
+            with contextlib.suppress(NoPath):  # the goal is not traversable for this agent
+                start = np.asarray([a.start_m], float)
+                lengths[i] = planners[a.name].lengths_m(start, task.location_m)[0]
         if not np.isfinite(lengths).any():
             point = ", ".join(f"{c:.2f}" for c in task.location_m)
             names = ", ".join(a.name for a in able)

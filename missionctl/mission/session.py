@@ -31,6 +31,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
 from missionctl.errors import Conflict, MissionError
+from missionctl.maps.loading import load_mission_map
 from missionctl.maps.pointcheck import task_point_ceiling_m
 from missionctl.mission import operator
 from missionctl.mission.agent import MissionAgent
@@ -39,6 +40,7 @@ from missionctl.mission.clock import Clock, MissionClock, WallClock
 from missionctl.mission.coordinator import Coordinator
 from missionctl.mission.events import AddTask, CancelTask, EventLog, OperatorEvent
 from missionctl.mission.preflight import (
+    check_ceilings,
     check_faults,
     check_points,
     check_reachable,
@@ -57,21 +59,11 @@ from missionctl.transport.mesh import SimulatedMesh
 
 if TYPE_CHECKING:
     from missionctl.maps import VoxelMap
+    from missionctl.maps.cache import MapCache
+    from missionctl.maps.progress import Report
     from missionctl.planning import Planner
 
 __all__ = ["MissionRun", "load_mission_map"]
-
-
-def load_mission_map(mission: Mission) -> VoxelMap:
-    """The mission's voxel map, loaded as ``missionctl plan`` loads it.
-
-    Relative files are read from the mission's folder, and an imported mesh or point cloud is
-    flood-filled from the agents' start positions, so run and plan see the same free space.
-    """
-    from missionctl.maps import load_map
-
-    base = mission.source.parent if mission.source is not None else None
-    return load_map(mission.map, base, free_seeds_m=[a.start_m for a in mission.agents])
 
 
 class MissionRun:
@@ -95,7 +87,14 @@ class MissionRun:
         The clock underneath mission time; default a :class:`WallClock` (a dry run's is a
         :class:`VirtualClock`). Mission time 0 is the first step.
     voxel_map, planner:
-        Reuse an already loaded map / planner (benchmarks); by default loaded from the mission.
+        Reuse an already loaded map / planner (benchmarks); by default loaded from the mission,
+        with a planner per flight ceiling (each agent flies under its own, see
+        :mod:`missionctl.maps.ceiling`). A given planner serves every agent.
+    cache:
+        The map cache (:mod:`missionctl.maps.cache`) to find the map and its planner graphs in
+        and to keep them in; none by default.
+    report:
+        Progress of the set-up (map import, planner graphs), as ``report(stage, fraction)``.
     dt_s:
         Step of the loop [s of mission time].
     max_duration_s:
@@ -118,10 +117,12 @@ class MissionRun:
         dt_s: float = 0.2,
         max_duration_s: float = 3600.0,
         paused: bool = False,
+        cache: MapCache | None = None,
+        report: Report | None = None,
     ) -> None:
         from missionctl.allocation.oracle import PlannerCostOracle
         from missionctl.allocation.policy import make_policy
-        from missionctl.planning import Planner
+        from missionctl.planning import fleet_planners
 
         self.mission = mission
         self.dt_s = dt_s
@@ -136,10 +137,21 @@ class MissionRun:
         )
         tasks = mission_tasks(mission, self.pending)
         check_trees(mission, tasks)  # before the map: it costs nothing next to loading one
-        self.grid = voxel_map if voxel_map is not None else load_mission_map(mission)
-        self.planner = planner if planner is not None else Planner(self.grid, mission.map.risk)
+        self.grid = (
+            voxel_map
+            if voxel_map is not None
+            else load_mission_map(mission, cache=cache, report=report)
+        )
+        if planner is None:
+            planners = fleet_planners(mission, self.grid, cache=cache, report=report)
+            self.planner: Planner = planners.map_planner
+            self.planners: dict[str, Planner] = planners.by_agent
+        else:
+            self.planner = planner
+            self.planners = {a.name: planner for a in mission.agents}
         check_points(mission, self.pending, self.grid)
-        check_reachable(mission, tasks, self.planner)
+        check_ceilings(mission, self.grid, self.planners)
+        check_reachable(mission, tasks, self.planners)
         self.fleet = _fleet(mission, vehicles(self.grid) if callable(vehicles) else vehicles)
         self.log = EventLog()
         windows: dict[str, list[tuple[float, float]]] = {}
@@ -175,7 +187,7 @@ class MissionRun:
             a.name: MissionAgent(
                 a,
                 self.fleet[a.name],
-                self.planner,
+                self.planners[a.name],
                 self.transport.endpoint(a.name),
                 idle_timeout_s=mission.default_behaviour.idle_timeout_s,
                 is_free=is_free,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 from types import TracebackType
+from typing import TYPE_CHECKING
 
 from rich.live import Live
 from rich.markup import escape
@@ -12,6 +13,9 @@ from rich.table import Table
 from missionctl.mission.progress import MissionProgress
 from missionctl.mission.result import MissionReport, report_json
 from missionctl.report.console import PrintableConsole
+
+if TYPE_CHECKING:
+    from missionctl.report.progress import DelayedProgress
 
 __all__ = ["LiveProgress", "print_report", "progress_line", "progress_table"]
 
@@ -48,10 +52,19 @@ class LiveProgress:
     ``update`` takes a snapshot after every step and redraws when ``every_s`` of mission time
     has gone by: rendering every simulated step would dominate a dry run (rich refreshes at 8 Hz).
     When stderr is not a terminal, ``lines_every_s`` writes a :func:`progress_line` that often
-    instead (a paced or PX4 run logged to a file).
+    instead (a paced or PX4 run logged to a file). The table appears with the first snapshot,
+    when the mission flies; until then ``setup`` (a
+    :class:`~missionctl.report.progress.DelayedProgress` of the map and planner set-up) has
+    stderr, and the first snapshot stops it.
     """
 
-    def __init__(self, *, every_s: float = 1.0, lines_every_s: float | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        every_s: float = 1.0,
+        lines_every_s: float | None = None,
+        setup: DelayedProgress | None = None,
+    ) -> None:
         err = PrintableConsole(stderr=True)
         self._live = (
             Live(console=err, refresh_per_second=8, transient=True) if err.is_terminal else None
@@ -59,8 +72,16 @@ class LiveProgress:
         self._every_s = every_s
         self._lines_every_s = lines_every_s
         self._last_s: float | None = None
+        self._setup = setup
+        self._started = False
 
     def update(self, snapshot: MissionProgress) -> None:
+        if not self._started:
+            self._started = True
+            if self._setup is not None:
+                self._setup.stop()
+            if self._live is not None:
+                self._live.start()
         if self._live is None:
             # Not a terminal (a log, a pipe): with ``lines_every_s``, one plain line that often.
             if self._lines_every_s is not None and (
@@ -74,8 +95,6 @@ class LiveProgress:
             self._live.update(progress_table(snapshot))
 
     def __enter__(self) -> LiveProgress:
-        if self._live is not None:
-            self._live.start()
         return self
 
     def __exit__(
@@ -84,7 +103,9 @@ class LiveProgress:
         value: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        if self._live is not None:
+        if self._setup is not None:
+            self._setup.stop()
+        if self._live is not None and self._started:
             self._live.stop()
 
 
