@@ -21,6 +21,7 @@ __all__ = [
     "MissionStopped",
     "MissionctlError",
     "NoPath",
+    "OutputPathError",
     "ServerError",
     "SpecError",
     "SynthesisError",
@@ -77,6 +78,10 @@ class InputFileError(MissionctlError):
         self.path = path
         self.reason = reason
         super().__init__(f"{path}: {reason}")
+
+
+class OutputPathError(MissionctlError):
+    """An output path names an input (the mission, a library, the map) or another output."""
 
 
 class SynthesisError(MissionctlError):

@@ -1,23 +1,42 @@
-"""Reading input files safely: the one place that decides what missionctl will open.
+"""Files in and out: the one place that decides what missionctl opens and how it writes.
 
 A leaf module (it imports only the standard library and :mod:`missionctl.errors`), so that every
-package can use it. An input must be a regular file: a named pipe would block the reader
-forever, and a device such as ``/dev/zero`` would be read until memory runs out. Both are refused
-by name from ``stat``, before any ``open``; :func:`read_input` then opens without blocking and
-checks the opened file again, so that a file swapped for a pipe in between is refused too, and
-reads no more than its limit.
+package can use it.
+
+Reading: an input must be a regular file. A named pipe would block the reader forever, and a
+device such as ``/dev/zero`` would be read until memory runs out. Both are refused by name from
+``stat``, before any ``open``; :func:`read_input` then opens without blocking and checks the
+opened file again, so that a file swapped for a pipe in between is refused too, and reads no
+more than its limit.
+
+Writing: every file goes through :func:`atomic_output`, a temporary file in the same folder
+renamed over the target, so that a full disk or a crash never leaves a truncated file where a
+good one was; :func:`check_outputs` refuses an output that would overwrite an input or another
+output.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import stat
-from collections.abc import Callable
+import tempfile
+import threading
+from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from pathlib import Path
+from typing import BinaryIO
 
-from missionctl.errors import InputFileError, MissionctlError
+from missionctl.errors import InputFileError, MissionctlError, OutputPathError
 
-__all__ = ["input_problem", "read_input", "require_input"]
+__all__ = [
+    "atomic_output",
+    "check_outputs",
+    "input_problem",
+    "read_input",
+    "require_input",
+    "write_atomic",
+]
 
 _KINDS = (
     (stat.S_ISDIR, "is a directory, not a file"),
@@ -92,3 +111,78 @@ def read_input(path: Path, *, max_bytes: int) -> bytes:
 
 def _size(n: int) -> str:
     return f"{n / 2**20:g} MiB" if n >= 2**20 else f"{n} bytes"
+
+
+# -- writing --------------------------------------------------------------------------------
+
+_UMASK_LOCK = threading.Lock()
+
+
+def _file_mode() -> int:
+    """The mode a new file gets from the process's umask (mkstemp makes files 0600)."""
+    with _UMASK_LOCK:  # os.umask can only be read by setting it
+        mask = os.umask(0o022)
+        os.umask(mask)
+    return 0o666 & ~mask
+
+
+@contextmanager
+def atomic_output(path: Path) -> Iterator[BinaryIO]:
+    """A binary file to write ``path`` through: a temporary file in the same folder, flushed to
+    disk and renamed over ``path`` when the block ends, removed if it raises.
+
+    A full disk, a crash or an error mid-write leaves the old file whole (or no file), never a
+    truncated one: the rename is atomic on POSIX. ``OSError`` from creating the temporary file
+    or from the rename propagates, for the caller to name the output.
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        os.fchmod(fd, _file_mode())
+        with os.fdopen(fd, "wb") as handle:
+            yield handle
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_atomic(path: Path, data: bytes | str) -> Path:
+    """Write ``data`` (text as UTF-8) to ``path`` through :func:`atomic_output`."""
+    with atomic_output(path) as handle:
+        handle.write(data.encode("utf-8") if isinstance(data, str) else data)
+    return path
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        if a.exists() and b.exists():
+            return os.path.samefile(a, b)
+        return a.resolve() == b.resolve()
+    except (OSError, ValueError):
+        return False
+
+
+def check_outputs(outputs: Mapping[str, Path | None], inputs: Mapping[str, Path | None]) -> None:
+    """Refuse (:class:`OutputPathError`) an output that names an input, or another output.
+
+    ``outputs`` and ``inputs`` map what each path is (``"--report"``, ``"the mission"``) to the
+    path, or None when not given. Paths are compared as the files they name (symbolic and hard
+    links included), so ``--report m.yaml`` cannot overwrite the mission it runs.
+    """
+    given = [(what, Path(p)) for what, p in outputs.items() if p is not None]
+    sources = [(what, Path(p)) for what, p in inputs.items() if p is not None]
+    for i, (what, path) in enumerate(given):
+        for source, input_path in sources:
+            if _same(path, input_path):
+                raise OutputPathError(
+                    f"{what} {path}: is {source} ({input_path}); refusing to overwrite an input"
+                )
+        for other, other_path in given[:i]:
+            if _same(path, other_path):
+                raise OutputPathError(
+                    f"{what} {path}: is also {other}; give each output its own file"
+                )

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from missionctl.bt.tree import Interned, Node
 from missionctl.errors import SynthesisError
+from missionctl.files import write_atomic
 
 __all__ = ["dot_available", "render", "to_dot"]
 
@@ -81,13 +82,15 @@ def render(dot_text: str, path: Path, fmt: str = "svg") -> Path:
     exe = shutil.which("dot")
     if exe is None:
         raise SynthesisError("Graphviz 'dot' is not on the PATH; install graphviz to render trees")
+    # dot writes to stdout; the file is written atomically like every other.
     result = subprocess.run(
-        [exe, f"-T{fmt}", "-o", str(path)],
-        input=dot_text.encode("utf-8"),
-        capture_output=True,
-        check=False,
+        [exe, f"-T{fmt}"], input=dot_text.encode("utf-8"), capture_output=True, check=False
     )
     if result.returncode != 0:
         message = result.stderr.decode("utf-8", "replace").strip()
         raise SynthesisError(f"{path}: dot -T{fmt} failed: {message}")
+    try:
+        write_atomic(path, result.stdout)
+    except OSError as exc:
+        raise SynthesisError(f"{path}: cannot write: {exc.strerror or exc}") from None
     return path

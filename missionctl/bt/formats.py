@@ -12,6 +12,7 @@ from missionctl.bt.export_json import to_json
 from missionctl.bt.export_text import to_text
 from missionctl.bt.tree import Node
 from missionctl.errors import SynthesisError
+from missionctl.files import write_atomic
 
 __all__ = [
     "EXTENSIONS",
@@ -54,18 +55,19 @@ def export(
 
 
 def write_text(path: Path, text: str) -> Path:
-    """Write a UTF-8 file; an unwritable path is a :class:`SynthesisError` naming it."""
+    """Write a UTF-8 file (atomically, see :func:`missionctl.files.atomic_output`); an unwritable
+    path is a :class:`SynthesisError` naming it."""
     try:
-        path.write_text(text, encoding="utf-8")
+        write_atomic(path, text)
     except OSError as exc:
         raise SynthesisError(f"{path}: cannot write: {exc.strerror or exc}") from None
     return path
 
 
 def write_bytes(path: Path, data: bytes) -> Path:
-    """Write a binary file; an unwritable path is a :class:`SynthesisError` naming it."""
+    """Write a binary file (atomically); an unwritable path is a :class:`SynthesisError`."""
     try:
-        path.write_bytes(data)
+        write_atomic(path, data)
     except OSError as exc:
         raise SynthesisError(f"{path}: cannot write: {exc.strerror or exc}") from None
     return path

@@ -26,9 +26,10 @@ from typing import Any, NamedTuple
 
 from missionctl.bt.export_btcpp import xml_id
 from missionctl.bt.export_dot import dot_available
-from missionctl.bt.formats import make_folder, write_text, write_tree
+from missionctl.bt.formats import EXTENSIONS, make_folder, write_text, write_tree
 from missionctl.bt.synthesis import synthesize
 from missionctl.bt.tree import Node
+from missionctl.files import check_outputs
 from missionctl.spec.model import CapabilityLibrary, Mission
 
 __all__ = [
@@ -99,33 +100,47 @@ def _task_types(mission: Mission) -> list[str]:
     return list(dict.fromkeys(t.type for t in mission.tasks)) or ["inspect"]
 
 
-def _emit(
-    out_dir: Path,
-    stem: Path,
-    tree_id: str,
-    node: Node,
-    goal: tuple[str, ...] | None,
-    unexpanded: tuple[str, ...],
-    renders: bool | None,
-    subtrees: dict[str, Node] | None = None,
-    *,
-    rendered: dict[tuple[str, str], Path],
-) -> dict[str, Any]:
-    files = write_tree(
-        node,
-        out_dir / stem,
-        tree_id=tree_id,
-        subtrees=subtrees,
-        renders=renders,
-        rendered=rendered,
+class _Planned(NamedTuple):
+    """One tree to write: where (relative to the output folder), under which ID, and its data."""
+
+    stem: Path
+    tree_id: str
+    node: Node
+    goal: tuple[str, ...] | None
+    unexpanded: tuple[str, ...]
+    subtrees: dict[str, Node] | None = None
+
+
+def _agent_trees(
+    library: CapabilityLibrary, folder: Path, task_types: list[str], *, alternatives: bool
+) -> list[_Planned]:
+    """The task, root and default trees of one agent, synthesized (nothing written yet)."""
+    planned: list[_Planned] = []
+    # The default tree does not depend on the task type: synthesized once per agent.
+    default = synthesize(library, library.default_goal, alternatives=alternatives)
+    for task_type in task_types:
+        task = synthesize(library, library.goal_for_task_type(task_type), alternatives=alternatives)
+        kind, task_id = _safe(task_type), task_tree_id(task_type)
+        planned.append(
+            _Planned(folder / f"task_{kind}", task_id, task.tree, task.goal, task.unexpanded)
+        )
+        sensed = (HAS_TASK, *task.unexpanded, IDLE_TIMEOUT_ELAPSED, *default.unexpanded)
+        planned.append(
+            _Planned(
+                folder / f"root_{kind}",
+                ROOT_TREE_ID,
+                root_tree(task.tree, default.tree),
+                None,
+                tuple(dict.fromkeys(sensed)),
+                {task_id: task.tree, DEFAULT_TREE_ID: default.tree},
+            )
+        )
+    planned.append(
+        _Planned(
+            folder / "default", DEFAULT_TREE_ID, default.tree, default.goal, default.unexpanded
+        )
     )
-    return {
-        "tree": stem.name,
-        "tree_id": tree_id,
-        "goal": None if goal is None else list(goal),
-        "unexpanded": list(unexpanded),
-        "files": [f.relative_to(out_dir).as_posix() for f in files],
-    }
+    return planned
 
 
 def write_mission_trees(
@@ -140,62 +155,54 @@ def write_mission_trees(
     written to ``summary.json``, lists each tree's goal (``null`` for a root), its unexpanded
     (sensed) conditions, its BehaviorTree.CPP ``tree_id`` (the main tree of its ``.xml``, the
     title of its ``.dot``), and its files relative to ``out_dir``.
+
+    Every tree is synthesized, and every file to write checked against the files the mission
+    was read from (:class:`~missionctl.errors.OutputPathError`), before anything is written.
     """
-    make_folder(out_dir)
     if renders is None:
         renders = dot_available()
+    task_types = _task_types(mission)
+    plans = [
+        (
+            agent,
+            _agent_trees(
+                agent.library, Path(_safe(agent.name)), task_types, alternatives=alternatives
+            ),
+        )
+        for agent in mission.agents
+    ]
+    suffixes = [*EXTENSIONS.values(), *(("svg", "png") if renders else ())]
+    outputs = {"summary": out_dir / "summary.json"}
+    for _, planned in plans:
+        for tree in planned:
+            for suffix in suffixes:
+                path = out_dir / tree.stem.parent / f"{tree.stem.name}.{suffix}"
+                outputs[f"the output {path}"] = path
+    check_outputs(outputs, mission.input_files())
+    make_folder(out_dir)
     # Agents of one platform have identical trees: each distinct drawing goes through dot once.
     rendered: dict[tuple[str, str], Path] = {}
     agents: list[dict[str, Any]] = []
-    for agent in mission.agents:
-        folder = Path(_safe(agent.name))
-        trees: list[dict[str, Any]] = []
-        library = agent.library
-        # The default tree does not depend on the task type: synthesized once per agent.
-        default = synthesize(library, library.default_goal, alternatives=alternatives)
-        for task_type in _task_types(mission):
-            goal = library.goal_for_task_type(task_type)
-            task = synthesize(library, goal, alternatives=alternatives)
-            kind = _safe(task_type)
-            task_id = task_tree_id(task_type)
-            trees.append(
-                _emit(
-                    out_dir,
-                    folder / f"task_{kind}",
-                    task_id,
-                    task.tree,
-                    task.goal,
-                    task.unexpanded,
-                    renders,
-                    rendered=rendered,
-                )
-            )
-            sensed = (HAS_TASK, *task.unexpanded, IDLE_TIMEOUT_ELAPSED, *default.unexpanded)
-            trees.append(
-                _emit(
-                    out_dir,
-                    folder / f"root_{kind}",
-                    ROOT_TREE_ID,
-                    root_tree(task.tree, default.tree),
-                    None,
-                    tuple(dict.fromkeys(sensed)),
-                    renders,
-                    {task_id: task.tree, DEFAULT_TREE_ID: default.tree},
-                    rendered=rendered,
-                )
-            )
-        trees.append(
-            _emit(
-                out_dir,
-                folder / "default",
-                DEFAULT_TREE_ID,
-                default.tree,
-                default.goal,
-                default.unexpanded,
-                renders,
+    for agent, planned in plans:
+        trees = []
+        for tree in planned:
+            files = write_tree(
+                tree.node,
+                out_dir / tree.stem,
+                tree_id=tree.tree_id,
+                subtrees=tree.subtrees,
+                renders=renders,
                 rendered=rendered,
             )
-        )
+            trees.append(
+                {
+                    "tree": tree.stem.name,
+                    "tree_id": tree.tree_id,
+                    "goal": None if tree.goal is None else list(tree.goal),
+                    "unexpanded": list(tree.unexpanded),
+                    "files": [f.relative_to(out_dir).as_posix() for f in files],
+                }
+            )
         agents.append({"agent": agent.name, "library": agent.library.name, "trees": trees})
     summary: dict[str, Any] = {"mission": mission.name, "agents": agents}
     write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")

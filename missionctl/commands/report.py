@@ -23,11 +23,13 @@ def report(
     ] = False,
 ) -> None:
     """Rebuild a mission's report from its journal alone (no mission file is read)."""
+    from missionctl.files import check_outputs
     from missionctl.report import agent_table, mission_table, report_json, task_table
     from missionctl.report.console import PrintableConsole
     from missionctl.report.output import check_output_path, write_text
     from missionctl.service.server import report_from_journal
 
+    check_outputs({"--output": output}, {"the journal": journal})
     if output is not None:
         check_output_path(output, "--output")
     result = report_from_journal(journal)

@@ -117,7 +117,8 @@ def run(
         add_task=add_task or [],
         cancel_task=cancel_task or [],
     )
-    check_outputs(report=report, plot=plot)  # before the flight: a result must not be lost
+    # Before the flight: a result must not be lost, nor overwrite what the mission came from.
+    check_outputs(report=report, plot=plot, mission=mission)
     cache = mission_map_cache(no_cache)
     setup = DelayedProgress()  # the map and planner set-up, when it takes over a second
     try:

@@ -73,6 +73,7 @@ def serve(
     ] = False,
 ) -> None:
     """Run a mission as a live service: the operator API on HTTP, a journal, a safe stop."""
+    from missionctl.files import check_outputs
     from missionctl.report.output import check_output_path, write_text
     from missionctl.service.server import ServeOptions
     from missionctl.service.server import serve as run_server
@@ -83,6 +84,10 @@ def serve(
         raise typer.BadParameter(
             "a resumed mission goes on in its own journal", param_hint="--journal"
         )
+    check_outputs(
+        {"--report": report, "--journal": journal},
+        {"the mission": mission_path, "the journal to resume": resume},
+    )
     if report is not None:
         check_output_path(report, "--report")
     options = ServeOptions(

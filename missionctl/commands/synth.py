@@ -69,6 +69,7 @@ def synth(
     from missionctl.bt import export, synthesize, write_mission_trees
     from missionctl.bt.formats import write_text
     from missionctl.bt.sources import load_source
+    from missionctl.files import check_outputs
     from missionctl.spec import Mission
 
     source = load_source(path)
@@ -100,5 +101,6 @@ def synth(
     if output is None:
         stdout(text)
     else:
+        check_outputs({"-o": output}, {"the library": path})
         write_text(output, text)
         stderr(f"wrote {output}")

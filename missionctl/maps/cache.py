@@ -22,7 +22,6 @@ import dataclasses
 import hashlib
 import json
 import os
-import tempfile
 import zipfile
 import zlib
 from collections.abc import Iterable, Mapping
@@ -30,6 +29,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from missionctl.files import atomic_output
 
 __all__ = ["FORMAT", "MAX_BYTES", "MapCache", "cache_key", "code_fingerprint", "file_digest"]
 
@@ -139,15 +140,9 @@ class MapCache:
         save = np.savez_compressed if compress else np.savez
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".npz")
-            try:
-                members: dict[str, Any] = {_META: meta, **arrays}
-                with os.fdopen(fd, "wb") as fh:
-                    save(fh, **members)
-                os.replace(tmp, path)
-            except BaseException:
-                self._remove(Path(tmp))
-                raise
+            members: dict[str, Any] = {_META: meta, **arrays}
+            with atomic_output(path) as fh:
+                save(fh, **members)
         except OSError:
             return False  # a read-only or full disk costs speed, never the command
         self.prune()
@@ -157,7 +152,7 @@ class MapCache:
         """Every entry file, of every kind."""
         if not self.root.is_dir():
             return []
-        return [p for p in self.root.glob("*/*.npz") if not p.name.startswith(".tmp-")]
+        return [p for p in self.root.glob("*/*.npz") if not p.name.startswith(".")]
 
     def prune(self, max_bytes: int = MAX_BYTES) -> None:
         """Delete least recently used entries until the folder is under ``max_bytes``."""

@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from missionctl.errors import MapError
+from missionctl.files import atomic_output
 from missionctl.maps.voxelmap import FREE, OCCUPIED, UNKNOWN, VoxelMap
 from missionctl.spec.model import Vec3
 
@@ -347,7 +348,8 @@ def render_map(
             ax.set_title(f"{title}: {ax.get_title()}")
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
         fig.tight_layout()
-        fig.savefig(out, dpi=120, format=fmt)
+        with atomic_output(out) as handle:
+            fig.savefig(handle, dpi=120, format=fmt)
     except OSError as exc:
         raise MapError(f"{out}: cannot write the render: {exc.strerror or exc}") from exc
     finally:

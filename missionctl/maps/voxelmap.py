@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from missionctl.errors import MapError
-from missionctl.files import require_input
+from missionctl.files import atomic_output, require_input
 
 __all__ = ["FREE", "OCCUPIED", "UNKNOWN", "Labelling", "VoxelMap", "format_point"]
 
@@ -279,7 +279,8 @@ class VoxelMap:
         if self.labelling is not None:
             arrays["labelling"] = np.array(json.dumps(self.labelling.to_json()))
         try:
-            np.savez_compressed(path, **arrays)
+            with atomic_output(path) as handle:
+                np.savez_compressed(handle, **arrays)
         except OSError as exc:
             raise MapError(f"{path}: cannot write voxel map: {exc.strerror or exc}") from exc
 

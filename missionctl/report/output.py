@@ -10,11 +10,14 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal
 
+from missionctl import files
 from missionctl.errors import MissionError
+from missionctl.files import write_atomic
 from missionctl.mission.result import MissionReport, report_json
 
 if TYPE_CHECKING:
     from missionctl.maps import VoxelMap
+    from missionctl.spec.model import Mission
 
 __all__ = ["check_output_path", "check_outputs", "write_results", "write_text"]
 
@@ -40,15 +43,22 @@ def check_output_path(path: Path, flag: str, *, suffixes: frozenset[str] | None 
 
 
 def write_text(path: Path, text: str, flag: str) -> None:
-    """Write a UTF-8 file; an :class:`OSError` becomes a :class:`MissionError` naming it."""
+    """Write a UTF-8 file, atomically (:func:`missionctl.files.atomic_output`); an
+    :class:`OSError` becomes a :class:`MissionError` naming it."""
     try:
-        path.write_text(text, encoding="utf-8")
+        write_atomic(path, text)
     except OSError as exc:
         raise MissionError(f"{flag} {path}: cannot write: {exc.strerror or exc}") from None
 
 
-def check_outputs(*, report: Path | None, plot: Path | None) -> None:
-    """Check a run's ``--report`` and ``--plot`` paths (see :func:`check_output_path`)."""
+def check_outputs(
+    *, report: Path | None, plot: Path | None, mission: Mission | None = None
+) -> None:
+    """Check a run's ``--report`` and ``--plot`` paths (see :func:`check_output_path`): each
+    can be written, neither is a file the mission was read from, and they are not one file."""
+    files.check_outputs(
+        {"--report": report, "--plot": plot}, {} if mission is None else mission.input_files()
+    )
     if report is not None:
         check_output_path(report, "--report")
     if plot is not None:

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 
 from missionctl.errors import MissionError
+from missionctl.files import atomic_output
 from missionctl.report.model import MissionReport
 
 if TYPE_CHECKING:
@@ -166,7 +167,8 @@ def plot_paths(
         ax.set_title(f"{title}: {summary}" if title else summary)
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
         fig.tight_layout()
-        fig.savefig(path)
+        with atomic_output(path) as handle:
+            fig.savefig(handle, format=Path(path).suffix.lstrip(".").lower())
     except OSError as exc:
         raise MissionError(f"{path}: cannot write the plot: {exc.strerror or exc}") from None
     finally:

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from missionctl.files import write_atomic
 from missionctl.spec.schema import KINDS, schema_for
 
 __all__ = ["BEGIN", "END", "render_reference", "update_file"]
@@ -135,7 +136,7 @@ def update_file(path: Path) -> bool:
     start, end = text.index(BEGIN), text.index(END) + len(END) + 1
     new = text[:start] + render_reference() + text[end:]
     if new != text:
-        path.write_text(new, encoding="utf-8")
+        write_atomic(path, new)
         return True
     return False
 

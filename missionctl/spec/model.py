@@ -264,6 +264,23 @@ class Mission:
     require_signing: bool = False
     source: Path | None = None
 
+    def input_files(self) -> dict[str, Path]:
+        """The files this mission was read from, by what they are: ``"the mission"``, each
+        library (``"the library of agent 'uav1'"``, once per file) and ``"the map"``. What an
+        output must never overwrite."""
+        files: dict[str, Path] = {}
+        if self.source is not None:
+            files["the mission"] = self.source
+        seen: set[Path] = set()
+        for agent in self.agents:
+            source = agent.library.source
+            if source is not None and source not in seen:
+                seen.add(source)
+                files[f"the library of agent '{agent.name}'"] = source
+        if self.map.file is not None:
+            files["the map"] = self.map.file
+        return files
+
     def agent(self, name: str) -> Agent:
         for agent in self.agents:
             if agent.name == name:
