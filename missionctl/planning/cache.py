@@ -2,8 +2,10 @@
 
 The graph's key (:func:`graph_key`) is the map's content (its state, origin and resolution), the
 risk parameters, the reach into unknown space, the ceiling in whole voxels and the planning
-code, so two missions over the same map share it however the map was loaded. A cost-to-go
-field (issue 16) would be an entry of kind ``field`` keyed by the graph's key and the goal node.
+code, so two missions over the same map share it however the map was loaded. A planner made
+here keeps its cost-to-go fields in the cache too (entries of kind ``field``, keyed by the
+graph's key and the goal node), so the next run's bids and checks read them instead of
+running Dijkstra again.
 
 :func:`fleet_planners` gives each agent of a mission the planner of its own flight ceiling
 (agents with the same ceiling share one), and the map's planner for task-to-task lengths.
@@ -100,19 +102,32 @@ def cached_graph(
     report: Report | None = None,
 ) -> VoxelGraph:
     """The planner's graph, from the cache when it holds it, else built (and stored)."""
+    return _graph_and_key(voxel_map, risk, unknown_reach_m, ceiling_m, cache, report)[0]
+
+
+def _graph_and_key(
+    voxel_map: VoxelMap,
+    risk: RiskParams,
+    unknown_reach_m: float,
+    ceiling_m: float | None,
+    cache: MapCache | None,
+    report: Report | None,
+) -> tuple[VoxelGraph, str | None]:
     if cache is None:
-        return build_graph(
+        built = build_graph(
             voxel_map, risk, unknown_reach_m=unknown_reach_m, ceiling_m=ceiling_m, report=report
         )
+        return built, None
     key = graph_key(voxel_map, risk, unknown_reach_m, ceiling_m)
     arrays = cache.load("graph", key)
-    graph = None if arrays is None else _graph_from(arrays, voxel_map)
-    if graph is None:
-        graph = build_graph(
-            voxel_map, risk, unknown_reach_m=unknown_reach_m, ceiling_m=ceiling_m, report=report
-        )
-        cache.store("graph", key, _graph_arrays(graph))
-    return graph
+    found = None if arrays is None else _graph_from(arrays, voxel_map)
+    if found is not None:
+        return found, key
+    built = build_graph(
+        voxel_map, risk, unknown_reach_m=unknown_reach_m, ceiling_m=ceiling_m, report=report
+    )
+    cache.store("graph", key, _graph_arrays(built))
+    return built, key
 
 
 def make_planner(
@@ -123,10 +138,10 @@ def make_planner(
     cache: MapCache | None = None,
     report: Report | None = None,
 ) -> Planner:
-    """A :class:`Planner` whose graph comes from the cache when it can."""
+    """A :class:`Planner` whose graph, and cost-to-go fields, come from the cache when they can."""
     risk = risk if risk is not None else RiskParams()
-    graph = cached_graph(voxel_map, risk, ceiling_m=ceiling_m, cache=cache, report=report)
-    return Planner(voxel_map, risk, ceiling_m=ceiling_m, graph=graph)
+    graph, key = _graph_and_key(voxel_map, risk, DEFAULT_UNKNOWN_REACH_M, ceiling_m, cache, report)
+    return Planner(voxel_map, risk, ceiling_m=ceiling_m, graph=graph, cache=cache, graph_key=key)
 
 
 @dataclass(frozen=True)

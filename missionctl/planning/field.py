@@ -13,7 +13,7 @@ import numpy.typing as npt
 
 from missionctl.planning.graph import VoxelGraph
 
-__all__ = ["CostToGoField", "compute_field", "tree_lengths_m"]
+__all__ = ["CostToGoField", "compute_field", "field_arrays", "field_from", "tree_lengths_m"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,3 +93,32 @@ def compute_field(graph: VoxelGraph, goal_node: int) -> CostToGoField:
         length_m=length.astype(np.float32),
         next_node=np.where(parent < 0, -1, parent).astype(np.int32),
     )
+
+
+def field_arrays(field: CostToGoField) -> dict[str, npt.NDArray[np.generic]]:
+    """A field as the arrays of a map-cache entry (kind ``field``)."""
+    return {
+        "goal_node": np.asarray(field.goal_node, dtype=np.int64),
+        "cost": field.cost,
+        "length_m": field.length_m,
+        "next_node": field.next_node,
+    }
+
+
+def field_from(
+    arrays: dict[str, npt.NDArray[np.generic]], goal_node: int, n_nodes: int
+) -> CostToGoField | None:
+    """The field a cache entry holds, or None if it is not a field of this goal and graph size."""
+    try:
+        if int(arrays["goal_node"]) != goal_node:
+            return None
+        cost = np.asarray(arrays["cost"], dtype=np.float32)
+        length = np.asarray(arrays["length_m"], dtype=np.float32)
+        nxt = np.asarray(arrays["next_node"], dtype=np.int32)
+    except (KeyError, ValueError, TypeError):
+        return None
+    if not cost.shape == length.shape == nxt.shape == (n_nodes,):
+        return None
+    if n_nodes and (nxt.min() < -1 or nxt.max() >= n_nodes or not 0 <= goal_node < n_nodes):
+        return None  # a next step off the graph would walk a path out of bounds
+    return CostToGoField(goal_node=goal_node, cost=cost, length_m=length, next_node=nxt)

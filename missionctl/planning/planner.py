@@ -9,9 +9,10 @@ import numpy as np
 import numpy.typing as npt
 
 from missionctl.errors import NoPath
+from missionctl.maps.cache import MapCache, cache_key
 from missionctl.maps.diagnosis import diagnose
 from missionctl.maps.voxelmap import VoxelMap, format_point
-from missionctl.planning.field import CostToGoField, compute_field
+from missionctl.planning.field import CostToGoField, compute_field, field_arrays, field_from
 from missionctl.planning.graph import VoxelGraph, build_graph
 from missionctl.planning.path import PlannedPath, polyline_length_m, simplify
 from missionctl.spec.model import RiskParams, Vec3
@@ -43,6 +44,11 @@ class Planner:
     graph : VoxelGraph, optional
         The graph, already built for exactly these map, risk, reach and ceiling (a cached one,
         see :mod:`missionctl.planning.cache`); built here by default.
+    cache : MapCache, optional
+        With ``graph_key`` (the graph's content address): cost-to-go fields are also kept in
+        this map cache, as entries of kind ``field``, and found there again by the next run.
+    graph_key : str, optional
+        The content address of ``graph`` (:func:`missionctl.planning.cache.graph_key`).
 
     Examples
     --------
@@ -61,6 +67,8 @@ class Planner:
         max_cached_fields: int | None = None,
         ceiling_m: float | None = None,
         graph: VoxelGraph | None = None,
+        cache: MapCache | None = None,
+        graph_key: str | None = None,
     ) -> None:
         self.voxel_map = voxel_map
         self.risk = risk if risk is not None else RiskParams()
@@ -75,6 +83,8 @@ class Planner:
             )
         )
         self._fields: OrderedDict[int, CostToGoField] = OrderedDict()
+        self._store = cache if graph_key is not None else None
+        self._graph_key = graph_key
 
     # -- points -----------------------------------------------------------------------------
     def nodes_at(self, points_m: npt.ArrayLike) -> npt.NDArray[np.int64]:
@@ -118,12 +128,25 @@ class Planner:
         if cached is not None:
             self._fields.move_to_end(goal_node)
             return cached
-        field = compute_field(self.graph, goal_node)
+        field = self._stored_field(goal_node)
+        if field is None:
+            field = compute_field(self.graph, goal_node)
+            if self._store is not None:
+                self._store.store("field", self._field_key(goal_node), field_arrays(field))
         self._fields[goal_node] = field
         if self.max_cached_fields is not None:
             while len(self._fields) > max(1, self.max_cached_fields):
                 self._fields.popitem(last=False)
         return field
+
+    def _field_key(self, goal_node: int) -> str:
+        return cache_key("field", self._graph_key, int(goal_node))
+
+    def _stored_field(self, goal_node: int) -> CostToGoField | None:
+        if self._store is None:
+            return None
+        arrays = self._store.load("field", self._field_key(goal_node))
+        return None if arrays is None else field_from(arrays, goal_node, self.graph.n_nodes)
 
     @property
     def cached_fields(self) -> int:

@@ -173,3 +173,25 @@ def test_planner_graphs_are_cached_by_the_maps_content(
             entry.write_bytes(entry.read_bytes()[:200])
     rebuilt = make_planner(vm, RiskParams(), ceiling_m=2.0, cache=store)
     assert np.array_equal(rebuilt.graph.voxels, first.graph.voxels)
+
+
+def test_cost_to_go_fields_are_kept_with_their_graph(
+    store: MapCache, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from missionctl.planning import planner as planner_module
+
+    spec = MapSpec(generator=GeneratorSpec(type="tunnels", seed=4, size_m=(40.0, 30.0, 6.0)))
+    vm = load_map(spec)
+    start, goal = (4.0, 15.0, 1.5), (30.0, 15.0, 1.5)
+    first = make_planner(vm, RiskParams(), cache=store)
+    path = first.path(start, goal)
+    (entry,) = [p for p in store.entries() if p.parent.name == "field"]
+    monkeypatch.setattr(planner_module, "compute_field", no_import)
+    again = make_planner(load_map(spec), RiskParams(), cache=store)
+    assert again.path(start, goal) == path
+    # A damaged field is computed again (and a planner without a cache never stores one).
+    monkeypatch.undo()
+    entry.write_bytes(entry.read_bytes()[:300])
+    third = make_planner(vm, RiskParams(), cache=store)
+    assert third.path(start, goal) == path
+    assert len([p for p in store.entries() if p.parent.name == "field"]) == 1

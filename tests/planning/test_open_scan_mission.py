@@ -15,6 +15,7 @@ from missionctl.errors import MapError
 from missionctl.maps import importers
 from missionctl.maps.cache import MapCache
 from missionctl.planning import cache as planning_cache
+from missionctl.planning import planner as planner_module
 from missionctl.spec import load_mission
 from tests.conftest import REFERENCE_LIBRARY
 from tests.maps.scans import drift_network, write_stl
@@ -104,8 +105,11 @@ def test_the_second_run_reuses_the_map_and_its_graphs(
         "free space: open-top rule, free space up to 3 m above the floor (auto: agent 'a1' "
         "start_m (2.00, 20.50, 0.50) is not enclosed under the closed rule)\n" in err
     )
+    code, planned, _ = cli("plan", str(path), "--json")
+    assert code == 0
     kinds = sorted(p.parent.name for p in MapCache.default().entries())
     assert kinds.count("voxels") >= 1 and kinds.count("graph") >= 2  # a ceiling per planner
+    assert kinds.count("field") >= 4  # the tasks', for each planner that bids on them
 
     def fail(*args: object, **kwargs: object) -> None:
         # An error the command reports (exit 1), so that --no-cache below can show it too.
@@ -113,11 +117,12 @@ def test_the_second_run_reuses_the_map_and_its_graphs(
 
     monkeypatch.setattr(importers, "import_map", fail)
     monkeypatch.setattr(planning_cache, "build_graph", fail)
+    monkeypatch.setattr(planner_module, "compute_field", fail)
     code, second, err = cli("run", str(path), "--json")
     assert code == 0, err
     assert second == first
-    code, _, _ = cli("plan", str(path), "--json")
-    assert code == 0
+    code, again, _ = cli("plan", str(path), "--json")
+    assert code == 0 and again == planned
     # --no-cache neither reads nor writes the cache: here it must import again.
     code, _, err = cli("run", str(path), "--json", "--no-cache")
     assert code == 1 and "the second run rebuilt what the cache holds" in err
