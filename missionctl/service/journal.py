@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from missionctl.errors import JournalError
+from missionctl.files import require_input
 from missionctl.spec.model import Mission
 
 __all__ = ["FORMAT", "VERSION", "Journal", "JournalBatch", "input_hashes"]
@@ -153,8 +154,7 @@ class Journal:
     @classmethod
     def open(cls, path: Path) -> Journal:
         """An existing journal, checked to be one (format and version)."""
-        if not path.is_file():
-            raise JournalError(f"{path}: no such journal file")
+        require_input(path, error=JournalError, missing="no such journal file")  # a pipe blocks
         with path.open("rb") as f:
             # Checked before SQLite opens it: opening in WAL mode would write beside the file.
             if f.read(16) != b"SQLite format 3\x00":

@@ -114,6 +114,7 @@ def yaml_cases(folder: Path) -> dict[str, Case]:
         cases[f"plan-{kind}"] = Case(("plan", p), 1, message)
         cases[f"emulate_faults-{kind}"] = Case(("emulate", "--faults", p), 1, message)
         cases[f"map_info-{kind}"] = Case(("map", "info", p), 1, message)
+        cases[f"report_journal-{kind}"] = Case(("report", "--journal", p), 1, message)
         # As the files a mission names.
         as_library = folder / f"library_{kind}.yaml"
         as_library.write_text(MISSION_TEXT.replace(REFERENCE_LIBRARY.as_posix(), p, 1))
