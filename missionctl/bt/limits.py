@@ -17,8 +17,9 @@ from missionctl.errors import TreeTooLarge
 __all__ = ["MAX_TREE_LEVELS", "MAX_TREE_NODES", "check_tree"]
 
 #: Nodes of a tree as it runs, a shared subtree counted at every place it occurs (the reference
-#: library's trees have 13 to 31).
-MAX_TREE_NODES = 100_000
+#: library's trees have 13 to 31). The JSON export writes about 1 KB per node at the depths
+#: diamonds reach, so 10,000 nodes is about 10 MB per tree.
+MAX_TREE_NODES = 10_000
 #: Levels of a tree (a chain of N preconditions is 2N + 2 levels): py_trees ticks one Python
 #: frame or two per level, within the interpreter's recursion limit of 1,000.
 MAX_TREE_LEVELS = 300
@@ -29,17 +30,17 @@ def check_tree(tree: Node, what: str) -> None:
     (``"lib.yaml: the tree for goal 'X'"``)."""
     interned = Interned([tree])
     top = interned.number(tree)
-    sizes = interned.sizes()
-    if sizes[top] > MAX_TREE_NODES:
-        raise TreeTooLarge(
-            f"{what} would have {sizes[top]:,} nodes (limit {MAX_TREE_NODES:,}): "
-            f"{_diamond(interned, tree, sizes)}"
-        )
     levels = interned.levels()
     if levels[top] > MAX_TREE_LEVELS:
         raise TreeTooLarge(
             f"{what} is {levels[top]:,} levels deep (limit {MAX_TREE_LEVELS}): "
             f"{_chain(interned, top, levels)}"
+        )
+    sizes = interned.sizes()
+    if sizes[top] > MAX_TREE_NODES:
+        raise TreeTooLarge(
+            f"{what} would have {sizes[top]:,} nodes (limit {MAX_TREE_NODES:,}): "
+            f"{_diamond(interned, tree, sizes)}"
         )
 
 
@@ -47,6 +48,8 @@ def _diamond(interned: Interned, tree: Node, sizes: list[int]) -> str:
     """The shared subtree that repeats the most nodes, and two of the places that need it."""
     count = interned.occurrences(tree)
     shared = [n for n, kids in enumerate(interned.children) if kids and count[n] > 1]
+    if not shared:
+        return "no subtree is shared; the goal reaches too many actions for one tree"
     worst = max(shared, key=lambda n: ((count[n] - 1) * sizes[n], -n))
     parents = [p for p, kids in enumerate(interned.children) if worst in kids]
     # The two places that meet in the diamond, nearest the goal first.

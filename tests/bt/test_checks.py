@@ -35,7 +35,7 @@ def test_a_library_whose_tree_is_too_big_is_invalid_and_its_missions_too(
     assert code == 1
     assert out.splitlines() == [
         f"{library}:97:14: goals.tasks.inspect: the tree for goal 'At goal point' would have "
-        "15,728,649 nodes (limit 100,000): 'd10' (a subtree of 15,348 nodes) is needed in 1,024 "
+        "15,728,649 nodes (limit 10,000): 'd10' (a subtree of 15,348 nodes) is needed in 1,024 "
         "places, through 'left 11' and 'right 11'"
     ]
     code, _, err = cli("run", str(mission))

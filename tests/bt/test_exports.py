@@ -128,11 +128,11 @@ def test_dot_renders(path: Path, name: str, dot_exe: str) -> None:
 def test_dot_draws_a_shared_subtree_once() -> None:
     from tests.bt.test_synthesis import diamonds
 
-    tree = synthesize(diamonds(12), "d12").tree
+    tree = synthesize(diamonds(9), "d9").tree
     dot = to_dot(tree)
-    # 147 drawn nodes for a tree of 61,428: per level the join, left and right branches (a
+    # 111 drawn nodes for a tree of 7,668: per level the join, left and right branches (a
     # Fallback, its condition, a Sequence and its action each), and the base condition's three.
-    assert dot.count(" [label=") == 12 * 12 + 3
+    assert dot.count(" [label=") == 12 * 9 + 3
     assert unfold(dot) == [(n.type, n.name) for _, n in walk(tree)]
 
 
@@ -352,15 +352,15 @@ def test_btcpp_writes_a_shared_subtree_once() -> None:
 
 
 def test_btcpp_of_a_diamond_library_is_linear() -> None:
-    # 12 levels of diamonds: 61,428 nodes as a tree, 12 shared parts and 37 leaves in the file.
+    # 9 levels of diamonds: 7,668 nodes as a tree, 9 shared parts and 28 leaves in the file.
     from tests.bt.test_synthesis import diamonds
 
-    tree = synthesize(diamonds(12), "d12").tree
+    tree = synthesize(diamonds(9), "d9").tree
     xml = to_btcpp(tree)
-    assert sum(1 for _ in walk(tree)) == 61_428
+    assert sum(1 for _ in walk(tree)) == 7_668
     assert len(xml) < 20_000
     assert btcpp_rules.violations(xml) == []
-    assert len(ET.fromstring(xml).findall("BehaviorTree")) == 13
+    assert len(ET.fromstring(xml).findall("BehaviorTree")) == 10
 
 
 def test_without_dot_no_renders_are_written(

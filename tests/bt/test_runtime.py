@@ -206,14 +206,14 @@ def behaviours(runner: TreeRunner) -> int:
 
 
 def test_a_diamond_library_runs_once_per_distinct_subtree() -> None:
-    # 12 levels of diamonds: 61,428 nodes as a tree (each base action needed 4,096 times over),
+    # 9 levels of diamonds: 7,668 nodes as a tree (the base action needed 512 times over),
     # built once each; it reaches its goal, starting each action once.
     from tests.bt.test_synthesis import diamonds
 
-    library = diamonds(12)
+    library = diamonds(9)
     world = World(library, durations={a.name: 2 for a in library.actions})
-    runner = TreeRunner(synthesize(library, "d12").tree, world.registry())
-    assert behaviours(runner) == 171  # 147 distinct nodes and 24 places of shared subtrees
+    runner = TreeRunner(synthesize(library, "d9").tree, world.registry())
+    assert behaviours(runner) == 129  # 111 distinct nodes and 18 places of shared subtrees
     outcomes = [runner.tick() for _ in range(2 * len(library.actions) + 1)]
     assert outcomes[-1] == Outcome.SUCCESS
     assert sorted(world.started) == sorted(a.name for a in library.actions)

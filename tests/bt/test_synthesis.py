@@ -201,15 +201,31 @@ def diamonds(n: int) -> CapabilityLibrary:
     return lib(*actions)
 
 
+def test_a_big_tree_without_diamonds_is_refused_too() -> None:
+    # 100 goals, each needing 100 sensed conditions: no diamond, just many actions.
+    actions = [
+        Action(f"a{i}", pre=tuple(f"s{i}.{j}" for j in range(100)), post=(f"c{i}",))
+        for i in range(100)
+    ]
+    declared = tuple(f"s{i}.{j}" for i in range(100) for j in range(100))
+    goal = [f"c{i}" for i in range(100)]
+    with pytest.raises(TreeTooLarge) as info:
+        synthesize(lib(*actions, declared=declared), goal)
+    assert str(info.value).endswith(
+        "would have 10,401 nodes (limit 10,000): no subtree is shared; the goal reaches too many "
+        "actions for one tree"
+    )
+
+
 def test_a_tree_too_big_to_export_is_refused_with_its_diamond() -> None:
     # 61 actions, 15.7 million nodes as a tree: refused in linear time, naming a diamond.
     library = diamonds(20)
-    assert len(synthesize(library, "d12").tree.children) == 2  # 61,428 nodes: allowed
+    assert len(synthesize(library, "d9").tree.children) == 2  # 7,668 nodes: allowed
     with pytest.raises(TreeTooLarge) as info:
         synthesize(library, "d20")
     # Every level is a diamond; the message names the one that repeats the most nodes.
     assert str(info.value) == (
-        "library 't': the tree for goal 'd20' would have 15,728,628 nodes (limit 100,000): "
+        "library 't': the tree for goal 'd20' would have 15,728,628 nodes (limit 10,000): "
         "'d10' (a subtree of 15,348 nodes) is needed in 1,024 places, through 'left 11' and "
         "'right 11'"
     )

@@ -186,7 +186,7 @@ def tree_cases(folder: Path) -> dict[str, Case]:
     diamonds, chain = with_diamonds(30), with_chain(400)
     cases: dict[str, Case] = {}
     for name, text, message in (
-        ("diamonds", diamonds, "nodes (limit 100,000): 'd15' (a subtree of 491,508 nodes)"),
+        ("diamonds", diamonds, "nodes (limit 10,000): 'd15' (a subtree of 491,508 nodes)"),
         ("deep_chain", chain, "is 804 levels deep (limit 300)"),
     ):
         library = folder / f"tree_{name}.yaml"
