@@ -1,7 +1,7 @@
 """Planning benchmark: map import (issue 10), risk field, fields, bids and paths (issue 4).
 
 Run as ``python benchmarks/planning.py`` from the repository root (``--only import`` runs the
-import part alone).
+import and map-cache parts alone).
 
 Import: a generated open-top STL of 14,306 triangles (``tests/maps/scans.py``: a 160 x 110 m
 room-and-pillar panel with 4 m walls; the outer walls cut into strips 110 and 160 m long and
@@ -9,6 +9,12 @@ room-and-pillar panel with 4 m walls; the outer walls cut into strips 110 and 16
 importer, and by today's labelling after the sampler of before issue 10
 (``benchmarks/reference_sampler.py``) in another, in the same run. Time and peak RSS are the
 child's own (``os.wait4``); the two occupied grids are compared voxel by voxel.
+
+Map cache: a mission of 3 agents and 7 tasks on that STL is set up and stepped once in a child
+process (``--flight-child``: what ``missionctl run`` does before the mission flies) three times
+over one fresh cache folder (``XDG_CACHE_HOME`` of this run); the figure is from the child's
+start to the end of its first step. The whole ``missionctl run`` is timed with the cache and with
+``--no-cache`` for reference.
 
 Planning maps:
 
@@ -198,6 +204,96 @@ def import_rows(row: Callable[[str, str, str, str, bool | None], None]) -> None:
     row("occupied voxels, today vs reference", where, "-", f"overlap {same:.4f}", None)
 
 
+def flight_child(mission_path: str) -> None:
+    """What ``missionctl run`` does up to its first step, with the map cache; print the time."""
+    from missionctl.dry_run import dry_run
+    from missionctl.maps.cache import MapCache
+    from missionctl.maps.loading import load_mission_map
+    from missionctl.spec import load_mission
+
+    mission = load_mission(mission_path)
+    cache = MapCache.default()
+    grid = load_mission_map(mission, cache=cache)
+    run = dry_run(mission, voxel_map=grid, cache=cache)
+    run.step()  # the first auction round: the agents are given their tasks and take off
+    print(time.time())
+
+
+def second_run_rows(row: Callable[[str, str, str, str, bool | None], None]) -> None:
+    """The second run of an STL mission, from process start to its first step, with the cache."""
+    import yaml
+
+    from tests.maps.scans import room_and_pillar, write_stl
+
+    scan = room_and_pillar(
+        size_m=(160.0, 110.0),
+        pillar_m=6.0,
+        spacing_m=16.0,
+        wall_height_m=4.0,
+        strips=12,
+        pillar_strips=32,
+    )
+    library = ROOT / "capability_libraries" / "px4_quadrotor.yaml"
+    points = [(40, 40), (80, 24), (120, 56), (150, 100), (24, 90), (100, 90), (150, 8)]
+    doc = {
+        "kind": "Mission",
+        "name": "panel",
+        "map": {"file": "panel.stl", "resolution_m": IMPORT_RES_M},
+        "agents": [
+            {
+                "name": f"a{i}",
+                "library": str(library),
+                "start_m": [5.0, 5.0 + 3 * i, 0.5],
+                "speed_mps": 2.0,
+            }
+            for i in range(3)
+        ],
+        "tasks": [
+            {"id": f"T{j}", "location_m": [x, y, 1.5], "dwell_s": 5}
+            for j, (x, y) in enumerate(points)
+        ],
+    }
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        write_stl(folder / "panel.stl", scan.triangles)
+        mission = folder / "mission.yaml"
+        mission.write_text(yaml.safe_dump(doc, sort_keys=False))
+        # Never the user's cache: a folder of this run's own.
+        env = {**os.environ, "XDG_CACHE_HOME": str(folder / "cache")}
+        starts = []
+        for _ in range(3):
+            t0 = time.time()
+            out = subprocess.run(
+                [sys.executable, __file__, "--flight-child", str(mission)],
+                env=env,
+                capture_output=True,
+                text=True,
+                check=True,
+            )
+            starts.append(float(out.stdout.split()[-1]) - t0)
+        cli = [sys.executable, "-m", "missionctl", "run", str(mission)]
+        walls = {}
+        for name, extra in (("cached", []), ("--no-cache", ["--no-cache"])):
+            t0 = time.perf_counter()
+            subprocess.run([*cli, *extra], env=env, capture_output=True, check=True)
+            walls[name] = time.perf_counter() - t0
+    where = f"{len(scan.triangles):,}-triangle STL, 3 agents, 7 tasks"
+    row(
+        "second run of an STL mission: start to first step",
+        where,
+        "<= 2 s",
+        f"{starts[1]:.2f} s, third {starts[2]:.2f} s (first run, importing: {starts[0]:.2f} s)",
+        starts[1] <= 2.0,
+    )
+    row(
+        "reference: the whole `missionctl run`, cached vs --no-cache",
+        where,
+        "-",
+        f"{walls['cached']:.2f} s vs {walls['--no-cache']:.2f} s",
+        None,
+    )
+
+
 def main(only: str | None = None) -> None:
     rng = np.random.default_rng(1)
     rows: list[tuple[str, str, str, str, str]] = []
@@ -205,6 +301,9 @@ def main(only: str | None = None) -> None:
     def row(measure: str, where: str, goal: str, value: str, ok: bool | None) -> None:
         rows.append((measure, where, goal, value, "" if ok is None else ("yes" if ok else "NO")))
 
+    # The second run first: the old sampler's child takes 6 GB, and what it evicts from the page
+    # cache (Python's own libraries) a user's consecutive runs would find there.
+    second_run_rows(row)
     import_rows(row)
     if only == "import":
         print_rows(rows)
@@ -336,11 +435,16 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--memory-child", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--import-child", nargs=3, help=argparse.SUPPRESS)
-    parser.add_argument("--only", choices=["import"], help="Run only this part.")
+    parser.add_argument("--flight-child", help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--only", choices=["import"], help="Run only the import and map-cache part."
+    )
     args = parser.parse_args()
     if args.memory_child:
         memory_child()
     elif args.import_child:
         import_child(*args.import_child)
+    elif args.flight_child:
+        flight_child(args.flight_child)
     else:
         main(args.only)
