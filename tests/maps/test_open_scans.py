@@ -166,3 +166,16 @@ def test_random_panels_match_their_plan(
     vm = import_map(path, resolution_m=RES, free_space=spec)
     assert vm.labelling is not None and vm.labelling.rule == "open-top"
     check_against_plan(vm, scan, height)
+
+
+def test_a_tiny_result_from_a_seed_warns_too(tmp_path: Path) -> None:
+    scan = room_and_pillar(size_m=(3.0, 2.0), spacing_m=100.0, wall_height_m=2.0)
+    vm = import_map(
+        write_stl(tmp_path / "closet.stl", scan.triangles),
+        resolution_m=RES,
+        free_seeds_m=[(1.5, 1.0, 0.5)],
+    )
+    assert vm.labelling is not None and vm.labelling.rule == "open-top"
+    (warning,) = vm.labelling.warnings
+    assert warning.startswith(f"only {vm.counts()['free']:,} voxels are free (")
+    assert "open-top rule, the seeds' regions hold no more): the scan may be open" in warning

@@ -126,3 +126,34 @@ def test_the_second_run_reuses_the_map_and_its_graphs(
     # --no-cache neither reads nor writes the cache: here it must import again.
     code, _, err = cli("run", str(path), "--json", "--no-cache")
     assert code == 1 and "the second run rebuilt what the cache holds" in err
+
+
+def test_a_failed_import_names_the_file_and_the_agent(cli, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    path = write_mission(tmp_path)
+    doc = yaml.safe_load(path.read_text())
+    doc["agents"][1]["start_m"] = [10.0, 10.0, 0.5]  # between the drifts: no floor, no walls
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    for command in ("plan", "run"):
+        code, _, err = cli(command, str(path), "--no-cache")
+        assert code == 1
+        assert err == (
+            f"error: {tmp_path / 'drifts.stl'}: agent 'a2' start_m (10.00, 10.00, 0.50) is not in "
+            "open space under the closed or the open-top rule (no floor within 3 m below it): it "
+            "is outside the mine, or in a gap narrower than the gap closing\n"
+        )
+
+
+def test_the_set_up_reports_its_progress_stage_by_stage(mission_file: Path) -> None:
+    seen: list[tuple[str, float]] = []
+    run_mission(load_mission(mission_file), report=lambda stage, f: seen.append((stage, f)))
+    stages: dict[str, list[float]] = {}
+    for stage, fraction in seen:
+        stages.setdefault(stage.split(":")[0], []).append(fraction)
+    assert list(stages) == [
+        "reading drifts.stl",
+        "voxelizing 30 triangles",
+        "labelling free space",
+        "building the planner's graph",
+    ]
+    for fractions in stages.values():
+        assert fractions[-1] == 1.0 and all(0.0 <= f <= 1.0 for f in fractions)
