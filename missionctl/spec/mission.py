@@ -67,6 +67,29 @@ def _file_problem(field: str, written: str, target: Path) -> str | None:
     return f"{field}: '{written}' {problem}"
 
 
+def _ceiling_problem(
+    i: int, agent: dict[str, Any], map_section: dict[str, Any]
+) -> tuple[tuple[str | int, ...], str] | None:
+    """An agent whose take-off climbs above the flight ceiling the document sets for it."""
+    if "ceiling_m" in agent:
+        limit, where = agent["ceiling_m"], f"agents[{i}].ceiling_m"
+        field: tuple[str | int, ...] = ("agents", i, "ceiling_m")
+    elif "ceiling_m" in map_section:
+        limit, where, field = map_section["ceiling_m"], "map.ceiling_m", ("map", "ceiling_m")
+    else:
+        return None  # the map's own default is known only once it is loaded
+    takeoff = agent.get("takeoff_height_m", 1.5)
+    if not takeoff > limit:
+        return None
+    if "takeoff_height_m" in agent:
+        field = ("agents", i, "takeoff_height_m")
+    return (
+        field,
+        f"agents[{i}].takeoff_height_m: {takeoff:g} m climbs above the flight ceiling of "
+        f"{limit:g} m ({where}); the agent could not take off",
+    )
+
+
 def check_mission(doc: Document) -> list[tuple[Location, str]]:
     """Problems beyond the schema, in the parts that passed it. Libraries are checked by the
     caller."""
@@ -116,6 +139,9 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
         )
         if problem is not None:
             add(("agents", i, "library"), problem)
+        ceiling = _ceiling_problem(i, agent, m if isinstance(m, dict) else {})
+        if ceiling is not None:
+            add(*ceiling)
 
     for i, task in doc.items("tasks"):
         req = task.get("requires")

@@ -157,3 +157,28 @@ def test_the_set_up_reports_its_progress_stage_by_stage(mission_file: Path) -> N
     ]
     for fractions in stages.values():
         assert fractions[-1] == 1.0 and all(0.0 <= f <= 1.0 for f in fractions)
+
+
+def test_validate_refuses_a_take_off_above_a_ceiling_it_sets(cli, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    path = write_mission(tmp_path, ceiling_m=1.2)
+    doc = yaml.safe_load(path.read_text())
+    doc["agents"][1]["takeoff_height_m"] = 1.4
+    doc["agents"][2]["ceiling_m"] = 1.0  # its take-off of 1.0 m still fits under it
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    code, out, _ = cli("validate", str(path), "--no-map")
+    assert code == 1
+    lines = out.splitlines()
+    assert len(lines) == 1
+    assert lines[0].endswith(
+        "agents[1].takeoff_height_m: 1.4 m climbs above the flight ceiling of 1.2 m "
+        "(map.ceiling_m); the agent could not take off"
+    )
+    del doc["agents"][2]["takeoff_height_m"]  # the default 1.5 m, above the agent's own 1 m
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    code, out, _ = cli("validate", str(path), "--no-map")
+    assert [line.split(": ", 1)[1] for line in out.splitlines()] == [
+        "agents[1].takeoff_height_m: 1.4 m climbs above the flight ceiling of 1.2 m "
+        "(map.ceiling_m); the agent could not take off",
+        "agents[2].takeoff_height_m: 1.5 m climbs above the flight ceiling of 1 m "
+        "(agents[2].ceiling_m); the agent could not take off",
+    ]
