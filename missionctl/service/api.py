@@ -23,12 +23,14 @@ from missionctl.errors import BadLocation, Conflict, OperatorError, UnknownEntit
 from missionctl.service.guard import Guard
 from missionctl.service.hub import sse_frame
 from missionctl.service.live import JournalUnavailable, LiveMission
+from missionctl.service.mapview import MapSlicer
 from missionctl.service.models import (
     AgentCommand,
     AgentView,
     CommandResult,
     ErrorBody,
     EventView,
+    MapSlice,
     MapView,
     MissionView,
     NewTask,
@@ -73,6 +75,7 @@ def create_app(
     live: LiveMission,
     *,
     map_view: MapView | None = None,
+    map_slicer: MapSlicer | None = None,
     token: str | None = None,
     allowed_hosts: tuple[str, ...] | None = ("127.0.0.1", "localhost", "::1"),
     static_dir: Path | None = None,
@@ -84,6 +87,8 @@ def create_app(
     ----------
     map_view:
         The payload of ``GET /api/map`` (computed once: the map does not change).
+    map_slicer:
+        The cuts of ``GET /api/map/slice``.
     token:
         When given, every ``/api`` request needs ``Authorization: Bearer TOKEN`` (or
         ``?access_token=TOKEN``, for an ``EventSource`` that cannot set headers).
@@ -199,9 +204,20 @@ def create_app(
         )
 
     @app.get("/api/report", dependencies=api, responses=_ERRORS)
-    def get_report() -> dict[str, Any]:
-        """The report so far, in the contract of ``missionctl run --report``."""
-        return live.report()
+    def get_report(events: bool = True) -> dict[str, Any]:
+        """The report so far, in the contract of ``missionctl run --report``; ``events=false``
+        leaves out the event list (a page that has the stream already)."""
+        report = live.report()
+        if not events:
+            report.pop("events", None)
+        return report
+
+    @app.get("/api/trails", dependencies=api, responses=_ERRORS)
+    def get_trails(
+        step_m: Annotated[float, Query(ge=0.05, le=1000.0, allow_inf_nan=False)] = 0.5,
+    ) -> dict[str, list[list[float]]]:
+        """Each agent's path flown so far, ``[[x, y, z], ...]``, about one point per ``step_m``."""
+        return live.trails(step_m)
 
     @app.get("/api/map", response_model=MapView, dependencies=api, responses=_ERRORS)
     def get_map() -> MapView:
@@ -209,6 +225,21 @@ def create_app(
         if map_view is None:
             raise OperatorError("unknown", "this mission serves no map")
         return map_view
+
+    @app.get("/api/map/slice", response_model=MapSlice, dependencies=api, responses=_ERRORS)
+    def get_map_slice(
+        z_m: Annotated[float, Query(ge=-1e6, le=1e6, allow_inf_nan=False)],
+    ) -> MapSlice:
+        """The mine cut at height ``z_m``: codes of that voxel layer and the floor under it."""
+        if map_slicer is None:
+            raise OperatorError("unknown", "this mission serves no map")
+        layer = map_slicer.layer_of(z_m)
+        if layer is None:
+            low, high = map_slicer.grid.bounds_min_m[2], map_slicer.grid.bounds_max_m[2]
+            raise StarletteHTTPException(
+                422, f"z_m: {z_m:g} is outside the map's heights ({low:g} to {high:g} m)"
+            )
+        return map_slicer(layer)
 
     if static_dir is not None and static_dir.is_dir():
         from fastapi.staticfiles import StaticFiles

@@ -49,6 +49,15 @@ class LiveMission(Protocol):
 
     def task_view(self, task_id: str) -> TaskView: ...
 
+    def tasks_since(self, rev: int) -> tuple[int, list[TaskView]]:
+        """The latest task revision (a number that grows with every change of any task), and
+        the tasks changed after revision ``rev`` (every task for 0)."""
+        ...
+
+    def trails(self, step_m: float) -> dict[str, list[list[float]]]:
+        """Each agent's path flown so far [m], thinned to about one point per ``step_m``."""
+        ...
+
     def events_since(self, seq: int, limit: int) -> list[EventView]:
         """Events with sequence numbers after ``seq`` (at most ``limit``), oldest first."""
         ...

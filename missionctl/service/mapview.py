@@ -7,10 +7,10 @@ from collections.abc import Mapping
 import numpy as np
 
 from missionctl.maps.voxelmap import FREE, OCCUPIED, UNKNOWN, VoxelMap
-from missionctl.service.models import MapView
+from missionctl.service.models import MapSlice, MapView
 from missionctl.spec.model import Vec3
 
-__all__ = ["map_view"]
+__all__ = ["MapSlicer", "map_view"]
 
 
 def _vec(a: np.ndarray) -> list[float]:
@@ -34,17 +34,56 @@ def map_view(grid: VoxelMap, homes_m: Mapping[str, Vec3]) -> MapView:
     floor = np.where(any_free, z0 + lowest * res, np.nan)
     ceiling = np.where(any_free, z0 + highest * res, np.nan)
 
-    def rows(a: np.ndarray) -> list[list[float | None]]:
-        rounded = np.round(a.T, 3)
-        return [[None if np.isnan(v) else float(v) for v in row] for row in rounded]
-
     return MapView(
         resolution_m=res,
         bounds_min_m=_vec(grid.bounds_min_m),
         bounds_max_m=_vec(grid.bounds_max_m),
         shape=list(grid.shape),
         top=top.T.astype(int).tolist(),
-        floor_m=rows(floor),
-        height_m=rows(ceiling),
+        floor_m=_rows(floor),
+        height_m=_rows(ceiling),
         agents_home_m={name: list(p) for name, p in homes_m.items()},
     )
+
+
+def _rows(a: np.ndarray) -> list[list[float | None]]:
+    """An (nx, ny) array as ny rows of nx values, NaN as None."""
+    rounded = np.round(a.T, 3)
+    return [[None if np.isnan(v) else float(v) for v in row] for row in rounded]
+
+
+class MapSlicer:
+    """``GET /api/map/slice``: ``grid`` cut at a height, each layer computed once."""
+
+    def __init__(self, grid: VoxelMap) -> None:
+        self.grid = grid
+        self._cache: dict[int, MapSlice] = {}
+
+    def layer_of(self, z_m: float) -> int | None:
+        """The voxel layer holding height ``z_m``, or None outside the map."""
+        k = int(np.floor((z_m - float(self.grid.bounds_min_m[2])) / self.grid.resolution_m))
+        return k if 0 <= k < self.grid.shape[2] else None
+
+    def __call__(self, layer: int) -> MapSlice:
+        if layer not in self._cache:
+            self._cache[layer] = self._cut(layer)
+        return self._cache[layer]
+
+    def _cut(self, k: int) -> MapSlice:
+        grid = self.grid
+        state = grid.state[:, :, : k + 1]  # (nx, ny, k + 1): the layer and what lies under it
+        free = state == FREE
+        at = state[:, :, k]
+        # The floor of the free run through layer k: one above the highest non-free voxel
+        # under it (the map's bottom when the column is free all the way down).
+        solid = ~free
+        highest = k - np.argmax(solid[:, :, ::-1], axis=2)
+        blocked = np.where(solid.any(axis=2), highest, -1)
+        z0, res = float(grid.origin_m[2]), grid.resolution_m
+        floor = np.where(at == FREE, z0 + (blocked + 1) * res, np.nan)
+        return MapSlice(
+            z_m=round(z0 + k * res, 3),
+            layer=k,
+            top=at.T.astype(int).tolist(),
+            floor_m=_rows(floor),
+        )

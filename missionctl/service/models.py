@@ -17,6 +17,7 @@ __all__ = [
     "CommandResult",
     "ErrorBody",
     "EventView",
+    "MapSlice",
     "MapView",
     "MissionView",
     "NewTask",
@@ -121,6 +122,12 @@ class AgentView(BaseModel):
     last_heard_s: float
     distance_m: float
     home_m: Point | None
+    heading_deg: float | None = Field(
+        default=None,
+        description="direction of travel, ENU: degrees counter-clockwise from east (x), in "
+        "(-180, 180]; null before the agent has moved",
+    )
+    capabilities: list[str] = Field(default=[], description="what the agent carries, sorted")
     tree_type: str = Field(description="the task type whose root tree runs")
     tree: list[TreeNode] = Field(description="the root tree, pre-order, as last heard")
 
@@ -176,3 +183,17 @@ class MapView(BaseModel):
     floor_m: list[list[float | None]]
     height_m: list[list[float | None]]
     agents_home_m: dict[str, Point]
+
+
+class MapSlice(BaseModel):
+    """The mine cut at one height (a mine with several levels is read level by level).
+
+    ``top`` is the row-major ``ny`` × ``nx`` grid of codes (0 free, 1 rock, 2 unknown) of the
+    voxel layer at ``z_m``; ``floor_m`` is, where that layer is free, the lowest free voxel
+    centre's z of the free space under it (the floor of this level), else null.
+    """
+
+    z_m: float = Field(description="the centre height of the voxel layer cut [m]")
+    layer: int
+    top: list[list[int]]
+    floor_m: list[list[float | None]]

@@ -38,6 +38,7 @@ from missionctl.service.models import (
     TaskView,
     TreeNode,
 )
+from missionctl.service.trails import decimate, heading_deg
 from missionctl.service.writer import JournalWriter, Ticket
 from missionctl.spec.model import Task
 
@@ -76,6 +77,9 @@ class ServedMission:
         self._durable_seq = journaled_seq
         self._task_rows: dict[str, dict[str, Any]] = {}
         self._task_keys: dict[str, tuple[Any, ...]] = {}
+        # A revision number per change of a task, for the live stream's task updates.
+        self._task_rev = 0
+        self._task_revs: dict[str, int] = {}
         self._agent_rows: dict[str, dict[str, Any]] = {}
         self._agents_at = -1e9
         self._steps = 0
@@ -155,6 +159,8 @@ class ServedMission:
             if self._task_keys.get(rec.task.id) == key:
                 continue
             self._task_keys[rec.task.id] = key
+            self._task_rev += 1
+            self._task_revs[rec.task.id] = self._task_rev
             row = task_row(rec)
             if self._task_rows.get(rec.task.id) != row:
                 self._task_rows[rec.task.id] = row
@@ -250,6 +256,8 @@ class ServedMission:
                         last_heard_s=round(a.last_heard_s, 3),
                         distance_m=round(run.tracker.distance_m(a.name), 3),
                         home_m=list(run.agents[a.name].primitives.home_m()),
+                        heading_deg=heading_deg(run.tracker.paths[a.name]),
+                        capabilities=sorted(run.coordinator.specs[a.name].capabilities),
                         tree_type=tree_type,
                         tree=[
                             TreeNode(name=name, type=kind, depth=depth, status=_STATUS[letter])  # type: ignore[arg-type]
@@ -283,6 +291,19 @@ class ServedMission:
             if rec is None:
                 raise UnknownEntity(f"no task '{task_id}' in this mission")
             return _task_view(TaskSnapshot.of(rec))
+
+    def tasks_since(self, rev: int) -> tuple[int, list[TaskView]]:
+        """The latest task revision, and the tasks changed after revision ``rev`` (0: all)."""
+        with self.lock:
+            tasks = self.run.coordinator.tasks
+            changed = [tid for tid, r in self._task_revs.items() if r > rev]
+            return self._task_rev, [_task_view(TaskSnapshot.of(tasks[tid])) for tid in changed]
+
+    def trails(self, step_m: float) -> dict[str, list[list[float]]]:
+        """Each agent's path flown so far, about one point per ``step_m``."""
+        with self.lock:
+            paths = {name: list(path) for name, path in self.run.tracker.paths.items()}
+        return {name: decimate(path, step_m) for name, path in paths.items()}
 
     def events_since(self, seq: int, limit: int) -> list[EventView]:
         """Journaled events after ``seq``, at most ``limit``."""

@@ -201,7 +201,7 @@ def serve(
     import uvicorn
 
     from missionctl.service.api import create_app
-    from missionctl.service.mapview import map_view
+    from missionctl.service.mapview import MapSlicer, map_view
     from missionctl.service.served import ServedMission
 
     token = check_bind(options.host, options.token_env)
@@ -224,6 +224,7 @@ def serve(
         app = create_app(
             served,
             map_view=map_view(run.grid, homes),
+            map_slicer=MapSlicer(run.grid),
             token=token,
             allowed_hosts=None if token is not None else ("127.0.0.1", "localhost", "::1"),
             static_dir=console_dir(),

@@ -61,10 +61,15 @@ def api_client(served: Any, **app_options: Any) -> Any:
     from fastapi.testclient import TestClient
 
     from missionctl.service.api import create_app
-    from missionctl.service.mapview import map_view
+    from missionctl.service.mapview import MapSlicer, map_view
 
     homes = {n: a.primitives.home_m() for n, a in served.run.agents.items()}
-    app = create_app(served, map_view=map_view(served.run.grid, homes), **app_options)
+    app = create_app(
+        served,
+        map_view=map_view(served.run.grid, homes),
+        map_slicer=MapSlicer(served.run.grid),
+        **app_options,
+    )
     return TestClient(app, base_url="http://127.0.0.1:8765")
 
 

@@ -257,5 +257,7 @@ def test_openapi_describes_every_endpoint(client: Any) -> None:
         "/api/events/stream",
         "/api/report",
         "/api/map",
+        "/api/map/slice",
+        "/api/trails",
     }
     assert set(paths["/api/tasks/{task_id}"]) == {"get", "patch", "delete"}
