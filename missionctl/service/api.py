@@ -9,7 +9,6 @@ service uses no network at run time.
 from __future__ import annotations
 
 import logging
-from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -21,7 +20,6 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from missionctl.errors import BadLocation, Conflict, OperatorError, UnknownEntity
 from missionctl.service.guard import Guard
-from missionctl.service.hub import sse_frame
 from missionctl.service.live import JournalUnavailable, LiveMission
 from missionctl.service.mapview import MapSlicer
 from missionctl.service.models import (
@@ -37,6 +35,7 @@ from missionctl.service.models import (
     TaskEdit,
     TaskView,
 )
+from missionctl.service.stream import StateFrames, event_dicts, event_stream
 
 __all__ = ["create_app"]
 
@@ -65,10 +64,6 @@ TaskId = Annotated[str, PathParam(pattern=r"^[A-Za-z0-9_.-]+$", max_length=64)]
 AgentName = Annotated[str, PathParam(pattern=r"^[A-Za-z0-9_.-]+$", max_length=64)]
 #: The most events one ``GET /api/events`` returns; page on with ``since``.
 MAX_EVENTS = 10_000
-
-
-def _event_dicts(events: list[EventView]) -> list[dict[str, Any]]:
-    return [e.model_dump(exclude_none=True, exclude_defaults=True) | {"seq": e.seq} for e in events]
 
 
 def create_app(
@@ -180,7 +175,7 @@ def create_app(
         limit: Annotated[int, Query(ge=1, le=MAX_EVENTS)] = MAX_EVENTS,
     ) -> JSONResponse:
         """Events with a sequence number above ``since``, oldest first."""
-        return JSONResponse(_event_dicts(live.events_since(since, limit)))
+        return JSONResponse(event_dicts(live.events_since(since, limit)))
 
     @app.get(
         "/api/events/stream",
@@ -192,13 +187,20 @@ def create_app(
         request: Request,
         since: Annotated[int, Query(ge=0, le=2**53)] = 0,
         last_event_id: Annotated[str | None, Header(max_length=20)] = None,
+        live_state: Annotated[bool, Query(alias="live")] = False,
     ) -> StreamingResponse:
-        """Server-Sent Events, ``id:`` the sequence number; resumes after ``Last-Event-ID``."""
+        """Server-Sent Events, ``id:`` the sequence number; resumes after ``Last-Event-ID``.
+
+        With ``live=true`` the stream also carries ``event: state`` frames (no ``id``), at most
+        five a second: ``{"mission", "agents", "tasks", "task_rev", "reset"}``, the bodies of
+        ``GET /api/mission`` and ``GET /api/agents`` and the tasks changed since the last frame
+        (every task in the first, which has ``reset``: true).
+        """
         start = since
         if last_event_id is not None and last_event_id.strip().isdigit():
             start = int(last_event_id.strip())
         return StreamingResponse(
-            _stream(live, request, start),
+            event_stream(live, request, start, StateFrames(live) if live_state else None),
             media_type="text/event-stream",
             headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"},
         )
@@ -248,26 +250,6 @@ def create_app(
         # symlinks out of it), so "/../" tricks get 404.
         app.mount("/", StaticFiles(directory=static_dir, html=True), name="console")
     return app
-
-
-async def _stream(live: LiveMission, request: Request, start: int) -> AsyncIterator[str]:
-    seq = start
-    yield "retry: 2000\n\n"
-    while not request.app.state.closing:
-        events = live.events_since(seq, 1000)
-        for event in _event_dicts(events):
-            yield sse_frame(event["seq"], event)
-            seq = event["seq"]
-        if events:
-            continue
-        if await request.is_disconnected():
-            return
-
-        def ready(after: int = seq) -> bool:
-            return live.last_seq() > after or bool(request.app.state.closing)
-
-        if not await live.hub.wait(ready, 15.0):
-            yield ": keep-alive\n\n"
 
 
 def _control_route(app: FastAPI, live: LiveMission, action: str, doc: str, api: list[Any]) -> None:

@@ -79,6 +79,38 @@ def test_sse_resumes_from_last_event_id_with_nothing_missing(server: dict[str, A
     assert first + second == history
 
 
+def test_a_live_stream_adds_state_frames_and_keeps_every_event(server: dict[str, Any]) -> None:
+    url = server["url"]
+    events: list[dict[str, Any]] = []
+    states: list[dict[str, Any]] = []
+    with httpx.stream("GET", f"{url}/api/events/stream", params={"live": "true"}, timeout=30) as r:
+        kind, seq = "message", None
+        for line in r.iter_lines():
+            if line.startswith("event: "):
+                kind = line[7:]
+            elif line.startswith("id: "):
+                seq = int(line[4:])
+            elif line.startswith("data: "):
+                payload = json.loads(line[6:])
+                if kind == "state":
+                    states.append(payload)
+                else:
+                    assert payload["seq"] == seq
+                    events.append(payload)
+            elif not line:
+                kind = "message"
+            if states and len(events) >= 15:
+                break
+    assert [e["seq"] for e in events] == list(range(1, len(events) + 1))
+    first = states[0]
+    assert first["reset"] is True
+    assert [a["name"] for a in first["agents"]] == ["uav1", "uav2", "uav3"]
+    assert {"T1", "T2", "T3", "T4", "T5", "T6"} <= {t["id"] for t in first["tasks"]}
+    assert first["mission"]["name"] == "field_demo"
+    report = httpx.get(f"{url}/api/report", params={"events": "false"}).json()
+    assert "events" not in report and report["agents"]
+
+
 def _raw_get(url: str, path: str) -> tuple[int, bytes]:
     """A request with the path exactly as written (an HTTP client would normalize ``..``)."""
     host, port = url.removeprefix("http://").split(":")
