@@ -177,7 +177,8 @@ def test_a_task_above_the_ceiling_of_every_agent_that_can_do_it(
     cli: CliRun, tmp_path: Path
 ) -> None:
     # A 1 m ceiling over the drifts' floor (rock top at 0.75 m); uav1 may fly to 3 m, so only
-    # T4, which needs uav2's gas sensor, is too high.
+    # T4, which needs uav2's gas sensor, is too high. uav2 and uav3 take off to 0.5 m, under
+    # the ceiling, so that only the task is at fault.
     path = field_demo(
         tmp_path,
         ("  risk: {", "  ceiling_m: 1.0\n  risk: {"),
@@ -185,11 +186,18 @@ def test_a_task_above_the_ceiling_of_every_agent_that_can_do_it(
             "    link: udpin:127.0.0.1:14540\n",
             "    link: udpin:127.0.0.1:14540\n    ceiling_m: 3.0\n",
         ),
+        *(
+            (
+                f"    link: udpin:127.0.0.1:{port}\n",
+                f"    link: udpin:127.0.0.1:{port}\n    takeoff_height_m: 0.5\n",
+            )
+            for port in (14541, 14542)
+        ),
     )
     code, out, _ = cli("validate", str(path))
     assert (code, out) == (
         1,
-        f"{path}:34:26: tasks[3].location_m: (30.00, 10.00, 2.00) is above the flight ceiling "
+        f"{path}:36:26: tasks[3].location_m: (30.00, 10.00, 2.00) is above the flight ceiling "
         "(1 m above the floor; 1.25 m here), 0.5 m from free space; nearest free point "
         "(30.00, 10.00, 1.50)\n",
     )
