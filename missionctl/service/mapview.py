@@ -71,19 +71,21 @@ class MapSlicer:
 
     def _cut(self, k: int) -> MapSlice:
         grid = self.grid
-        state = grid.state[:, :, : k + 1]  # (nx, ny, k + 1): the layer and what lies under it
-        free = state == FREE
-        at = state[:, :, k]
-        # The floor of the free run through layer k: one above the highest non-free voxel
-        # under it (the map's bottom when the column is free all the way down).
-        solid = ~free
-        highest = k - np.argmax(solid[:, :, ::-1], axis=2)
-        blocked = np.where(solid.any(axis=2), highest, -1)
+        at = grid.state[:, :, k]
+        # The free run through layer k: from one above the highest non-free voxel under it (or
+        # the map's bottom) to one under the lowest non-free voxel over it (or the map's top).
+        below = grid.state[:, :, : k + 1] != FREE
+        highest_below = k - np.argmax(below[:, :, ::-1], axis=2)
+        bottom = np.where(below.any(axis=2), highest_below + 1, 0)
+        above = grid.state[:, :, k:] != FREE
+        lowest_above = k + np.argmax(above, axis=2)
+        top = np.where(above.any(axis=2), lowest_above - 1, grid.shape[2] - 1)
         z0, res = float(grid.origin_m[2]), grid.resolution_m
-        floor = np.where(at == FREE, z0 + (blocked + 1) * res, np.nan)
+        free = at == FREE
         return MapSlice(
             z_m=round(z0 + k * res, 3),
             layer=k,
             top=at.T.astype(int).tolist(),
-            floor_m=_rows(floor),
+            floor_m=_rows(np.where(free, z0 + bottom * res, np.nan)),
+            ceiling_m=_rows(np.where(free, z0 + top * res, np.nan)),
         )

@@ -189,11 +189,13 @@ class MapSlice(BaseModel):
     """The mine cut at one height (a mine with several levels is read level by level).
 
     ``top`` is the row-major ``ny`` × ``nx`` grid of codes (0 free, 1 rock, 2 unknown) of the
-    voxel layer at ``z_m``; ``floor_m`` is, where that layer is free, the lowest free voxel
-    centre's z of the free space under it (the floor of this level), else null.
+    voxel layer at ``z_m``; where that layer is free, ``floor_m`` and ``ceiling_m`` are the
+    lowest and highest free voxel centres' z of the free space through it, straight down and up
+    (this level's floor and roof), else null.
     """
 
     z_m: float = Field(description="the centre height of the voxel layer cut [m]")
     layer: int
     top: list[list[int]]
     floor_m: list[list[float | None]]
+    ceiling_m: list[list[float | None]]

@@ -20,12 +20,17 @@ def _two_levels() -> VoxelMap:
     return VoxelMap(state, origin_m=(0.0, 0.0, 0.0), resolution_m=1.0)
 
 
-def _floor_by_hand(grid: VoxelMap, i: int, j: int, k: int) -> float | None:
+def _run_by_hand(grid: VoxelMap, i: int, j: int, k: int) -> tuple[float | None, float | None]:
+    """The lowest and highest z of the free run through voxel (i, j, k), walking the column."""
     if grid.state[i, j, k] != FREE:
-        return None
-    while k > 0 and grid.state[i, j, k - 1] == FREE:
-        k -= 1
-    return float(grid.origin_m[2] + k * grid.resolution_m)
+        return None, None
+    low = high = k
+    while low > 0 and grid.state[i, j, low - 1] == FREE:
+        low -= 1
+    while high < grid.shape[2] - 1 and grid.state[i, j, high + 1] == FREE:
+        high += 1
+    z0, res = float(grid.origin_m[2]), grid.resolution_m
+    return z0 + low * res, z0 + high * res
 
 
 def test_a_slice_is_the_layer_and_the_floor_of_its_level() -> None:
@@ -39,9 +44,10 @@ def test_a_slice_is_the_layer_and_the_floor_of_its_level() -> None:
         for i in range(4):
             for j in range(3):
                 assert cut.top[j][i] == grid.state[i, j, k]
-                assert cut.floor_m[j][i] == _floor_by_hand(grid, i, j, k)
+                assert (cut.floor_m[j][i], cut.ceiling_m[j][i]) == _run_by_hand(grid, i, j, k)
     assert slicer(5).floor_m[0][1] == 4.0  # the upper drift's floor, not the lower one's
-    assert slicer(2).floor_m[0][1] == 1.0
+    assert slicer(5).ceiling_m[0][1] == 6.0
+    assert (slicer(2).floor_m[0][1], slicer(2).ceiling_m[0][1]) == (1.0, 2.0)
     assert slicer.layer_of(-0.6) is None and slicer.layer_of(7.5) is None
 
 
