@@ -63,20 +63,28 @@ class PacedClock(VirtualClock):
     The mission still steps exactly as on a :class:`VirtualClock` (the same report); sleeping
     also waits for the wall clock to catch up, so ``--realtime`` (1) and ``serve --time-scale``
     show the mission as it unfolds.
+
+    Wall time the mission did not step through (waiting for ``serve --start paused`` to be
+    started, a process stalled) is not made up by racing: at most ``max_lag_s`` of wall time
+    behind is, and the pace goes on from there. Otherwise a mission started after ten seconds
+    at ``--time-scale 20`` would run its first 200 s as fast as the machine can.
     """
 
-    def __init__(self, time_scale: float = 1.0) -> None:
+    def __init__(self, time_scale: float = 1.0, *, max_lag_s: float = 0.25) -> None:
         super().__init__()
         if time_scale <= 0:
             raise MissionError(f"time_scale must be positive, not {time_scale}")
         self.time_scale = float(time_scale)
+        self.max_lag_s = max_lag_s
         self._wall0 = time.monotonic()
 
     def sleep_until(self, t_s: float) -> None:
         super().sleep_until(t_s)
-        delay = self.now_s() / self.time_scale - (time.monotonic() - self._wall0)
-        if delay > 0:
-            time.sleep(delay)
+        behind = (time.monotonic() - self._wall0) - self.now_s() / self.time_scale
+        if behind > self.max_lag_s:
+            self._wall0 += behind - self.max_lag_s
+        elif behind < 0:
+            time.sleep(-behind)
 
 
 class WallClock:

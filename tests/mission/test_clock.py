@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import pytest
+
 from missionctl.dry_run import run_mission
 from missionctl.maps import VoxelMap
-from missionctl.mission import AddTask, MissionClock, VirtualClock
+from missionctl.mission import AddTask, MissionClock, PacedClock, VirtualClock
 from missionctl.planning import Planner
 from missionctl.spec import Mission, Task
 from missionctl.vehicles.sim import SimVehicle
@@ -49,3 +51,43 @@ def test_a_mission_clock_is_an_offset_view_of_its_base() -> None:
     assert clock.now_s() == 2.5
     clock.sleep_until(4.0)
     assert base.now_s() == 54.0 and clock.now_s() == 4.0
+
+
+class _Wall:
+    """The wall clock of the clock module, moved by the test: no real time passes."""
+
+    def __init__(self) -> None:
+        self.now_s = 0.0
+        self.slept: list[float] = []
+
+    def monotonic(self) -> float:
+        return self.now_s
+
+    def sleep(self, seconds: float) -> None:
+        self.slept.append(round(seconds, 9))
+        self.now_s += seconds
+
+
+def test_a_paced_clock_keeps_its_pace_and_does_not_race_through_a_wait(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from missionctl.mission import clock as clock_module
+
+    wall = _Wall()
+    monkeypatch.setattr(clock_module, "time", wall)
+    clock = PacedClock(20.0)
+    clock.sleep_until(2.0)  # 2 mission seconds: 0.1 s of wall at 20x
+    assert wall.slept == [0.1]
+    wall.now_s += 10.0  # ten seconds waiting for the operator to start the mission
+    wall.slept.clear()
+    for k in range(1, 11):
+        clock.sleep_until(2.0 + 2.0 * k)
+    # The step after the wait moves the pace on, minus max_lag_s (0.25 s, 5 mission seconds
+    # made up); the 18 mission seconds after it take 0.9 s of wall less those 0.25 s. Racing
+    # through the wait would have slept not at all.
+    assert sum(wall.slept) == pytest.approx(0.9 - 0.25)
+    assert wall.slept[-1] == pytest.approx(0.1)
+    wall.now_s += 0.1  # a short stall is made up: the next 0.2 s of pace take 0.1 s
+    wall.slept.clear()
+    clock.sleep_until(26.0)
+    assert wall.slept == [pytest.approx(0.1)]
