@@ -45,13 +45,15 @@ def fly(
     stop: SafeStop | None = None,
     cache: MapCache | None = None,
     report: Report | None = None,
+    log_bids: bool = False,
 ) -> MissionReport:
     """Fly ``mission`` to its end: a dry run, or on the agents' PX4s (``emulate``: emulated ones
     on loopback, ``time_scale`` times faster than real time; ``profile``, ``accept_failsafe``,
     ``on_emulator_error`` and ``on_warning`` are :func:`missionctl.px4_session.px4_session`'s;
-    ``stop`` is :func:`missionctl.dry_run.run_mission`'s safe stop). ``cache`` and ``report``
-    are :class:`~missionctl.mission.MissionRun`'s: where the planner graphs are kept, and the
-    set-up's progress."""
+    ``stop`` is :func:`missionctl.dry_run.run_mission`'s safe stop; ``log_bids`` keeps every
+    agent's bids in the event log). ``cache`` and ``report`` are
+    :class:`~missionctl.mission.MissionRun`'s: where the planner graphs are kept, and the set-up's
+    progress."""
     if emulate and not px4:
         raise MissionError("--emulate needs --px4")
     if not px4:
@@ -66,6 +68,7 @@ def fly(
             stop=stop,
             cache=cache,
             report=report,
+            log_bids=log_bids,
         )
     from missionctl.px4_session import px4_session
 
@@ -91,4 +94,5 @@ def fly(
             stop=stop,
             cache=cache,
             report=report,
+            log_bids=log_bids,
         )

@@ -43,6 +43,7 @@ from missionctl.allocation.search import improve
 __all__ = [
     "MAKESPAN_SLACK",
     "REPLACE_THRESHOLD",
+    "SEARCH_UNCHANGED_MAX",
     "BundlePolicy",
     "Improver",
     "Insertion",
@@ -55,6 +56,10 @@ __all__ = [
 
 #: ``objective: distance``: every finish may be at most this fraction above the makespan plan's.
 MAKESPAN_SLACK = 0.05
+#: Above this many tasks times agents, a round that brings no new task keeps the incumbent
+#: without a search: there one descent costs more than the budget, and nothing changed but the
+#: agents' progress along the plan.
+SEARCH_UNCHANGED_MAX = 2500
 #: A new plan replaces the incumbent only if its objective is lower by this fraction of it...
 REPLACE_THRESHOLD = 0.02
 #: ... and by at least this many seconds of makespan (``objective: makespan``) or bid units
@@ -123,6 +128,8 @@ def plan_queues(
     start, _ = regret_insert(fleet, held, new)
     movable = sum(len(q) - int(fleet.fixed[a]) for a, q in enumerate(start))
     changed = bool(new) or not had_queue
+    if not changed and movable * fleet.n_agents > SEARCH_UNCHANGED_MAX:
+        return QueuePlan(start, fleet, False)
     n_iter = iterations_for(movable, fleet.n_agents) if iterations is None else iterations
     n_iter = n_iter if changed else 0
     half = budget_s / 2 if objective == "distance" else budget_s

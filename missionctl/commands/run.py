@@ -94,6 +94,14 @@ def run(
             "cache (neither read nor written).",
         ),
     ] = False,
+    log_bids: Annotated[
+        bool,
+        typer.Option(
+            "--log-bids",
+            help="Keep every agent's bids of every round in the event log and report "
+            "(default: one summary per round).",
+        ),
+    ] = False,
 ) -> None:
     """Run a mission: auction rounds, behaviour trees, faults, report (dry run unless --px4)."""
     from missionctl.commands._maps import mission_map_cache, print_labelling
@@ -154,6 +162,7 @@ def run(
                 stop=SafeStop(control, mission.stop),
                 cache=cache,
                 report=setup,
+                log_bids=log_bids,
             )
         except MissionStopped as exc:  # down safely after an error: the report is written
             result, failure = exc.report, str(exc)

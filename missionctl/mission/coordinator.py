@@ -44,6 +44,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from missionctl.allocation.oracle import CostOracle
 from missionctl.allocation.policy import AllocationPolicy
 from missionctl.allocation.round import RoundResult, run_round
@@ -115,6 +117,7 @@ class Coordinator:
         synchronous: bool,
         log: EventLog,
         bid_timeout_s: float = 1.0,
+        log_bids: bool = False,
     ) -> None:
         self.settings = settings
         self.specs = {a.name: a for a in agents}
@@ -124,6 +127,7 @@ class Coordinator:
         self.synchronous = synchronous
         self.log = log
         self.bid_timeout_s = bid_timeout_s
+        self.log_bids = log_bids
         self.tasks: dict[str, TaskRecord] = {}
         self.rounds = 0
         self.paused = False
@@ -385,14 +389,33 @@ class Coordinator:
         )
 
     def _log_bids(self, result: RoundResult, now_s: float) -> None:
+        """The round's bids: a summary (``bids``), and with ``log_bids`` every agent's (``bid``).
+
+        The summary keeps the log, and the report, small at 50 agents x 500 tasks: the number of
+        bidders and bids, and each bidder's best bid (task and cost).
+        """
+        finite = np.isfinite(result.bids)
+        best: dict[str, list[object]] = {}
         for i, name in enumerate(result.agents):
-            bids = {
-                tid: round(float(result.bids[i, j]), 2)
-                for j, tid in enumerate(result.announced)
-                if math.isfinite(float(result.bids[i, j]))
-            }
-            if bids:  # an agent keeping its task under a one-step policy does not bid
+            if not finite[i].any():
+                continue  # an agent keeping its task under a one-step policy does not bid
+            j = int(np.argmin(np.where(finite[i], result.bids[i], np.inf)))
+            best[name] = [result.announced[j], round(float(result.bids[i, j]), 2)]
+            if self.log_bids:
+                bids = {
+                    tid: round(float(result.bids[i, k]), 2)
+                    for k, tid in enumerate(result.announced)
+                    if finite[i, k]
+                }
                 self.log.append(now_s, "bid", agent=name, round=self.rounds, bids=bids)
+        self.log.append(
+            now_s,
+            "bids",
+            round=self.rounds,
+            bidders=len(best),
+            count=int(finite.sum()),
+            best=best,
+        )
 
     def _apply(self, awards: dict[str, tuple[str, ...]], now_s: float) -> None:
         self._version += 1

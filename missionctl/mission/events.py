@@ -6,8 +6,12 @@ Event types (``Event.type``):
     The operator added or cancelled a task (cancelled tasks are never awarded again).
 ``announced``
     A round opened: ``data["tasks"]`` lists the announced task ids, ``data["round"]`` its number.
+``bids``
+    A round's bids, summarized: ``data["bidders"]`` and ``data["count"]`` (agents that bid, and
+    bids made), and ``data["best"]``, each bidder's lowest bid as ``[task id, cost]``.
 ``bid``
-    One agent's bids in a round: ``data["bids"]`` maps task id to cost [m] (unreachable omitted).
+    With ``--log-bids`` (``log_bids``) only: one agent's bids in a round; ``data["bids"]`` maps
+    task id to cost [m] (unreachable omitted).
 ``awarded``
     A task went to an agent; ``data["position"]`` is its place in the agent's queue.
 ``unassigned``

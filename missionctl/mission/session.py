@@ -101,6 +101,9 @@ class MissionRun:
         Guard: :meth:`step` raises :class:`MissionError` if the mission has not ended by then.
     paused:
         Start paused: mission time stands at 0 and nothing moves until :meth:`resume`.
+    log_bids:
+        Log every agent's bids in every round (``bid`` events), not only the round's summary
+        (``bids``): at 50 agents x 500 tasks that is millions of entries.
     """
 
     def __init__(
@@ -119,6 +122,7 @@ class MissionRun:
         paused: bool = False,
         cache: MapCache | None = None,
         report: Report | None = None,
+        log_bids: bool = False,
     ) -> None:
         from missionctl.allocation.oracle import PlannerCostOracle
         from missionctl.allocation.policy import make_policy
@@ -182,6 +186,7 @@ class MissionRun:
             endpoint=self.transport.endpoint(COORDINATOR),
             synchronous=self.transport.synchronous,
             log=self.log,
+            log_bids=log_bids,
         )
         self.agents = {
             a.name: MissionAgent(
