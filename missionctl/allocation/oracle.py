@@ -84,6 +84,10 @@ class CostOracle(ABC):
         return out
 
 
+#: A goal the oracle has not asked the planner about yet.
+_UNSEEN = object()
+
+
 def _as_lengths(values: Any, n: int) -> NDArray[np.float64]:
     out = np.asarray(values, dtype=float).reshape(n)
     # NaN or negative lengths would corrupt the profit; treat them as "no path".
@@ -212,10 +216,13 @@ class PlannerCostOracle(CostOracle):
         self._fields.clear()
 
     def _field(self, goal_m: Sequence[float]) -> CostToGoField | None:
-        key = tuple(float(v) for v in goal_m)
-        if key in self._fields:
-            self._fields.move_to_end(key)
-            return self._fields[key]
+        # A task's location is already a tuple of floats: its own key, no conversion.
+        key = goal_m if type(goal_m) is tuple else tuple(float(v) for v in goal_m)
+        found = self._fields.get(key, _UNSEEN)
+        if found is not _UNSEEN:
+            if self._limit is not None:
+                self._fields.move_to_end(key)
+            return found  # type: ignore[return-value]
         try:
             field = self.planner.field(key)
         except NoPath:
@@ -256,12 +263,33 @@ class PlannerCostOracle(CostOracle):
     def _matrix(
         self, starts: NDArray[np.float64], goals: Sequence[Any], mask: NDArray[np.bool_] | None
     ) -> NDArray[np.float64]:
-        out = np.full((len(starts), len(goals)), math.inf)
-        # Resolve every start's voxel once, then one array lookup per goal field.
+        """Every start's voxel resolved once, then one lookup per goal field.
+
+        One start (an agent's own bids: a round of 500 tasks for each of 50 agents) reads one
+        element of each field; several read a column each. Pairs outside ``mask`` are read too
+        (it costs less than selecting them) and set to ``inf``.
+        """
         nodes = self.planner.nodes_at(starts)
-        for j, goal in enumerate(goals):
-            sel = slice(None) if mask is None else np.flatnonzero(mask[:, j])
-            out[sel, j] = self._from_nodes(nodes[sel], goal)
+        fields = [self._field(g) for g in goals]
+        if len(nodes) == 1:
+            node = int(nodes[0])
+            if node < 0:
+                out = np.full((1, len(goals)), math.inf)
+            else:
+                out = np.fromiter(
+                    (math.inf if f is None else f.length_m[node] for f in fields),
+                    dtype=np.float64,
+                    count=len(fields),
+                ).reshape(1, -1)
+        else:
+            out = np.full((len(nodes), len(goals)), math.inf)
+            hit = np.maximum(nodes, 0)
+            for j, f in enumerate(fields):
+                if f is not None:
+                    out[:, j] = f.length_m[hit]
+            out[nodes < 0, :] = math.inf
+        if mask is not None:
+            out[~mask] = math.inf
         return out
 
     def agent_task_lengths(

@@ -49,3 +49,6 @@ class BidOracle(CostOracle):
 
     def tasks_to_task(self, tasks: Sequence[TaskState], b: TaskState) -> npt.NDArray[np.float64]:
         return self._tasks.tasks_to_task(tasks, b)
+
+    def task_task_lengths(self, tasks: Sequence[TaskState]) -> npt.NDArray[np.float64]:
+        return self._tasks.task_task_lengths(tasks)

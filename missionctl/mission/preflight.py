@@ -7,14 +7,12 @@ the operator event) and what to fix, so a bad input never surfaces mid-mission o
 
 from __future__ import annotations
 
-import contextlib
-import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from missionctl.errors import MissionError, NoPath
+from missionctl.errors import MissionError
 from missionctl.maps.voxelmap import format_point
 from missionctl.mission.events import AddTask, CancelTask, OperatorEvent
 from missionctl.spec.model import Fault, Mission, Task
@@ -128,7 +126,9 @@ def check_reachable(
     """A task no capable agent can reach from its start is never reachable (the map is fixed).
 
     ``planners`` maps each agent to its planner (agents fly under their own ceilings). Refused
-    now rather than at the ``max_duration_s`` guard, an hour of mission time later.
+    now rather than at the ``max_duration_s`` guard, an hour of mission time later. The
+    planners' connected regions answer it (:meth:`Planner.reachable`), so the check computes no
+    cost-to-go field: the fields are computed when the tasks are first bid on.
     """
     for task, where in tasks:
         able = [
@@ -136,12 +136,11 @@ def check_reachable(
         ]
         if not able:
             continue  # the spec refuses a task whose capability no agent carries
-        lengths = np.full(len(able), math.inf)
-        for i, a in enumerate(able):
-            with contextlib.suppress(NoPath):  # the goal is not traversable for this agent
-                start = np.asarray([a.start_m], float)
-                lengths[i] = planners[a.name].lengths_m(start, task.location_m)[0]
-        if not np.isfinite(lengths).any():
+        ok = [
+            bool(planners[a.name].reachable(np.asarray([a.start_m], float), task.location_m)[0])
+            for a in able
+        ]
+        if not any(ok):
             point = ", ".join(f"{c:.2f}" for c in task.location_m)
             names = ", ".join(a.name for a in able)
             raise MissionError(

@@ -6,52 +6,97 @@ goal, and the shortest-path tree rooted at the goal gives every voxel's next ste
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
 
 from missionctl.planning.graph import VoxelGraph
 
-__all__ = ["CostToGoField", "compute_field", "field_arrays", "field_from", "tree_lengths_m"]
+__all__ = [
+    "NO_STEP",
+    "CostToGoField",
+    "compute_field",
+    "field_arrays",
+    "field_from",
+    "tree_lengths_m",
+]
+
+
+#: The 27 offsets of a step code: ``code = 9 (dx + 1) + 3 (dy + 1) + (dz + 1)``; 13 is no step.
+_OFFSETS = np.array(
+    [(dx, dy, dz) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)], dtype=np.int64
+)
+#: The step code of a node with no next step (the goal, and where the goal is unreachable).
+NO_STEP = np.uint8(255)
 
 
 @dataclass(frozen=True, eq=False)
 class CostToGoField:
-    """Least cost and path length from every traversable voxel to one goal voxel.
+    """Path length from every traversable voxel to one goal voxel, and the way there.
 
-    Arrays are indexed by graph node (see :class:`VoxelGraph`) and stored compactly (float32,
-    int32): about 12 bytes per traversable voxel.
+    Arrays are indexed by graph node (see :class:`VoxelGraph`) and stored compactly: the length
+    as float32 and the next step towards the goal as one byte (which of the 26 neighbours), 5
+    bytes per traversable voxel, so that the fields of 500 tasks on a 100,000-voxel mine fit in
+    250 MB. The least cost itself is not kept: :attr:`cost` recomputes it (one Dijkstra), and a
+    path's cost is summed along the path (:meth:`path_cost`).
 
     Attributes
     ----------
     goal_node : int
         The graph node of the goal voxel.
-    cost : ndarray of float32
-        Least cost to the goal (``inf`` where unreachable).
     length_m : ndarray of float32
-        Length [m] of that least-cost voxel path (``inf`` where unreachable).
-    next_node : ndarray of int32
-        Next node on the least-cost path towards the goal; -1 at the goal and where unreachable.
+        Length [m] of the least-cost voxel path to the goal (``inf`` where unreachable).
+    step : ndarray of uint8
+        The next step on that path, as a neighbour code; :data:`NO_STEP` at the goal and where
+        the goal is unreachable.
+    graph : VoxelGraph
+        The graph the field was computed on (not copied).
     """
 
     goal_node: int
-    cost: npt.NDArray[np.float32]
     length_m: npt.NDArray[np.float32]
-    next_node: npt.NDArray[np.int32]
+    step: npt.NDArray[np.uint8]
+    graph: VoxelGraph = field(repr=False)
 
     @property
     def nbytes(self) -> int:
-        return int(self.cost.nbytes + self.length_m.nbytes + self.next_node.nbytes)
+        return int(self.length_m.nbytes + self.step.nbytes)
+
+    def next_nodes(self, nodes: npt.ArrayLike) -> npt.NDArray[np.int64]:
+        """The next node towards the goal of each of ``nodes``; -1 at the goal or unreachable."""
+        n = np.asarray(nodes, dtype=np.int64).reshape(-1)
+        code = self.step[n]
+        moved = code != NO_STEP
+        ijk = self.graph.coords[n].astype(np.int64) + _OFFSETS[np.where(moved, code, 13)]
+        return np.where(moved, self.graph.node_of_index(ijk), -1)
+
+    @property
+    def next_node(self) -> npt.NDArray[np.int64]:
+        """The next node of every node (computed: 8 bytes per node while it is held)."""
+        return self.next_nodes(np.arange(len(self.step)))
+
+    @property
+    def cost(self) -> npt.NDArray[np.float64]:
+        """Least cost to the goal from every node (``inf`` where unreachable), recomputed."""
+        from scipy.sparse.csgraph import dijkstra
+
+        return np.asarray(dijkstra(self.graph.matrix, directed=True, indices=self.goal_node))
 
     def node_path(self, node: int) -> npt.NDArray[np.int64]:
         """Nodes from ``node`` to the goal along the least-cost path (``node`` must reach it)."""
         out = [node]
-        nxt = self.next_node
         # One step per voxel of *this path* (hundreds), not per voxel of the map.
         while out[-1] != self.goal_node:
-            out.append(int(nxt[out[-1]]))
+            out.append(int(self.next_nodes([out[-1]])[0]))
         return np.asarray(out, dtype=np.int64)
+
+    def path_cost(self, nodes: npt.NDArray[np.int64]) -> float:
+        """The cost of a node path: the sum of its edges' costs."""
+        if len(nodes) < 2:
+            return 0.0
+        m = self.graph.matrix
+        return float(np.asarray(m[nodes[:-1], nodes[1:]]).sum())  # type: ignore[index]
 
 
 def tree_lengths_m(
@@ -82,16 +127,17 @@ def compute_field(graph: VoxelGraph, goal_node: int) -> CostToGoField:
     """One Dijkstra (compiled, :func:`scipy.sparse.csgraph.dijkstra`) from the goal node."""
     from scipy.sparse.csgraph import dijkstra
 
-    cost, parent = dijkstra(
-        graph.matrix, directed=True, indices=goal_node, return_predecessors=True
-    )
+    _, parent = dijkstra(graph.matrix, directed=True, indices=goal_node, return_predecessors=True)
     parent = parent.astype(np.int32)
     length = tree_lengths_m(graph, parent, goal_node)
+    moved = parent >= 0
+    delta = graph.coords[np.where(moved, parent, 0)].astype(np.int64) - graph.coords
+    code = 9 * (delta[:, 0] + 1) + 3 * (delta[:, 1] + 1) + (delta[:, 2] + 1)
     return CostToGoField(
         goal_node=int(goal_node),
-        cost=cost.astype(np.float32),
         length_m=length.astype(np.float32),
-        next_node=np.where(parent < 0, -1, parent).astype(np.int32),
+        step=np.where(moved, code, NO_STEP).astype(np.uint8),
+        graph=graph,
     )
 
 
@@ -99,26 +145,25 @@ def field_arrays(field: CostToGoField) -> dict[str, npt.NDArray[np.generic]]:
     """A field as the arrays of a map-cache entry (kind ``field``)."""
     return {
         "goal_node": np.asarray(field.goal_node, dtype=np.int64),
-        "cost": field.cost,
         "length_m": field.length_m,
-        "next_node": field.next_node,
+        "step": field.step,
     }
 
 
 def field_from(
-    arrays: dict[str, npt.NDArray[np.generic]], goal_node: int, n_nodes: int
+    arrays: dict[str, npt.NDArray[np.generic]], graph: VoxelGraph, goal_node: int
 ) -> CostToGoField | None:
     """The field a cache entry holds, or None if it is not a field of this goal and graph size."""
+    n_nodes = graph.n_nodes
     try:
         if int(arrays["goal_node"]) != goal_node:
             return None
-        cost = np.asarray(arrays["cost"], dtype=np.float32)
         length = np.asarray(arrays["length_m"], dtype=np.float32)
-        nxt = np.asarray(arrays["next_node"], dtype=np.int32)
+        step = np.asarray(arrays["step"], dtype=np.uint8)
     except (KeyError, ValueError, TypeError):
         return None
-    if not cost.shape == length.shape == nxt.shape == (n_nodes,):
+    if not length.shape == step.shape == (n_nodes,) or not 0 <= goal_node < n_nodes:
         return None
-    if n_nodes and (nxt.min() < -1 or nxt.max() >= n_nodes or not 0 <= goal_node < n_nodes):
-        return None  # a next step off the graph would walk a path out of bounds
-    return CostToGoField(goal_node=goal_node, cost=cost, length_m=length, next_node=nxt)
+    if n_nodes and not np.all((step < 27) | (step == NO_STEP)):
+        return None  # a step that is no neighbour would walk a path off the graph
+    return CostToGoField(goal_node=goal_node, length_m=length, step=step, graph=graph)

@@ -85,6 +85,7 @@ class Planner:
         self._fields: OrderedDict[int, CostToGoField] = OrderedDict()
         self._store = cache if graph_key is not None else None
         self._graph_key = graph_key
+        self._labels: npt.NDArray[np.int32] | None = None
 
     # -- points -----------------------------------------------------------------------------
     def nodes_at(self, points_m: npt.ArrayLike) -> npt.NDArray[np.int64]:
@@ -146,7 +147,29 @@ class Planner:
         if self._store is None:
             return None
         arrays = self._store.load("field", self._field_key(goal_node))
-        return None if arrays is None else field_from(arrays, goal_node, self.graph.n_nodes)
+        return None if arrays is None else field_from(arrays, self.graph, goal_node)
+
+    def components(self) -> npt.NDArray[np.int32]:
+        """The connected region of every node (one label per region, computed once).
+
+        The graph is symmetric, so a start reaches a goal exactly when both lie in one region:
+        one labelling answers every reachability question without a cost-to-go field.
+        """
+        if self._labels is None:
+            from scipy.sparse.csgraph import connected_components
+
+            _, labels = connected_components(self.graph.matrix, directed=False)
+            self._labels = labels.astype(np.int32)
+        return self._labels
+
+    def reachable(self, starts_m: npt.ArrayLike, goal_m: npt.ArrayLike) -> npt.NDArray[np.bool_]:
+        """Whether each start (N, 3) can reach the goal: both traversable, in one region."""
+        starts = self.nodes_at(starts_m)
+        goal = int(self.nodes_at(goal_m)[0])
+        if goal < 0:
+            return np.zeros(len(starts), dtype=bool)
+        labels = self.components()
+        return (starts >= 0) & (labels[np.maximum(starts, 0)] == labels[goal])
 
     @property
     def cached_fields(self) -> int:
@@ -168,7 +191,7 @@ class Planner:
     def costs(self, starts_m: npt.ArrayLike, goal_m: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """Least cost from each start (N, 3) to the goal; ``inf`` if unreachable."""
         field = self.field(goal_m)
-        return self._lookup(field.cost, self.nodes_at(starts_m))
+        return self._lookup(field.cost.astype(np.float32), self.nodes_at(starts_m))
 
     def length_matrix_m(
         self, starts_m: npt.ArrayLike, goals_m: npt.ArrayLike
@@ -204,7 +227,7 @@ class Planner:
         goal_node = self.node_at(goal_m, "goal")
         start_node = self.node_at(start_m, "start")
         field = self._field_of(goal_node)
-        if not math.isfinite(float(field.cost[start_node])):
+        if not math.isfinite(float(field.length_m[start_node])):
             raise NoPath(
                 f"no path from start {format_point(start_m)} to goal {format_point(goal_m)}: "
                 "they lie in separate open regions of the map"
@@ -225,7 +248,7 @@ class Planner:
     def cost(self, start_m: npt.ArrayLike, goal_m: npt.ArrayLike) -> float:
         """Cost of the least-cost path from start to goal (raises NoPath like :meth:`length_m`)."""
         start_node, field = self._pair(start_m, goal_m)
-        return float(field.cost[start_node])
+        return field.path_cost(field.node_path(start_node))
 
     # -- paths ------------------------------------------------------------------------------
     def path(self, start_m: npt.ArrayLike, goal_m: npt.ArrayLike) -> PlannedPath:
@@ -251,6 +274,6 @@ class Planner:
         return PlannedPath(
             waypoints_m=waypoints,
             length_m=float(field.length_m[start_node]),
-            cost=float(field.cost[start_node]),
+            cost=field.path_cost(nodes),
             flown_length_m=polyline_length_m(pts),
         )

@@ -121,7 +121,7 @@ def test_fields_are_cached_per_goal_voxel() -> None:
     planner.field((80.0, 30.0, 2.0))
     assert planner.cached_fields == 2
     assert planner.field((30.0, 30.0, 2.0)) is not first  # evicted, recomputed
-    assert first.nbytes == 12 * planner.graph.n_nodes
+    assert first.nbytes == 5 * planner.graph.n_nodes  # float32 length + a one-byte step
 
 
 def test_cave_paths_are_clear() -> None:
