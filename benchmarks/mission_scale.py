@@ -1,7 +1,10 @@
 """Benchmark: dry-run missions from 5 x 25 to 50 x 500 on one generated mine, and the 5 x 25 cave.
 
-Each mission runs in a fresh child process, so its figures are a cold start: generating the map,
-building the planner, the pre-flight checks, every cost-to-go field and the mission itself. The
+Each mission runs in a fresh child process, so its figures are a cold start. "wall" and "CPU"
+are those of ``run_mission``: building the planner, the pre-flight checks, every cost-to-go field
+(the pool's CPU, in other processes, apart) and the mission itself; the interpreter's start,
+the imports and loading or generating the map are timed apart (they do not depend on the
+mission). The real-time factor is the mission's duration over that wall time. The
 mine is ``generate_tunnels(seed=1, size_m=(210, 100, 6))`` (95,357 free voxels); tasks are
 ``pick_task_points`` (seed 1, 1 m from rock), the agents start together on the floor near the
 mine's first drift, at 2 m/s, 5 s dwell, 20 s idle timeout, 0.2 Hz rounds. For each size and
@@ -35,13 +38,17 @@ sys.path.insert(0, sys.argv[1])
 sys.path.insert(0, sys.argv[1] + "/benchmarks")
 from mission_scale import build
 mission, vm = build(sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), sys.argv[5])
-t_map = time.perf_counter() - t0
 from missionctl.dry_run import run_mission
+t_map = time.perf_counter() - t0
+t1, c1 = time.perf_counter(), time.process_time()
 report = run_mission(mission, voxel_map=vm, max_duration_s=36000.0)
-wall = time.perf_counter() - t0
+wall = time.perf_counter() - t1
+cpu = time.process_time() - c1
+kids = resource.getrusage(resource.RUSAGE_CHILDREN)
 doc = json.dumps(report.to_json())
 print(json.dumps({
-    "wall_s": wall, "map_s": t_map, "duration_s": report.duration_s, "rounds": report.rounds,
+    "wall_s": wall, "map_s": t_map, "cpu_s": cpu, "pool_cpu_s": kids.ru_utime + kids.ru_stime,
+    "duration_s": report.duration_s, "rounds": report.rounds,
     "events": len(report.events), "report_bytes": len(doc.encode()),
     "done": sum(t.finished_s is not None for t in report.tasks), "tasks": len(report.tasks),
     "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
@@ -67,8 +74,9 @@ def build(kind: str, n_agents: int, n_tasks: int, policy: str) -> tuple[object, 
     )
 
     if kind == "cave":
-        from missionctl.maps import load_map
         from reference_experiments import CAVE, cave_scenarios
+
+        from missionctl.maps import load_map
 
         vm = load_map(MapSpec(file=CAVE))
         mission = cave_scenarios(vm)["cave (i)"]
@@ -112,11 +120,11 @@ def main(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     sizes = [tuple(int(v) for v in s.split("x")) for s in args.sizes.split(",")]
     header = (
-        "| mission | policy | wall s | of which map s | peak RSS MB | report MB | duration s "
-        "| real-time factor | rounds | events | tasks done |"
+        "| mission | policy | wall s | CPU s (+ pool) | imports + map s | peak RSS MB | report MB "
+        "| duration s | real-time factor | rounds | events | tasks done |"
     )
     print(header)
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")
     cases = [("mine", a, t) for a, t in sizes]
     if not args.no_cave:
         cases.append(("cave", 5, 25))
@@ -125,7 +133,8 @@ def main(argv: list[str]) -> int:
             r = run(kind, n_agents, n_tasks, policy)
             label = f"{n_agents} x {n_tasks}" + (" LTU cave (i)" if kind == "cave" else " mine")
             print(
-                f"| {label} | {policy} | {r['wall_s']:.1f} | {r['map_s']:.1f} "
+                f"| {label} | {policy} | {r['wall_s']:.1f} "
+                f"| {r['cpu_s']:.1f} (+ {r['pool_cpu_s']:.1f}) | {r['map_s']:.1f} "
                 f"| {r['maxrss_mb']:.0f} | {r['report_bytes'] / 1e6:.2f} | {r['duration_s']:.1f} "
                 f"| {r['duration_s'] / r['wall_s']:.0f}x | {r['rounds']:.0f} | {r['events']:.0f} "
                 f"| {r['done']:.0f}/{r['tasks']:.0f} |",

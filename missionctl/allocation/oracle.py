@@ -216,8 +216,7 @@ class PlannerCostOracle(CostOracle):
         self._fields.clear()
 
     def _field(self, goal_m: Sequence[float]) -> CostToGoField | None:
-        # A task's location is already a tuple of floats: its own key, no conversion.
-        key = goal_m if type(goal_m) is tuple else tuple(float(v) for v in goal_m)
+        key = self._key(goal_m)
         found = self._fields.get(key, _UNSEEN)
         if found is not _UNSEEN:
             if self._limit is not None:
@@ -232,6 +231,26 @@ class PlannerCostOracle(CostOracle):
             while len(self._fields) > max(1, self._limit):
                 self._fields.popitem(last=False)
         return field
+
+    def _prefetch(self, goals: Sequence[Any]) -> None:
+        """Ask the planner for every goal not seen yet at once (it may use a process pool)."""
+        new = [g for g in goals if self._key(g) not in self._fields]
+        if len(new) < 2:
+            return
+        for goal, field in zip(new, self.planner.fields(new), strict=True):
+            self._fields[self._key(goal)] = field
+
+    @staticmethod
+    def _key(goal_m: Sequence[float]) -> tuple[float, ...]:
+        # A task's location is already a tuple of floats: its own key, no conversion.
+        return goal_m if type(goal_m) is tuple else tuple(float(v) for v in goal_m)
+
+    def point_lengths(
+        self, starts_m: Sequence[Sequence[float]], goals_m: Sequence[Sequence[float]]
+    ) -> NDArray[np.float64]:
+        """Lengths [m] from each start point to each goal point, shape (N, M)."""
+        starts = np.asarray(starts_m, dtype=float).reshape(-1, 3)
+        return self._matrix(starts, goals_m, None)
 
     def _from_nodes(self, nodes: NDArray[np.int64], goal_m: Sequence[float]) -> NDArray[np.float64]:
         field = self._field(goal_m)
@@ -270,6 +289,7 @@ class PlannerCostOracle(CostOracle):
         (it costs less than selecting them) and set to ``inf``.
         """
         nodes = self.planner.nodes_at(starts)
+        self._prefetch(goals)
         fields = [self._field(g) for g in goals]
         if len(nodes) == 1:
             node = int(nodes[0])

@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from missionctl.allocation.oracle import PlannerCostOracle
-from missionctl.allocation.state import AgentState, TaskState
+from missionctl.allocation.state import AgentState
 from missionctl.bt.primitives import PrimitiveRegistry
 from missionctl.mission.behaviour import TreeRunnerLike, check_bindings, make_root_runner
 from missionctl.mission.primitives import AgentPrimitives
@@ -156,9 +156,7 @@ class MissionAgent:
         Each length is one lookup in the planner's cached cost-to-go field of that goal; a goal
         the planner refuses (in rock, outside the map) cannot be bid on.
         """
-        bidder = AgentState(name=self.name, position_m=self.position_m())
-        goals = [TaskState(id=str(j), location_m=g) for j, g in enumerate(goals_m)]
-        return self._bids.agent_task_lengths([bidder], goals)[0]
+        return self._bids.point_lengths([self.position_m()], goals_m)[0]
 
     def idle_timeout_elapsed(self) -> bool:
         if self.task is not None:

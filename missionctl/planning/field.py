@@ -6,6 +6,8 @@ goal, and the shortest-path tree rooted at the goal gives every voxel's next ste
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -15,8 +17,10 @@ from missionctl.planning.graph import VoxelGraph
 
 __all__ = [
     "NO_STEP",
+    "POOL_MIN_FIELDS",
     "CostToGoField",
     "compute_field",
+    "compute_fields",
     "field_arrays",
     "field_from",
     "tree_lengths_m",
@@ -123,8 +127,10 @@ def tree_lengths_m(
     return acc
 
 
-def compute_field(graph: VoxelGraph, goal_node: int) -> CostToGoField:
-    """One Dijkstra (compiled, :func:`scipy.sparse.csgraph.dijkstra`) from the goal node."""
+def _arrays(
+    graph: VoxelGraph, goal_node: int
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.uint8]]:
+    """The length and step arrays of one field (what a worker process sends back)."""
     from scipy.sparse.csgraph import dijkstra
 
     _, parent = dijkstra(graph.matrix, directed=True, indices=goal_node, return_predecessors=True)
@@ -133,12 +139,74 @@ def compute_field(graph: VoxelGraph, goal_node: int) -> CostToGoField:
     moved = parent >= 0
     delta = graph.coords[np.where(moved, parent, 0)].astype(np.int64) - graph.coords
     code = 9 * (delta[:, 0] + 1) + 3 * (delta[:, 1] + 1) + (delta[:, 2] + 1)
-    return CostToGoField(
-        goal_node=int(goal_node),
-        length_m=length.astype(np.float32),
-        step=np.where(moved, code, NO_STEP).astype(np.uint8),
-        graph=graph,
-    )
+    return length.astype(np.float32), np.where(moved, code, NO_STEP).astype(np.uint8)
+
+
+def compute_field(graph: VoxelGraph, goal_node: int) -> CostToGoField:
+    """One Dijkstra (compiled, :func:`scipy.sparse.csgraph.dijkstra`) from the goal node."""
+    length, step = _arrays(graph, goal_node)
+    return CostToGoField(goal_node=int(goal_node), length_m=length, step=step, graph=graph)
+
+
+#: Fewer fields than this are computed in this process: a pool's start (workers import numpy
+#: and scipy and receive the graph) costs about as much as 30 fields of a 100,000-voxel map.
+POOL_MIN_FIELDS = 32
+
+_WORKER_GRAPH: VoxelGraph | None = None
+
+
+def _worker_init(graph: VoxelGraph) -> None:
+    global _WORKER_GRAPH
+    _WORKER_GRAPH = graph
+
+
+def _worker_field(goal_node: int) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.uint8]]:
+    assert _WORKER_GRAPH is not None
+    return _arrays(_WORKER_GRAPH, goal_node)
+
+
+def workers_available() -> int:
+    """The processors this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+def compute_fields(
+    graph: VoxelGraph, goal_nodes: Sequence[int], *, workers: int | None = None
+) -> list[CostToGoField]:
+    """The fields of many goals: in a process pool when there are enough of them.
+
+    Dijkstra holds the interpreter lock, so threads would not help; ``workers`` processes
+    (default: the processors available) each compute a share and send back 5 bytes a voxel per
+    field. The workers are forked, so they share the graph and never import the caller's main
+    script again; forking a process that runs other threads is not safe, so then, as on one
+    processor or for fewer than :data:`POOL_MIN_FIELDS` goals, the fields are computed here.
+    """
+    import threading
+
+    goals = [int(g) for g in goal_nodes]
+    n_workers = workers_available() if workers is None else workers
+    alone = threading.active_count() == 1
+    if n_workers < 2 or len(goals) < POOL_MIN_FIELDS or not alone or os.name != "posix":
+        return [compute_field(graph, g) for g in goals]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    context = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(
+        max_workers=min(n_workers, len(goals)),
+        mp_context=context,
+        initializer=_worker_init,
+        initargs=(graph,),
+    ) as pool:
+        chunk = max(1, len(goals) // (4 * n_workers))
+        results = list(pool.map(_worker_field, goals, chunksize=chunk))
+    return [
+        CostToGoField(goal_node=g, length_m=length, step=step, graph=graph)
+        for g, (length, step) in zip(goals, results, strict=True)
+    ]
 
 
 def field_arrays(field: CostToGoField) -> dict[str, npt.NDArray[np.generic]]:

@@ -12,7 +12,13 @@ from missionctl.errors import NoPath
 from missionctl.maps.cache import MapCache, cache_key
 from missionctl.maps.diagnosis import diagnose
 from missionctl.maps.voxelmap import VoxelMap, format_point
-from missionctl.planning.field import CostToGoField, compute_field, field_arrays, field_from
+from missionctl.planning.field import (
+    CostToGoField,
+    compute_field,
+    compute_fields,
+    field_arrays,
+    field_from,
+)
 from missionctl.planning.graph import VoxelGraph, build_graph
 from missionctl.planning.path import PlannedPath, polyline_length_m, simplify
 from missionctl.spec.model import RiskParams, Vec3
@@ -124,6 +130,40 @@ class Planner:
         """
         return self._field_of(self.node_at(goal_m, "goal"))
 
+    def fields(self, goals_m: npt.ArrayLike) -> list[CostToGoField | None]:
+        """The cost-to-go field of each goal (M, 3), None for a goal the planner refuses.
+
+        The missing ones are computed together, in a process pool when there are many
+        (:func:`~missionctl.planning.field.compute_fields`): a round that announces 500 new
+        tasks gets their fields at once.
+        """
+        pts = np.asarray(goals_m, dtype=float).reshape(-1, 3)
+        nodes = self.nodes_at(pts)
+        missing = list(dict.fromkeys(int(n) for n in nodes if n >= 0 and n not in self._fields))
+        computed = []
+        for n in missing:
+            stored = self._stored_field(n)
+            if stored is None:
+                computed.append(n)
+            else:
+                self._keep(stored)
+        for f in compute_fields(self.graph, computed):
+            self._save(f)
+            self._keep(f)
+        return [None if n < 0 else self._field_of(int(n)) for n in nodes]
+
+    def _keep(self, field: CostToGoField) -> None:
+        """Hold a field in memory (least recently used dropped past ``max_cached_fields``)."""
+        self._fields[field.goal_node] = field
+        if self.max_cached_fields is not None:
+            while len(self._fields) > max(1, self.max_cached_fields):
+                self._fields.popitem(last=False)
+
+    def _save(self, field: CostToGoField) -> None:
+        """Keep a newly computed field in the map cache too, when the planner has one."""
+        if self._store is not None:
+            self._store.store("field", self._field_key(field.goal_node), field_arrays(field))
+
     def _field_of(self, goal_node: int) -> CostToGoField:
         cached = self._fields.get(goal_node)
         if cached is not None:
@@ -132,12 +172,8 @@ class Planner:
         field = self._stored_field(goal_node)
         if field is None:
             field = compute_field(self.graph, goal_node)
-            if self._store is not None:
-                self._store.store("field", self._field_key(goal_node), field_arrays(field))
-        self._fields[goal_node] = field
-        if self.max_cached_fields is not None:
-            while len(self._fields) > max(1, self.max_cached_fields):
-                self._fields.popitem(last=False)
+            self._save(field)
+        self._keep(field)
         return field
 
     def _field_key(self, goal_node: int) -> str:

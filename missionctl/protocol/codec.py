@@ -199,6 +199,11 @@ def _task_info(v: Any) -> TaskInfo:
 def _lengths(v: Any) -> dict[str, float]:
     if not isinstance(v, dict):
         raise ProtocolError(f"bid lengths_m must be a map, not {type(v).__name__}")
+    # Fast path for a bid of 500 tasks from each of 50 agents every round: string keys and
+    # finite floats (x - x is 0.0 only for a finite x), checked without a call per entry.
+    keys, values = v.keys(), v.values()
+    if all(type(k) is str for k in keys) and all(type(x) is float and x - x == 0.0 for x in values):
+        return dict(v)
     return {_str(k, "bid task id"): _finite(x, "bid length") for k, x in v.items()}
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import itertools
 import math
+import resource
+import threading
 
 import networkx as nx
 import numpy as np
@@ -11,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.ndimage import distance_transform_edt
 
-from missionctl.maps import OCCUPIED, UNKNOWN, VoxelMap
+from missionctl.maps import FREE, OCCUPIED, UNKNOWN, VoxelMap
 from missionctl.planning import Planner
 from missionctl.spec.model import RiskParams
 
@@ -106,3 +108,32 @@ def test_costs_are_symmetric(seed: int, risk: RiskParams) -> None:
     ab = planner.costs(a[None, :], b)[0]
     ba = planner.costs(b[None, :], a)[0]
     assert (math.isinf(ab) and math.isinf(ba)) or math.isclose(ab, ba, rel_tol=1e-5)
+
+
+def test_many_fields_from_a_process_pool_equal_those_computed_here() -> None:
+    from missionctl.maps import generate_tunnels
+    from missionctl.planning.field import POOL_MIN_FIELDS, compute_field, compute_fields
+
+    graph = Planner(generate_tunnels(seed=7), RiskParams()).graph
+    goals = list(range(0, graph.n_nodes, graph.n_nodes // POOL_MIN_FIELDS))[:POOL_MIN_FIELDS]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    pooled = compute_fields(graph, goals, workers=2)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if threading.active_count() == 1:  # the pool forks only a process without other threads
+        assert after.ru_utime + after.ru_stime > before.ru_utime + before.ru_stime
+    for goal, field in zip(goals, pooled, strict=True):
+        here = compute_field(graph, goal)
+        assert field.goal_node == goal
+        assert np.array_equal(field.length_m, here.length_m, equal_nan=True)
+        assert np.array_equal(field.step, here.step)
+
+
+def test_a_planner_reaches_exactly_its_connected_region() -> None:
+    # Two open boxes with rock between: a start in one reaches goals in it only.
+    state = np.full((9, 4, 3), OCCUPIED, dtype=np.uint8)
+    state[0:4], state[5:9] = FREE, FREE  # open on both sides of the wall at x = 4
+    vm = VoxelMap(state=state, origin_m=(0.0, 0.0, 0.0), resolution_m=1.0)
+    planner = Planner(vm, RiskParams())
+    starts = np.array([[1.0, 1.0, 1.0], [7.0, 1.0, 1.0], [4.0, 1.0, 1.0]])
+    assert planner.reachable(starts, (2.0, 2.0, 1.0)).tolist() == [True, False, False]
+    assert np.isfinite(planner.lengths_m(starts[:2], (2.0, 2.0, 1.0))).tolist() == [True, False]
