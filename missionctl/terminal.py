@@ -16,9 +16,11 @@ import re
 
 __all__ = ["github_data", "github_property", "printable"]
 
-# C0 and C1 controls and DEL, the bidirectional controls, and the line and paragraph
-# separators (which some terminals and editors take for new lines).
-_OTHERS = "\x7f-\x9f\u061c\u200e\u200f\u2028-\u202e\u2066-\u2069"
+# C0 and C1 controls and DEL, the bidirectional controls, the line and paragraph separators
+# (which some terminals and editors take for new lines), and lone UTF-16 surrogates: a file
+# name of bytes that are not UTF-8 reaches Python as "\udc80", which no UTF-8 stream, font or
+# JSON reader takes.
+_OTHERS = "\x7f-\x9f\u061c\u200e\u200f\u2028-\u202e\u2066-\u2069\ud800-\udfff"
 _UNSAFE = re.compile(f"[\x00-\x1f{_OTHERS}]")
 _UNSAFE_BUT_NEWLINE = re.compile(f"[\x00-\x09\x0b-\x1f{_OTHERS}]")
 

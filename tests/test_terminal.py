@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -20,6 +21,8 @@ def test_printable_spells_out_control_characters() -> None:
     assert printable(f"a{CLEAR}b{RTL}c\rd\ne") == "a\\x1b[2Jb\\u202ec\\x0dd\ne"
     assert printable("one\ntwo", newlines=False) == "one\\x0atwo"
     assert printable("Zürich ∞ 日本") == "Zürich ∞ 日本"  # printable text stays as it is
+    # A file name of bytes that are not UTF-8 reaches Python as lone surrogates.
+    assert printable("m\udc80.yaml") == "m\\udc80.yaml"
 
 
 def test_github_escapes_data_and_properties() -> None:
@@ -37,6 +40,35 @@ def test_a_path_with_control_codes_is_spelled_out(tmp_path: Path) -> None:
     assert out == (
         f"{tmp_path}/m\\x1b]0;pwned\\x07\\x1b[2J.yaml:9:16: agents[0].speed_mps: must be greater "
         "than 0, got 0\n"
+    )
+
+
+def test_a_file_name_that_is_not_utf8_is_spelled_out(tmp_path: Path) -> None:
+    raw = os.path.join(os.fsencode(tmp_path), b"m\x80.yaml")
+    with open(raw, "w") as handle:
+        handle.write(MISSION.replace("speed_mps: 1", "speed_mps: 0"))
+    code, out = validate(os.fsdecode(raw))
+    assert code == 1
+    assert (
+        out
+        == f"{tmp_path}/m\\udc80.yaml:9:16: agents[0].speed_mps: must be greater than 0, got 0\n"
+    )
+    out.encode("utf-8")  # strict: it can be written to any UTF-8 terminal or log
+
+
+@pytest.mark.parametrize(
+    ("text", "problem"),
+    [
+        (MISSION.replace("name: m\n", 'name: "\\udc80"\n'), "2:7: not text: '\\udc80'"),
+        (MISSION + '"\\ud800x": 1\n', "13:1: not text: '\\ud800'"),
+    ],
+)
+def test_a_lone_surrogate_in_a_document_is_refused(tmp_path: Path, text: str, problem: str) -> None:
+    """``name: "\\udc80"`` validated, then ``run --plot`` died in matplotlib after the report."""
+    path = write(tmp_path, "m.yaml", text)
+    assert validate(path) == (
+        1,
+        f"{path}:{problem} is half of a UTF-16 surrogate pair, not a character\n",
     )
 
 

@@ -29,7 +29,7 @@ from typing import Any
 from missionctl.errors import InputFileError, MissionError, SpecError
 from missionctl.files import input_problem, read_input
 from missionctl.mavlink import Px4Mode
-from missionctl.spec.numbers import number_problem
+from missionctl.spec.numbers import number_problem, show_number
 from missionctl.spec.yamlio import MAX_DOCUMENT_BYTES, load_yaml
 
 __all__ = ["FaultPlan", "VehicleFaults", "load_faults", "parse_faults"]
@@ -80,6 +80,9 @@ class FaultPlan:
 
 
 _PROBABILITIES = ("loss_in", "loss_out", "ack_loss")
+#: Bounds of the counts and command ids a fault file gives (MAV_CMD is a uint16).
+_MAX_COUNT = 1_000_000
+_MAX_COMMAND = 65_535
 _KEYS = {f.name for f in fields(VehicleFaults)} - {
     "mode_change_at_s",
     "mode_change_after_takeoff_s",
@@ -99,18 +102,28 @@ def _vehicle_faults(raw: object, base: VehicleFaults, where: str) -> VehicleFaul
             known = ", ".join(sorted([*_KEYS, "mode_change"]))
             raise MissionError(f"{here}: unknown fault '{key}' (known: {known})")
         elif key in _PROBABILITIES:
-            if not isinstance(value, int | float) or not 0.0 <= value <= 1.0:
+            # YAML's true is a Python int: a boolean must not pass for the probability 1.
+            if not _is_number(value) or not 0.0 <= value <= 1.0:
                 raise MissionError(f"{here}: must be a probability in [0, 1], got {value!r}")
             changes[key] = float(value)
         elif key in ("ack_lost", "reject_first"):
-            if not isinstance(value, int) or value < 0:
-                raise MissionError(f"{here}: must be a count >= 0, got {value!r}")
+            if not _is_integer(value) or not 0 <= value <= _MAX_COUNT:
+                raise MissionError(
+                    f"{here}: must be a count from 0 to {_MAX_COUNT:,}, got {_shown(value)}"
+                )
             changes[key] = value
         elif key == "ack_duplicate":
-            changes[key] = bool(value)
+            if not isinstance(value, bool):  # bool("no") is True: only true or false
+                raise MissionError(f"{here}: must be true or false, got {value!r}")
+            changes[key] = value
         elif key == "reject_commands":
-            if not isinstance(value, list) or not all(isinstance(v, int) for v in value):
-                raise MissionError(f"{here}: must be a list of MAV_CMD ids, got {value!r}")
+            if not isinstance(value, list) or not all(
+                _is_integer(v) and 0 <= v <= _MAX_COMMAND for v in value
+            ):
+                raise MissionError(
+                    f"{here}: must be a list of MAV_CMD ids (0 to {_MAX_COMMAND}), "
+                    f"got {_shown(value)}"
+                )
             changes[key] = tuple(value)
         elif key == "link_loss_s":
             ok = isinstance(value, list) and len(value) == 2 and _is_number(value[0])
@@ -126,6 +139,11 @@ def _vehicle_faults(raw: object, base: VehicleFaults, where: str) -> VehicleFaul
 def _mode_change(value: object, where: str) -> dict[str, Any]:
     if not isinstance(value, dict) or not ({"at_s", "after_takeoff_s"} & set(value)):
         raise MissionError(f"{where}: expected {{at_s: S or after_takeoff_s: S, to: MODE}}")
+    unknown = sorted(map(str, set(value) - {"at_s", "after_takeoff_s", "to"}))
+    if unknown:
+        raise MissionError(
+            f"{where}: unknown key '{unknown[0]}' (known: after_takeoff_s, at_s, to)"
+        )
     to = value.get("to", "POSCTL")
     try:
         mode = Px4Mode[str(to)]
@@ -144,6 +162,32 @@ def _mode_change(value: object, where: str) -> dict[str, Any]:
 
 def _is_number(value: object) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _is_integer(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _shown(value: object) -> str:
+    """A value as a message shows it: a number by :func:`show_number` (a 400-digit integer by
+    its length), anything else by its repr, cut short."""
+    if _is_number(value):
+        return show_number(value)  # type: ignore[arg-type]
+    text = repr(value)
+    return text if len(text) <= 80 else f"{text[:77]}..."
+
+
+def _system_id(key: object, where: str) -> int:
+    """A key of ``vehicles``: a MAVLink system id, 1 to 255, written as a number or a string of
+    digits (JSON keys are strings); not a boolean, a float or a negative number."""
+    sysid: int | None = None
+    if _is_integer(key):
+        sysid = key  # type: ignore[assignment]
+    elif isinstance(key, str) and key.isascii() and key.isdigit() and len(key) <= 3:
+        sysid = int(key)
+    if sysid is None or not 1 <= sysid <= 255:
+        raise MissionError(f"{where}: expected a system id (1 to 255), got {_shown(key)}")
+    return sysid
 
 
 def _seconds(value: object, where: str) -> float:
@@ -172,16 +216,15 @@ def parse_faults(data: object, source: str = "<faults>") -> FaultPlan:
     if not isinstance(raw_vehicles, dict):
         raise MissionError(f"{source}: vehicles must map system ids to faults")
     for key, raw in raw_vehicles.items():
-        try:
-            sysid = int(key)
-        except (TypeError, ValueError):
-            raise MissionError(
-                f"{source}: vehicles.{key}: expected a system id (1, 2, ...)"
-            ) from None
+        sysid = _system_id(key, f"{source}: vehicles.{key}")
+        if sysid in vehicles:  # 1 and "1" in one JSON file
+            raise MissionError(f"{source}: vehicles.{key}: system id {sysid} is given twice")
         vehicles[sysid] = _vehicle_faults(raw, base, f"{source}: vehicles.{key}")
     seed = data.get("seed", 0)
-    if not isinstance(seed, int):
-        raise MissionError(f"{source}: seed must be an integer, got {seed!r}")
+    if not _is_integer(seed) or number_problem("seed", seed) is not None or seed < 0:
+        raise MissionError(
+            f"{source}: seed must be an integer from 0 to {2**32 - 1}, got {_shown(seed)}"
+        )
     return FaultPlan(all=base, vehicles=vehicles, seed=seed)
 
 

@@ -17,6 +17,7 @@ import numpy as np
 from missionctl.errors import MissionError
 from missionctl.files import atomic_output
 from missionctl.report.model import MissionReport
+from missionctl.terminal import printable
 
 if TYPE_CHECKING:
     from missionctl.maps import VoxelMap
@@ -164,7 +165,9 @@ def plot_paths(
                 )
             )
         summary = f"{report.duration_s:.0f} s, {report.total_distance_m:.0f} m in total"
-        ax.set_title(f"{title}: {summary}" if title else summary)
+        # A title is a name: spelled out like one, so that a character no font draws (a lone
+        # surrogate, which matplotlib refused with a TypeError) cannot fail the plot.
+        ax.set_title(f"{printable(title, newlines=False)}: {summary}" if title else summary)
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
         fig.tight_layout()
         with atomic_output(path) as handle:

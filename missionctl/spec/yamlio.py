@@ -7,6 +7,7 @@ Errors found later (schema, cross-references) then point at the exact node a use
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -134,6 +135,10 @@ MAX_DOCUMENT_NODES = 1_000_000
 MAX_DOCUMENT_DEPTH = 64
 
 
+#: A lone UTF-16 surrogate, which YAML's "\uXXXX" escapes can write.
+_SURROGATE = re.compile("[\ud800-\udfff]")
+
+
 class _Composer(yaml.SafeLoader):
     """PyYAML's safe loader, counting values and depth as if every alias were a copy.
 
@@ -194,6 +199,14 @@ class _Composer(yaml.SafeLoader):
         finally:
             self._depth -= 1
         assert node is not None
+        if isinstance(node, yaml.ScalarNode) and (half := _SURROGATE.search(node.value)):
+            # "\udc80" in a double-quoted scalar is half of a UTF-16 pair, no character: no
+            # file, terminal or font can take it (matplotlib raised a TypeError on a title).
+            raise self._error(
+                event.start_mark,
+                f"not text: '\\u{ord(half.group()):04x}' is half of a UTF-16 surrogate pair, "
+                "not a character",
+            )
         children: list[yaml.Node] = []
         if isinstance(node, yaml.MappingNode):
             children = [part for pair in node.value for part in pair]

@@ -48,7 +48,42 @@ def test_json_fault_file(tmp_path: Path) -> None:
             {"all": {"loss_in": 1.5}},
             "f.yaml: all.loss_in: must be a probability in [0, 1], got 1.5",
         ),
-        ({"vehicles": {"x": {}}}, "f.yaml: vehicles.x: expected a system id (1, 2, ...)"),
+        ({"vehicles": {"x": {}}}, "f.yaml: vehicles.x: expected a system id (1 to 255), got 'x'"),
+        # Booleans are no numbers (YAML's true is Python's 1), floats and 0 are no system ids.
+        ({"vehicles": {True: {}}}, "f.yaml: vehicles.True: expected a system id (1 to 255)"),
+        ({"vehicles": {1.5: {}}}, "f.yaml: vehicles.1.5: expected a system id (1 to 255)"),
+        ({"vehicles": {"0": {}}}, "f.yaml: vehicles.0: expected a system id (1 to 255), got '0'"),
+        ({"vehicles": {1: {}, "1": {}}}, "f.yaml: vehicles.1: system id 1 is given twice"),
+        (
+            {"all": {"loss_in": True}},
+            "f.yaml: all.loss_in: must be a probability in [0, 1], got True",
+        ),
+        (
+            {"all": {"ack_loss": float("nan")}},
+            "f.yaml: all.ack_loss: must be a probability in [0, 1], got nan",
+        ),
+        (
+            {"all": {"ack_lost": True}},
+            "f.yaml: all.ack_lost: must be a count from 0 to 1,000,000, got True",
+        ),
+        (
+            {"all": {"reject_first": 10**400}},
+            "f.yaml: all.reject_first: must be a count from 0 to 1,000,000, got an integer of 401 "
+            "digits",
+        ),
+        (
+            {"all": {"reject_commands": [176, False]}},
+            "f.yaml: all.reject_commands: must be a list of MAV_CMD ids (0 to 65535), got [176, "
+            "False]",
+        ),
+        ({"all": {"ack_duplicate": "no"}}, "f.yaml: all.ack_duplicate: must be true or false"),
+        ({"all": {"delay_in_s": False}}, "f.yaml: all.delay_in_s: must be a number of seconds"),
+        ({"seed": True}, "f.yaml: seed must be an integer from 0 to 4294967295, got True"),
+        ({"seed": 2**64}, "f.yaml: seed must be an integer from 0 to 4294967295, got 1844"),
+        (
+            {"all": {"mode_change": {"at_s": 1, "to": "POSCTL", "when": 2}}},
+            "f.yaml: all.mode_change: unknown key 'when' (known: after_takeoff_s, at_s, to)",
+        ),
         (
             {"all": {"mode_change": {"at_s": 1, "to": "FLY"}}},
             "f.yaml: all.mode_change.to: unknown PX4 mode 'FLY'",
@@ -93,6 +128,22 @@ def test_unknown_fault_lists_the_known_ones() -> None:
         MissionError, match=r"all.packet_loss: unknown fault 'packet_loss' \(known: "
     ):
         parse_faults({"all": {"packet_loss": 0.1}}, "f.yaml")
+
+
+def test_yaml_booleans_and_nan_in_a_fault_file_are_refused_with_their_line(
+    tmp_path: Path,
+) -> None:
+    """As written in YAML (``true``, ``.nan``), through ``load_faults``, as ``emulate`` reads."""
+    for text, message in (
+        ("all: {loss_out: true}\n", "all.loss_out: must be a probability in [0, 1], got True"),
+        ("vehicles: {1: {delay_out_s: .nan}}\n", "delay_out_s: must be a finite number, got .nan"),
+        ("all: {link_loss_s: [.inf, null]}\n", "link_loss_s: must be a finite number, got .inf"),
+    ):
+        path = tmp_path / "f.yaml"
+        path.write_text(text)
+        with pytest.raises(MissionError) as err:
+            load_faults(path)
+        assert str(err.value).endswith(message), str(err.value)
 
 
 def test_missing_file_is_a_mission_error(tmp_path: Path) -> None:

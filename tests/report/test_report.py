@@ -156,3 +156,10 @@ def test_execution_time_is_the_difference_of_the_times_as_written() -> None:
     doc = json.loads(report_json(dataclasses.replace(_report(), tasks=(task,))))
     (t,) = doc["tasks"]
     assert (t["assigned_s"], t["finished_s"], t["execution_s"]) == (10.0, 20.001, 10.001)
+
+
+def test_a_title_no_font_can_draw_is_spelled_out(tmp_path: Path) -> None:
+    # A lone surrogate made matplotlib raise a TypeError after the report was written.
+    out = tmp_path / "p.png"
+    plot_paths(_report(), _grid(), out, title="mine \udc80\x1b[2J")
+    assert out.read_bytes()[:4] == b"\x89PNG"

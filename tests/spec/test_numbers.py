@@ -83,6 +83,23 @@ CASES = {
         MISSION.replace("[1, 2, 3]}", "[1, 2, 3.0e+6]}"),
         ["12:33: tasks[0].location_m[2]: must be at most 100000, got 3000000"],
     ),
+    "inf_takeoff_height": (
+        MISSION.replace("    speed_mps: 1\n", "    speed_mps: 1\n    takeoff_height_m: .inf\n"),
+        ["10:23: agents[0].takeoff_height_m: must be a finite number, got .inf"],
+    ),
+    # YAML's true is Python's 1: a boolean must not pass for a number, nor for an integer.
+    "boolean_dwell": (
+        MISSION.replace("[1, 2, 3]}", "[1, 2, 3], dwell_s: true}"),
+        ["12:46: tasks[0].dwell_s: expected a number, got boolean true"],
+    ),
+    "boolean_system_id": (
+        MISSION.replace("    speed_mps: 1\n", "    speed_mps: 1\n    system_id: true\n"),
+        ["10:16: agents[0].system_id: expected an integer, got boolean true"],
+    ),
+    "boolean_rate": (
+        MISSION + "auction: {rate_hz: false}\n",
+        ["13:20: auction.rate_hz: expected a number, got boolean false"],
+    ),
     "nan_dwell": (
         MISSION.replace("[1, 2, 3]}", "[1, 2, 3], dwell_s: .nan}"),
         ["12:46: tasks[0].dwell_s: must be a finite number, got .nan"],
