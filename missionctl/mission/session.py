@@ -341,7 +341,10 @@ class MissionRun:
 
     # -- the operator -------------------------------------------------------------------------
     def add_task(self, task: Task) -> None:
-        """Add a task now (``Conflict`` for a taken id, ``BadLocation`` off free space)."""
+        """Add a task now (``Conflict`` for a taken id, ``BadLocation`` off free space).
+
+        A finished mission (every task closed, the fleet home) runs again for it: a served
+        mission keeps serving so that the operator can add points after the last one."""
         with self._lock:
             if any(isinstance(e, AddTask) and e.task.id == task.id for e in self.pending):
                 # The mission adds it later itself: the operator's would be overwritten then.
@@ -353,6 +356,9 @@ class MissionRun:
                 self.clock.now_s(),
                 ceiling_m=task_point_ceiling_m(self.mission, self.grid, task),
             )
+            if self._state is MissionState.FINISHED:
+                self._state = MissionState.RUNNING
+                self.done = False
 
     def edit_task(
         self,

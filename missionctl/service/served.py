@@ -319,13 +319,18 @@ class ServedMission:
             return dict(json.loads(report_json(self.run.report())))
 
     # -- commands ---------------------------------------------------------------------------
-    def _writable(self) -> None:
-        if self.run.state in (MissionState.FINISHED, MissionState.ABORTED):
-            raise Conflict(f"the mission is {self.run.state.value}; it takes no more commands")
+    def _writable(self, *, reopens: bool = False) -> None:
+        """Refuse a command to a mission that is over. A new task (``reopens``) is refused only
+        by an aborted one: a finished mission runs again for it."""
+        state = self.run.state
+        if state is MissionState.ABORTED:
+            raise Conflict("the mission is aborted; it takes no more commands")
+        if state is MissionState.FINISHED and not reopens:
+            raise Conflict("the mission is finished; only a new task runs it again")
 
     def add_task(self, body: NewTask) -> TaskView:
         with self.lock:
-            self._writable()
+            self._writable(reopens=True)
             task = Task(
                 id=body.id,
                 location_m=_point(body.location_m),

@@ -261,3 +261,29 @@ def test_openapi_describes_every_endpoint(client: Any) -> None:
         "/api/trails",
     }
     assert set(paths["/api/tasks/{task_id}"]) == {"get", "patch", "delete"}
+
+
+def test_a_finished_mission_runs_again_for_a_new_task(
+    make_served: MakeServed, tmp_path: Any
+) -> None:
+    """serve keeps serving after the last task so that the operator can add more: a task added
+    to a finished mission is flown and inspected, and the mission finishes again."""
+    from missionctl.spec import load_mission
+
+    def one_task(doc: dict[str, Any]) -> None:
+        doc["tasks"] = [{"id": "T1", "location_m": [10.0, 30.0, 2.0], "dwell_s": 2}]
+
+    served = make_served(mission_=load_mission(field_demo_copy(tmp_path, one_task)))
+    with api_client(served) as client:
+        steps(served, 5000)
+        assert client.get("/api/mission").json()["state"] == "finished"
+        r = client.post("/api/agents/uav1/commands", json={"command": "hold"})
+        assert r.status_code == 409
+        assert r.json()["detail"] == "the mission is finished; only a new task runs it again"
+        r = client.post("/api/tasks", json={"id": "P1", "location_m": [12.0, 30.0, 2.0]})
+        assert r.status_code == 201, r.text
+        assert client.get("/api/mission").json()["state"] == "running"
+        steps(served, 5000)
+        assert client.get("/api/mission").json()["state"] == "finished"
+        p1 = client.get("/api/tasks/P1").json()
+        assert p1["status"] == "finished" and p1["agent"] is not None
