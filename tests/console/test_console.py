@@ -87,14 +87,14 @@ def test_an_operator_runs_the_field_demo_from_the_console(
     _wait_js(page, "window.missionctlConsole.store.agents.size === 3", "the three agents")
     assert page.inner_text("#mission-state") == "NOT STARTED"
 
-    # A click in rock: the form opens there, and the server's refusal shows in it and on the map.
+    # A click in rock: the form opens there and asks the server at once; its refusal shows in
+    # the form and on the map, with the nearest free point it names.
     _click(page, *ROCK)
     page.wait_for_selector("#add-form:not([hidden])")
     assert "in rock" in page.inner_text("#add-snap")
-    page.click("#add-submit")
     refusal = page.wait_for_selector("#add-refusal:not(:empty)", timeout=WAIT_MS).inner_text()
     assert "is inside rock" in refusal and "nearest free point" in refusal, refusal
-    assert "is inside rock" in page.inner_text(".mapnote")
+    assert page.evaluate("window.missionctlConsole.view.notes[0].text") == refusal
     assert page.is_visible("#add-use-nearest")
     page.click("#add-close")
 

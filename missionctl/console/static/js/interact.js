@@ -204,13 +204,32 @@ export function wire({ canvas, view, grid }) {
     form.y.value = point.at[1];
     form.z.value = point.at[2];
     $("add-snap").textContent = point.note;
-    if (anchor) {
-      const [sx, sy] = anchor;
-      const w = mapbox.clientWidth;
-      const h = mapbox.clientHeight;
-      form.style.left = `${Math.min(Math.max(8, sx + 18), w - 276)}px`;
-      form.style.top = `${Math.min(Math.max(52, sy - 40), h - form.offsetHeight - 40)}px`;
-    }
+    if (anchor) moveFormBeside(anchor, []);
+  }
+
+  // Put the form beside the screen point `anchor` (right, left, below, above: the first place
+  // that fits in the map and covers neither it nor any of `others`, such as the nearest free
+  // point the server named).
+  let formAnchor = null;
+  function moveFormBeside(anchor, others) {
+    formAnchor = anchor;
+    const [sx, sy] = anchor;
+    const w = mapbox.clientWidth;
+    const h = mapbox.clientHeight;
+    const fw = form.offsetWidth || 268;
+    const fh = form.offsetHeight || 300;
+    const fit = ([l, t]) => [Math.max(8, Math.min(l, w - fw - 8)), Math.max(52, Math.min(t, h - fh - 40))];
+    const places = [
+      [sx + 18, sy - 40],
+      [sx - 18 - fw, sy - 40],
+      [sx - fw / 2, sy + 24],
+      [sx - fw / 2, sy - fh - 24],
+    ].map(fit);
+    const covers = ([l, t], [px, py]) => px > l - 10 && px < l + fw + 10 && py > t - 10 && py < t + fh + 10;
+    const points = [anchor, ...others];
+    const [left, top] = places.find((p) => !points.some((q) => covers(p, q))) ?? places[0];
+    form.style.left = `${Math.round(left)}px`;
+    form.style.top = `${Math.round(top)}px`;
   }
 
   function openAddForm(point, anchor) {
@@ -221,6 +240,7 @@ export function wire({ canvas, view, grid }) {
     $("add-refusal").textContent = "";
     $("add-use-nearest").hidden = true;
     if (!anchor) {
+      formAnchor = null;
       form.style.left = "8px";
       form.style.top = "52px";
     }
@@ -231,6 +251,9 @@ export function wire({ canvas, view, grid }) {
       $("add-snap").textContent = "type x and y: z follows the floor there";
     }
     (point ? $("add-submit") : form.x).focus();
+    // A click in rock or unknown space, too far from free space to snap: ask the server at
+    // once, so that the operator reads its diagnosis and the nearest free point it names.
+    if (point && !point.free) form.requestSubmit();
   }
 
   function closeAddForm() {
@@ -309,7 +332,8 @@ export function wire({ canvas, view, grid }) {
       if (nearest) $("add-use-nearest").textContent = `Use nearest free point (${fmt.xyz(nearest)})`;
       view.overlay.pending = { clicked: view.overlay.pending?.clicked ?? at, at, refused: true };
       view.clearNotes();
-      view.addNote(at[0], at[1], refusalText(err), { nearest });
+      view.addNote(at[0], at[1], refusalText(err), { nearest, marksOnly: true });
+      if (formAnchor && nearest) moveFormBeside(formAnchor, [view.toScreen(nearest[0], nearest[1])]);
     } finally {
       $("add-submit").disabled = false;
     }

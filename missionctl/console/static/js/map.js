@@ -379,6 +379,7 @@ export class MapView {
 
   drawAgents() {
     const ctx = this.ctx;
+    const labels = []; // [x, y] of the names drawn: agents side by side get theirs stacked
     for (const a of store.agents.values()) {
       const [sx, sy] = this.toScreen(a.position_m[0], a.position_m[1]);
       const kind = agentKind(a);
@@ -429,7 +430,12 @@ export class MapView {
         ctx.lineTo(sx - 7, sy + 7);
         ctx.stroke();
       }
-      label(ctx, a.name, sx + AGENT_R + 3, sy - AGENT_R, "#0b1d33", AGENT_FONT, this.dpr);
+      let ly = sy - AGENT_R;
+      for (let k = 0; k < 6 && labels.some(([x, y]) => Math.abs(x - sx) < 44 && Math.abs(y - ly) < 13); k++) {
+        ly += 13;
+      }
+      labels.push([sx, ly]);
+      label(ctx, a.name, sx + AGENT_R + 3, ly, "#0b1d33", AGENT_FONT, this.dpr);
     }
   }
 
@@ -500,12 +506,17 @@ export class MapView {
   }
 
   // -- refusals pinned to a place on the map ------------------------------------------------
-  addNote(x, y, text, { nearest = null, ttl_ms = 15000 } = {}) {
-    const el = document.createElement("div");
-    el.className = "mapnote";
-    el.setAttribute("role", "alert");
-    el.textContent = text;
-    this.canvas.parentElement.appendChild(el);
+  // `marksOnly`: the message is shown next to the point already (the add form open there), so
+  // only the point and the nearest free point are drawn, not a second copy of the message.
+  addNote(x, y, text, { nearest = null, ttl_ms = 15000, marksOnly = false } = {}) {
+    let el = null;
+    if (!marksOnly) {
+      el = document.createElement("div");
+      el.className = "mapnote";
+      el.setAttribute("role", "alert");
+      el.textContent = text;
+      this.canvas.parentElement.appendChild(el);
+    }
     const note = { x, y, text, nearest, el };
     this.notes.push(note);
     setTimeout(() => this.removeNote(note), ttl_ms);
@@ -516,7 +527,7 @@ export class MapView {
   removeNote(note) {
     const i = this.notes.indexOf(note);
     if (i >= 0) this.notes.splice(i, 1);
-    note.el.remove();
+    note.el?.remove();
     this.requestDraw();
   }
 
@@ -526,6 +537,7 @@ export class MapView {
 
   placeNotes() {
     for (const note of this.notes) {
+      if (!note.el) continue;
       const [sx, sy] = this.toScreen(note.x, note.y);
       note.el.style.left = `${Math.round(clamp(sx + 12, 4, this.width - 260))}px`;
       note.el.style.top = `${Math.round(clamp(sy + 10, 4, this.height - 60))}px`;

@@ -56,7 +56,11 @@ export function renderLink() {
   const age = (performance.now() - store.lastFrameAt) / 1000;
   let text;
   let cls;
-  if (store.link === "live" && store.frames && age < 2.5) {
+  // The stream sends a state frame only when something changed: a mission that does not run
+  // (not started, paused, over) is quiet, and that is no sign of a lost link.
+  const m = store.mission;
+  const quiet = m && (!m.started || m.state !== "running");
+  if (store.link === "live" && store.frames && (age < 2.5 || quiet)) {
     text = "live";
     cls = "ok";
   } else if (store.link === "live") {
