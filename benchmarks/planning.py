@@ -124,10 +124,12 @@ def import_child(which: str, stl: str, out: str) -> None:
     else:
         from benchmarks.reference_sampler import sample_triangles
         from missionctl.maps.labelling import label_free_space
-        from missionctl.maps.surface import grid_for_bounds, occupied_from_points, read_mesh
+        from missionctl.maps.sampling import grid_for_bounds, occupied_from_points
+        from missionctl.maps.surface import read_mesh
 
         vertices, triangles = read_mesh(Path(stl))
-        origin, shape = grid_for_bounds(vertices.min(0), vertices.max(0), IMPORT_RES_M, 3)
+        origin, dims = grid_for_bounds(vertices.min(0), vertices.max(0), IMPORT_RES_M, 3)
+        shape = (int(dims[0]), int(dims[1]), int(dims[2]))
         points = sample_triangles(vertices, triangles, IMPORT_RES_M / 4)
         occupied = occupied_from_points(points, origin, shape, IMPORT_RES_M)
         del points
@@ -151,7 +153,7 @@ def _child(args: list[str]) -> tuple[str, float]:
 
 def import_rows(row: Callable[[str, str, str, str, bool | None], None]) -> None:
     """Today's importer against the sampler of before issue 10, each in its own process."""
-    from missionctl.maps.surface import triangle_segments
+    from missionctl.maps.sampling import triangle_segments
     from tests.maps.scans import room_and_pillar, write_stl
 
     scan = room_and_pillar(

@@ -3,7 +3,7 @@
 It divides every edge of a triangle by its *longest* edge and samples the whole barycentric grid,
 so a triangle gets about ``(longest / spacing)**2 / 2`` points whatever its area: a 100 m strip
 10 cm wide gets 320,000 points at a spacing of 12.5 cm. ``benchmarks/planning.py`` runs it in a
-child process next to today's sampler (``missionctl.maps.surface.voxelize_triangles``).
+child process next to today's sampler (``missionctl.maps.sampling.voxelize_triangles``).
 """
 
 from __future__ import annotations

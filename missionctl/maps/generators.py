@@ -24,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from missionctl.errors import MapError
-from missionctl.maps.octomap import MAX_VOXELS
+from missionctl.maps.budget import grid_shape
 from missionctl.maps.voxelmap import FREE, OCCUPIED, Labelling, VoxelMap
 
 __all__ = [
@@ -39,6 +39,8 @@ DEFAULT_TUNNELS_SIZE_M = (120.0, 60.0, 8.0)
 DEFAULT_CAVE_SIZE_M = (100.0, 100.0, 30.0)
 #: Largest extent a generator accepts, in metres (x, y, z).
 MAX_SIZE_M = (400.0, 400.0, 30.0)
+#: The fewest voxels a generated map has along each axis.
+MIN_VOXELS_ACROSS = 4
 FLOOR_Z_M = 0.5
 _GENERATED = Labelling("generator", "free space: generated with the map")
 
@@ -51,20 +53,28 @@ def _grid_shape(
     size = tuple(float(v) for v in (size_m if size_m is not None else default))
     if len(size) != 3:
         raise MapError(f"generator size_m must have 3 values, got {list(size)}")
-    if not res > 0:
-        raise MapError(f"generator resolution_m must be > 0, got {res}")
+    if not 0 < res < math.inf:
+        raise MapError(f"generator resolution_m must be > 0 and finite, got {res:g}")
     for axis, (v, top) in enumerate(zip(size, MAX_SIZE_M, strict=True)):
         if not 0 < v <= top:
             raise MapError(f"generator size_m[{axis}] = {v:g} m is out of range (0, {top:g}] m")
-    shape = tuple(max(1, round(v / res)) for v in size)
-    n = math.prod(shape)
-    # Checked before any array is made: a tiny resolution would take all memory, not fail.
-    if n > MAX_VOXELS:
+    # A grid too coarse to hold a rock shell and room between is no map, and its extent (the
+    # voxels times the resolution) would give the skeleton 1e306 cross-cuts at 1e308 m.
+    thinnest = min(range(3), key=lambda axis: size[axis])
+    if size[thinnest] / res < MIN_VOXELS_ACROSS:
         raise MapError(
-            f"generator resolution_m = {res:g} m gives {n:,} voxels (limit {MAX_VOXELS:,}); "
-            "use a coarser resolution"
+            f"generator resolution_m = {res:g} m leaves size_m[{thinnest}] = "
+            f"{size[thinnest]:g} m fewer than {MIN_VOXELS_ACROSS} voxels; use a finer resolution "
+            f"(at most {size[thinnest] / MIN_VOXELS_ACROSS:g} m)"
         )
-    return shape
+    # Checked before any array is made: a tiny resolution would take all memory, not fail.
+    return grid_shape(
+        lambda r: [max(1, round(v / r)) if math.isfinite(v / r) else v / r for v in size],
+        res,
+        what="generator",
+        grid=f"the grid of size_m {' x '.join(f'{v:g}' for v in size)} m",
+        other_fix="a smaller size_m",
+    )
 
 
 def tunnel_skeleton(size_m: Sequence[float]) -> list[Segment]:

@@ -16,17 +16,21 @@ import numpy as np
 
 from missionctl.errors import MapError
 from missionctl.files import require_input
+from missionctl.maps.budget import MAX_SAMPLES, check_count, grid_shape
 from missionctl.maps.labelling import label_free_space
-from missionctl.maps.octomap import MAX_VOXELS, octomap_to_map, read_octomap
+from missionctl.maps.octomap import octomap_to_map, read_octomap
 from missionctl.maps.progress import Report, noop
+from missionctl.maps.sampling import (
+    grid_for_bounds,
+    occupied_from_points,
+    triangle_rows,
+    voxelize_triangles,
+)
 from missionctl.maps.surface import (
     MESH_SUFFIXES,
     POINT_SUFFIXES,
-    grid_for_bounds,
-    occupied_from_points,
     read_mesh,
     read_points,
-    voxelize_triangles,
     y_up_to_z_up,
 )
 from missionctl.maps.voxelmap import VoxelMap
@@ -39,6 +43,17 @@ OCTOMAP_SUFFIXES = {".bt", ".ot"}
 SUPPORTED_SUFFIXES = sorted(
     {".npz"} | MESH_SUFFIXES | POINT_SUFFIXES | WORLD_SUFFIXES | OCTOMAP_SUFFIXES
 )
+
+
+def _bounds(vertices: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The corners of the box around the vertices the triangles use (every vertex of a cloud)."""
+    if len(triangles) == 0:
+        return vertices.min(axis=0), vertices.max(axis=0)
+    used = np.zeros(len(vertices), dtype=bool)
+    used[triangles.reshape(-1)] = True
+    if used.all():  # an STL: no copy of its vertices
+        return vertices.min(axis=0), vertices.max(axis=0)
+    return vertices[used].min(axis=0), vertices[used].max(axis=0)
 
 
 def import_map(
@@ -98,10 +113,7 @@ def import_map(
         note(f"reading {path.name}", 0.0)
         leaves = read_octomap(path)
         note(f"voxelizing {len(leaves.size):,} octree leaves", 0.5)
-        try:
-            vm = octomap_to_map(leaves, resolution_m)
-        except MapError as exc:
-            raise MapError(f"{path}: {exc}") from exc
+        vm = octomap_to_map(leaves, resolution_m, source=str(path))
         note(f"voxelizing {len(leaves.size):,} octree leaves", 1.0)
         return vm
     if resolution_m is None:
@@ -124,20 +136,24 @@ def import_map(
     if len(vertices) == 0:
         raise MapError(f"{path}: no triangles or points found in the file")
     note(f"reading {path.name}", 1.0)
-    used = vertices[np.unique(triangles)] if len(triangles) else vertices
+    lo, hi = _bounds(vertices, triangles)
     spec = free_space or FreeSpaceSpec()
-    origin, shape = grid_for_bounds(
-        used.min(axis=0), used.max(axis=0), resolution_m, spec.gap_voxels + 2
-    )
-    n_voxels = int(np.prod(shape))
+    pad = spec.gap_voxels + 2
     # Checked before sampling: a tiny resolution would otherwise spend minutes on samples.
-    if n_voxels > MAX_VOXELS:
-        raise MapError(
-            f"{path}: at {resolution_m:g} m the grid would have {n_voxels:,} voxels "
-            f"(limit {MAX_VOXELS:,}); use a coarser resolution"
-        )
+    shape = grid_shape(lambda r: grid_for_bounds(lo, hi, r, pad)[1], resolution_m, what=str(path))
+    origin, _ = grid_for_bounds(lo, hi, resolution_m, pad)
     if len(triangles):
-        occupied = voxelize_triangles(vertices, triangles, origin, shape, resolution_m, note)
+        plan = triangle_rows(vertices, triangles, resolution_m / 4)
+        check_count(
+            plan.bound,
+            MAX_SAMPLES,
+            subject=f"{path}: at {resolution_m:g} m its {len(triangles):,} triangles would take",
+            unit="samples",
+            fix="use a coarser resolution, or remove the triangles that lie on top of others",
+        )
+        occupied = voxelize_triangles(
+            vertices, triangles, origin, shape, resolution_m, note, plan=plan
+        )
     else:
         note(f"voxelizing {len(vertices):,} points", 0.0)
         occupied = occupied_from_points(vertices, origin, shape, resolution_m)

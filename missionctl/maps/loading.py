@@ -25,11 +25,15 @@ __all__ = ["cached_map_for", "load_map", "load_mission_map", "mission_seeds", "v
 
 #: The modules whose code decides what an imported or generated map holds.
 _MAP_CODE = (
+    "missionctl.maps.budget",
     "missionctl.maps.freespace",
     "missionctl.maps.generators",
+    "missionctl.maps.headers",
     "missionctl.maps.importers",
     "missionctl.maps.labelling",
+    "missionctl.maps.objfile",
     "missionctl.maps.octomap",
+    "missionctl.maps.sampling",
     "missionctl.maps.sdf",
     "missionctl.maps.surface",
     "missionctl.maps.voxelmap",

@@ -9,6 +9,7 @@ Y-up, and the link poses (roll = pi/2) turn them to z up, so no extra axis swap 
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import xml.etree.ElementTree as ET
@@ -42,8 +43,8 @@ def _numbers(text: str, count: int, what: str) -> list[float]:
         values = [float(v) for v in text.split()]
     except ValueError:
         values = []
-    if len(values) != count:
-        raise MapError(f"{what} '{text.strip()}' must be {count} numbers")
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        raise MapError(f"{what} '{text.strip()[:80]}' must be {count} finite numbers")
     return values
 
 
@@ -174,6 +175,8 @@ def world_triangles(
     path: Path, report: Callable[[str, float], None] | None = None
 ) -> tuple[FloatArray, npt.NDArray[np.int64]]:
     """All triangles of a world in world coordinates: vertices (V, 3) and triangles (T, 3)."""
+    from missionctl.maps.budget import MAX_TRIANGLES, check_count
+    from missionctl.maps.headers import DECIMATE
     from missionctl.maps.surface import read_mesh
 
     placements = read_world(path)
@@ -185,6 +188,15 @@ def world_triangles(
         if place.mesh not in cache:
             cache[place.mesh] = read_mesh(place.mesh)
         v, t = cache[place.mesh]
+        # Counted before the copy is made: a world may place one large mesh a thousand times.
+        placed = sum(len(t) for t in triangles) + len(t)
+        check_count(
+            placed,
+            MAX_TRIANGLES,
+            subject=f"{path}: with model '{place.model}' ({place.mesh.name}) the world places",
+            unit="triangles",
+            fix=DECIMATE,
+        )
         world_v = (v * np.array(place.scale)) @ place.pose[:3, :3].T + place.pose[:3, 3]
         vertices.append(world_v)
         triangles.append(t + count)

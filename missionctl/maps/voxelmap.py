@@ -23,6 +23,7 @@ import numpy.typing as npt
 
 from missionctl.errors import MapError
 from missionctl.files import atomic_output, require_input
+from missionctl.maps.headers import check_npz
 
 __all__ = ["FREE", "OCCUPIED", "UNKNOWN", "Labelling", "VoxelMap", "format_point"]
 
@@ -299,6 +300,8 @@ class VoxelMap:
         # then speak of those; an empty or truncated file is no zip archive at all.
         if not zipfile.is_zipfile(path):
             raise MapError(f"{path}: cannot read voxel map: not an .npz (zip) archive")
+        # The arrays' sizes from their headers, before numpy allocates them.
+        check_npz(path, ("occupied", "free"), ("origin", "resolution", "labelling"))
         try:
             with np.load(path, allow_pickle=False) as data:
                 missing = [k for k in ("occupied", "free", "origin", "resolution") if k not in data]

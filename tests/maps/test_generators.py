@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -67,11 +69,41 @@ def test_size_limits(make) -> None:  # type: ignore[no-untyped-def]
         make(seed=1, size_m=(500, 10, 10))
     with pytest.raises(MapError, match=r"^generator size_m must have 3 values, got \[1.0, 2.0\]$"):
         make(seed=1, size_m=(1, 2))
-    with pytest.raises(MapError, match=r"^generator resolution_m must be > 0, got -1$"):
-        make(seed=1, size_m=(10, 10, 10), resolution_m=-1)
-    with pytest.raises(
-        MapError,
-        match=r"^generator resolution_m = 0.01 m gives 500,000,000 voxels "
-        r"\(limit 200,000,000\); use a coarser resolution$",
-    ):
+    for bad in (-1, math.nan, math.inf):
+        with pytest.raises(
+            MapError, match=rf"^generator resolution_m must be > 0 and finite, got {bad:g}$"
+        ):
+            make(seed=1, size_m=(10, 10, 10), resolution_m=bad)
+
+
+@pytest.mark.parametrize("make", [generate_tunnels, generate_cave])
+def test_the_voxel_budget_is_checked_before_the_grid_is_made(make) -> None:  # type: ignore[no-untyped-def]
+    # Schema-valid sizes and resolutions that once took 5+ GB (issue 17, finding 5): refused
+    # at once, with the resolution that would fit.
+    with pytest.raises(MapError) as refused:
         make(seed=1, size_m=(10, 10, 5), resolution_m=0.01)
+    assert str(refused.value) == (
+        "generator: at 0.01 m the grid of size_m 10 x 10 x 5 m (1,000 x 1,000 x 500) would "
+        "have 500,000,000 voxels (limit 100,000,000); use a coarser resolution (at least "
+        "0.018 m) or a smaller size_m"
+    )
+    with pytest.raises(MapError) as refused:
+        make(seed=1, size_m=(400, 400, 30), resolution_m=0.1)
+    assert str(refused.value) == (
+        "generator: at 0.1 m the grid of size_m 400 x 400 x 30 m (4,000 x 4,000 x 300) would "
+        "have 4,800,000,000 voxels (limit 100,000,000); use a coarser resolution (at least "
+        "0.37 m) or a smaller size_m"
+    )
+    with pytest.raises(MapError) as refused:
+        make(seed=1, size_m=(10, 10, 10), resolution_m=1e-300)
+    assert str(refused.value).endswith(
+        "would have infinitely many voxels (limit 100,000,000); use a coarser resolution or a "
+        "smaller size_m"
+    )
+    # A resolution as coarse as the map (1e308 once built a list of 1e306 cross-cuts).
+    with pytest.raises(MapError) as refused:
+        make(seed=1, size_m=(10, 20, 30), resolution_m=1.0e308)
+    assert str(refused.value) == (
+        "generator resolution_m = 1e+308 m leaves size_m[0] = 10 m fewer than 4 voxels; use a "
+        "finer resolution (at most 2.5 m)"
+    )

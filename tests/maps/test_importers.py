@@ -84,8 +84,12 @@ def test_octomap_errors(tmp_path: Path, data_dir: Path) -> None:
     with pytest.raises(MapError) as err:
         import_map(tree, resolution_m=0.0)  # not taken for "the tree's own resolution"
     assert str(err.value) == f"{tree}: resolution must be > 0 and finite, got 0"
-    with pytest.raises(MapError, match=r"^.*geb079\.bt: at 0\.001 m the OctoMap's grid would"):
+    with pytest.raises(MapError) as err:
         import_map(tree, resolution_m=0.001)
+    assert str(err.value) == (
+        f"{tree}: at 0.001 m the OctoMap's grid (38,960 x 14,960 x 3,120) would have "
+        "1,818,465,792,000 voxels (limit 100,000,000); use a coarser resolution (at least 0.027 m)"
+    )
     bad = tmp_path / "bad.bt"
     bad.write_bytes(b"hello")
     with pytest.raises(MapError) as err:
@@ -303,11 +307,18 @@ def test_sdf_errors_name_the_model(tmp_path: Path) -> None:
     with pytest.raises(MapError) as err:
         read_world(path)
     assert str(err.value) == (
-        f"{path}: model 'drift': SDF pose x y z roll pitch yaw '0 0 zero 0 0 0' must be 6 numbers"
+        f"{path}: model 'drift': SDF pose x y z roll pitch yaw '0 0 zero 0 0 0' must be 6 finite "
+        "numbers"
     )
     with pytest.raises(MapError) as err:
         read_world(world("0 0 0 0 0 0", "2 2"))
-    assert str(err.value) == f"{path}: model 'drift': mesh scale '2 2' must be 3 numbers"
+    assert str(err.value) == f"{path}: model 'drift': mesh scale '2 2' must be 3 finite numbers"
+    with pytest.raises(MapError) as err:
+        read_world(world("0 0 nan 0 0 0", "1 1 1"))
+    assert str(err.value) == (
+        f"{path}: model 'drift': SDF pose x y z roll pitch yaw '0 0 nan 0 0 0' must be 6 finite "
+        "numbers"
+    )
 
 
 def test_format_errors(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -328,8 +339,12 @@ def test_format_errors(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     # Refused from the bounds alone: sampling 12 triangles at 0.25 mm first took 34 s and GBs.
     with monkeypatch.context() as patch:
         patch.setattr(importers, "voxelize_triangles", lambda *a: pytest.fail("sampled first"))
-        with pytest.raises(MapError, match=r"grid would have .* voxels"):
+        with pytest.raises(MapError) as err:
             import_map(obj, resolution_m=0.001)
+    assert str(err.value) == (
+        f"{obj}: at 0.001 m the grid (1,007 x 1,007 x 1,007) would have 1,021,147,343 voxels "
+        "(limit 100,000,000); use a coarser resolution (at least 0.0022 m)"
+    )
     for bad in (0.0, -0.5, math.inf, math.nan):
         with pytest.raises(MapError) as err:
             import_map(obj, resolution_m=bad)
@@ -349,10 +364,10 @@ def test_format_errors(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
 def test_progress_fills_with_a_real_fraction_in_every_stage(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from missionctl.maps import surface
+    from missionctl.maps import sampling
     from tests.maps.scans import drift_network, write_stl
 
-    monkeypatch.setattr(surface, "CHUNK_POINTS", 5_000)  # many chunks from a small mesh
+    monkeypatch.setattr(sampling, "CHUNK_POINTS", 5_000)  # many chunks from a small mesh
     seen: list[tuple[str, float]] = []
     path = write_stl(tmp_path / "d.stl", drift_network(strips=4).triangles)
     import_map(path, resolution_m=0.5, report=lambda stage, f: seen.append((stage, f)))
@@ -368,7 +383,7 @@ def test_progress_fills_with_a_real_fraction_in_every_stage(
 
 
 def test_a_long_thin_strip_is_sampled_by_its_area() -> None:
-    from missionctl.maps.surface import triangle_segments
+    from missionctl.maps.sampling import triangle_segments
 
     # A strip 120 m long and 10 cm wide, at a spacing of 12.5 cm.
     v = np.array([[0.0, 0.0, 0.0], [120.0, 0.0, 0.0], [120.0, 0.1, 0.0]])
