@@ -13,6 +13,8 @@ from pathlib import Path
 
 from tests.bt.libraries import with_chain, with_diamonds
 from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY
+from tests.maps.hostile_maps import HOSTILE_MAPS
+from tests.maps.hostile_maps import make as make_map
 
 MISSION_TEXT = FIELD_DEMO.read_text().replace(
     "../../capability_libraries/px4_quadrotor.yaml", REFERENCE_LIBRARY.as_posix()
@@ -152,6 +154,48 @@ def yaml_cases(folder: Path) -> dict[str, Case]:
     )
     cases.update(number_cases(folder))
     cases.update(tree_cases(folder))
+    cases.update(map_cases(folder))
+    return cases
+
+
+def map_cases(folder: Path) -> dict[str, Case]:
+    """Crafted map files (``tests/maps/hostile_maps.py``) through ``map import`` (``map info``
+    for voxel maps and OctoMaps) and as a mission's map: refused before they take memory."""
+    maps = folder / "hostile_maps"
+    maps.mkdir()
+    cases: dict[str, Case] = {}
+    for name in HOSTILE_MAPS:
+        path, message, resolution_m = make_map(name, maps)
+        if resolution_m is None:
+            cases[f"map_info-{name}"] = Case(("map", "info", str(path)), 1, message)
+        else:
+            out = str(maps / f"{name}_out.npz")
+            argv = ("map", "import", str(path), "-o", out, "-r", f"{resolution_m:g}")
+            cases[f"map_import-{name}"] = Case(argv, 1, message)
+        mission = folder / f"map_mission_{name}.yaml"
+        map_text = f"  file: {path}"
+        if resolution_m is not None:
+            map_text += f"\n  resolution_m: {resolution_m:g}"
+        mission.write_text(
+            MISSION_TEXT.replace(
+                "  generator: {type: tunnels, seed: 7, size_m: [120, 60, 8], resolution_m: 0.5}",
+                map_text,
+            )
+        )
+        cases[f"run-map-{name}"] = Case(("run", str(mission)), 1, message)
+    # Generators within the schema that once needed 5+ GB, or (coarser than the map) a list of
+    # 1e306 cross-cuts.
+    for name, generator, message in (
+        ("fine", "resolution_m: 0.01", "would have 57,600,000,000 voxels (limit 100,000,000)"),
+        (
+            "coarse",
+            "resolution_m: 1000",
+            "fewer than 4 voxels; use a finer resolution (at most 2 m)",
+        ),
+    ):
+        mission = folder / f"generator_{name}.yaml"
+        mission.write_text(MISSION_TEXT.replace("resolution_m: 0.5}", f"{generator}}}", 1))
+        cases[f"run-generator_{name}"] = Case(("run", str(mission)), 1, message)
     return cases
 
 
