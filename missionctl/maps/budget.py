@@ -8,10 +8,9 @@ message that says what to change, never after gigabytes. Meshes and clouds are c
 triangles, points and the samples that voxelize them) the same way, from their headers where the
 format has one.
 
-The limits come from measurements (docs/planning.md, "Size limits"): a grid of
-:data:`MAX_VOXELS` imports in about 1.3 GB, and a mesh of :data:`MAX_TRIANGLES` triangles is read
-and voxelized in about as much, so that anything accepted fits in the hostile-input suite's 2 GB
-of address space with open3d loaded.
+The limits and what they cost are in docs/planning.md, "Size limits": a generated map at the
+voxel limit peaks at 0.4 to 0.8 GB and an import of 68 M voxels at 1.2 GB, within the 2 GB of
+address space the hostile-input suite gives every command.
 """
 
 from __future__ import annotations
@@ -141,7 +140,7 @@ def grid_shape(
     ------
     MapError
         ``{what}: at 0.01 m the grid (12,000 x 6,000 x 800) would have 57,600,000,000 voxels
-        (limit 100,000,000); use a coarser resolution (at least 0.044 m)``.
+        (limit 100,000,000); use a coarser resolution (at least 0.084 m)``.
     """
     dims = [max(float(d), 1.0) for d in dims_at(resolution_m)]
     count = _voxels(dims)

@@ -55,8 +55,8 @@ def _failed(path: Path, what: str, exc: BaseException) -> MapError:
     text = str(exc).strip() or type(exc).__name__
     if isinstance(exc, MemoryError) or "bad_alloc" in text:
         return MapError(
-            f"{path}: open3d ran out of memory reading the {what} ({text}): its header "
-            "declares more than it holds, or the file is corrupt"
+            f"{path}: open3d ran out of memory reading the {what} ({text}): the file is "
+            "corrupt, or more than this machine's memory holds"
         )
     return MapError(f"{path}: open3d cannot read the {what}: {text.splitlines()[0]}")
 

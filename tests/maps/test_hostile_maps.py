@@ -109,3 +109,26 @@ def test_an_npz_is_measured_from_its_headers(tmp_path: Path) -> None:
         **small,
     )
     assert VoxelMap.load(ok).counts()["free"] == 64
+
+
+def test_an_allocation_open3d_cannot_make_is_reported_as_such(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # What pybind11 raises for a C++ std::bad_alloc; a header that passes the checks can still
+    # hold more than the machine has.
+    from missionctl.deps import require_open3d
+
+    o3d = require_open3d()
+
+    def bad_alloc(*args: object, **kwargs: object) -> None:
+        raise MemoryError("std::bad_alloc")
+
+    path = tmp_path / "big.pcd"
+    path.write_text(PCD_HEADER.format(n=3) + "0 0 0\n1 1 1\n2 2 2\n")
+    monkeypatch.setattr(o3d.io, "read_point_cloud", bad_alloc)
+    with pytest.raises(MapError) as refused:
+        import_map(path, resolution_m=0.5)
+    assert str(refused.value) == (
+        f"{path}: open3d ran out of memory reading the point cloud (std::bad_alloc): the file is "
+        "corrupt, or more than this machine's memory holds"
+    )
