@@ -11,9 +11,10 @@ file's marks.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 from missionctl.errors import Location, MapError
 from missionctl.maps.cache import MapCache
@@ -33,6 +34,7 @@ from missionctl.spec.yamlio import Document, FieldPath, format_path
 __all__ = [
     "MapPointCheck",
     "NamedPoint",
+    "Reachability",
     "bad_points",
     "located_lines",
     "mission_points",
@@ -53,6 +55,12 @@ class NamedPoint:
     label: str
     field: FieldPath | None = None
     ceiling_m: float | None = None
+
+
+#: Whether a goal can be reached from any of some starts, each flown under its own ceiling
+#: (``(start, ceiling_m)``), on a map with a risk model: the planning layer's answer
+#: (:class:`missionctl.planning.reach.ReachCheck`), which the maps layer cannot build.
+Reachability = Callable[[VoxelMap, RiskParams, Sequence[tuple[Vec3, float | None]], Vec3], bool]
 
 
 def task_ceiling_m(ceilings: Sequence[float | None]) -> float | None:
@@ -120,8 +128,7 @@ def _document_points(doc: Document, voxel_map: VoxelMap) -> list[NamedPoint]:
         points.append(NamedPoint((x, y, z), "", ("agents", i, "start_m"), own[i]))
     for i, task in doc.items("tasks"):
         x, y, z = (float(v) for v in task["location_m"])
-        req = task.get("requires")
-        able = [j for j, a in agents if req is None or req in a.get("capabilities", [])]
+        able = _able(agents, task)
         if not doc.complete("agents"):
             ceiling = None
         elif able:
@@ -130,6 +137,47 @@ def _document_points(doc: Document, voxel_map: VoxelMap) -> list[NamedPoint]:
             ceiling = map_ceiling
         points.append(NamedPoint((x, y, z), "", ("tasks", i, "location_m"), ceiling))
     return points
+
+
+def _able(agents: Sequence[tuple[int, Any]], task: Any) -> list[int]:
+    """The indices of the agents (of a document) that can do a task."""
+    req = task.get("requires")
+    return [j for j, a in agents if req is None or req in a.get("capabilities", [])]
+
+
+def _unreachable_tasks(
+    doc: Document,
+    voxel_map: VoxelMap,
+    points: Sequence[NamedPoint],
+    bad: set[FieldPath | None],
+    reach: Reachability,
+) -> list[tuple[Location, str]]:
+    """Tasks whose point is usable but lies in free space walled off from the start of every
+    agent that can do them: ``run`` would refuse them, so ``validate`` does. Agents whose start
+    is itself bad (reported already) are left out; so is a task none of the others can do."""
+    agents = doc.items("agents")
+    start = {p.field[1]: p for p in points if p.field is not None and p.field[0] == "agents"}
+    risk = build_map_spec(doc).risk
+    problems: list[tuple[Location, str]] = []
+    for i, task in doc.items("tasks"):
+        where: FieldPath = ("tasks", i, "location_m")
+        able = [j for j in _able(agents, task) if ("agents", j, "start_m") not in bad]
+        if where in bad or not able:
+            continue
+        goal = next(p.point_m for p in points if p.field == where)
+        starts = [(start[j].point_m, start[j].ceiling_m) for j in able]
+        if not reach(voxel_map, risk, starts, goal):
+            names = ", ".join(str(a["name"]) for j, a in agents if j in able)
+            point = ", ".join(f"{c:.2f}" for c in goal)
+            problems.append(
+                (
+                    doc.location(where),
+                    f"{format_path(where)}: task '{task['id']}' at ({point}) cannot be reached "
+                    f"from the start of any agent that can do it ({names}): its free space is "
+                    "walled off from theirs",
+                )
+            )
+    return problems
 
 
 def bad_points(
@@ -185,6 +233,8 @@ class MapPointCheck:
 
     cache: MapCache | None = None
     notes: list[str] = field(default_factory=list)
+    #: With it, also a task walled off from every agent that can do it.
+    reach: Reachability | None = None
     _maps: dict[tuple[MapSpec, tuple[Vec3, ...]], VoxelMap | None] = field(
         default_factory=dict, repr=False
     )
@@ -228,11 +278,17 @@ class MapPointCheck:
                 "voxelize scans; `missionctl plan` or `run` imports it once, into the map cache)",
             )
             return []
-        return [
+        points = _document_points(doc, voxel_map)
+        bad = bad_points(voxel_map, points)
+        problems = [
             (doc.location(p.field), f"{format_path(p.field)}: {problem}")
-            for p, problem in bad_points(voxel_map, _document_points(doc, voxel_map))
+            for p, problem in bad
             if p.field is not None
         ]
+        if self.reach is not None and doc.complete("agents"):
+            fields = {p.field for p, _ in bad}
+            problems += _unreachable_tasks(doc, voxel_map, points, fields, self.reach)
+        return problems
 
     def _note(self, doc: Document, where: FieldPath, why: str) -> None:
         self.notes.append(
@@ -263,14 +319,16 @@ def validate_with_map(
     check_map: bool = True,
     cache: bool = True,
     library_checks: Sequence[LibraryCheck] = (),
+    reach: Reachability | None = None,
 ) -> ValidationReport:
     """:func:`missionctl.spec.validate_paths`, plus every mission's points against its map.
 
     With ``check_map`` false it is ``validate_paths`` alone; with ``cache`` false the user's map
     cache is neither read nor written (a scan's points are then not checked). What could not be
-    checked is in the report's ``notes``. ``library_checks`` go to ``validate_paths``.
+    checked is in the report's ``notes``. ``library_checks`` go to ``validate_paths``. With
+    ``reach``, a task walled off from every agent that can do it is refused too.
     """
-    check = MapPointCheck(MapCache.default() if cache else None)
+    check = MapPointCheck(MapCache.default() if cache else None, reach=reach)
     report = validate_paths(
         paths, mission_checks=[check] if check_map else [], library_checks=library_checks
     )

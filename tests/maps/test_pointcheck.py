@@ -5,9 +5,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from missionctl.maps import loading
+from missionctl.maps import FREE, OCCUPIED, VoxelMap, loading
 from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY, CliRun
 from tests.maps.test_diagnosis import ROOM
 
@@ -207,3 +208,39 @@ def test_json_and_github_formats_contradict(cli: CliRun) -> None:
     code, out, err = cli("validate", "--json", "--format", "github", str(FIELD_DEMO))
     assert (code, out) == (2, "")
     assert "--json is --format json; give one of them" in err
+
+
+def test_a_task_walled_off_from_every_agent_that_can_do_it(cli: CliRun, tmp_path: Path) -> None:
+    # Two rooms of free space, 20 x 10 x 4 m in all, and 2 m of rock between them: T2 is free
+    # but in the other room. run refuses it before anything flies; validate does too.
+    state = np.full((40, 20, 8), OCCUPIED, dtype=np.uint8)
+    state[1:-1, 1:-1, 1:-1] = FREE
+    state[18:22] = OCCUPIED
+    VoxelMap(state, origin_m=(0.0, 0.0, 0.0), resolution_m=0.5).save(tmp_path / "rooms.npz")
+    path = tmp_path / "m.yaml"
+    path.write_text(
+        "kind: Mission\nname: rooms\nmap: {file: rooms.npz}\nagents:\n"
+        f"  - {{name: a, start_m: [3.0, 5.0, 1.5], library: {LIB}, speed_mps: 1}}\n"
+        f"  - {{name: b, start_m: [4.0, 5.0, 1.5], library: {LIB}, speed_mps: 1,"
+        " capabilities: [gas_sensor]}\n"
+        "tasks:\n"
+        "  - {id: T1, location_m: [6.0, 5.0, 1.5]}\n"
+        "  - {id: T2, location_m: [15.0, 5.0, 1.5]}\n"
+        "  - {id: T3, location_m: [16.0, 5.0, 1.5], requires: gas_sensor}\n"
+    )
+    code, out, err = cli("validate", str(path))
+    assert (code, err) == (1, "2 problems in 1 file checked\n")
+    assert out.splitlines() == [
+        f"{path}:9:26: tasks[1].location_m: task 'T2' at (15.00, 5.00, 1.50) cannot be reached "
+        "from the start of any agent that can do it (a, b): its free space is walled off from "
+        "theirs",
+        f"{path}:10:26: tasks[2].location_m: task 'T3' at (16.00, 5.00, 1.50) cannot be reached "
+        "from the start of any agent that can do it (b): its free space is walled off from "
+        "theirs",
+    ]
+    code, _, err = cli("run", str(path))
+    assert code == 1 and "task 'T2'" in err and "cannot be reached" in err
+    # With a door in the wall, every task is reachable.
+    state[18:22, 9:11, 1:5] = FREE
+    VoxelMap(state, origin_m=(0.0, 0.0, 0.0), resolution_m=0.5).save(tmp_path / "rooms.npz")
+    assert cli("validate", str(path)) == (0, "", "1 file valid\n")
