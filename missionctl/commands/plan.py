@@ -57,10 +57,13 @@ def plan(
     from missionctl.allocation import plan_mission
     from missionctl.commands._maps import mission_map_cache, print_labelling
     from missionctl.maps.loading import load_mission_map
+    from missionctl.mission.preflight import check_behaviour, mission_tasks, scripted_events
     from missionctl.report.progress import DelayedProgress
     from missionctl.spec import load_mission
 
     mission = load_mission(mission_path)
+    # A plan for agents that could not fly would mislead: trees and primitives, as validate.
+    check_behaviour(mission, mission_tasks(mission, scripted_events(mission, ())))
     cache = mission_map_cache(no_cache)
     setup = DelayedProgress()  # the map and planner set-up, when it takes over a second
     try:

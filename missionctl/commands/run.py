@@ -108,6 +108,7 @@ def run(
     from missionctl.errors import MissionError, MissionStopped
     from missionctl.flight import fly
     from missionctl.mission import load_mission_map
+    from missionctl.mission.preflight import check_behaviour, mission_tasks, scripted_events
     from missionctl.mission.safestop import SafeStop, StopControl
     from missionctl.mission.scripting import parse_script
     from missionctl.report.live import LiveProgress, print_report
@@ -125,6 +126,8 @@ def run(
         add_task=add_task or [],
         cancel_task=cancel_task or [],
     )
+    # Before any map or vehicle (PX4 would connect first): trees and primitives, as validate.
+    check_behaviour(mission, mission_tasks(mission, scripted_events(mission, events)))
     # Before the flight: a result must not be lost, nor overwrite what the mission came from.
     check_outputs(report=report, plot=plot, mission=mission)
     cache = mission_map_cache(no_cache)

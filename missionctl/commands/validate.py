@@ -43,9 +43,9 @@ def validate(
 ) -> None:
     """Check documents against their schemas and cross-references, and missions' points against
     their maps. Exit 1 if any is invalid."""
-    from missionctl.bt.checks import library_tree_problems
     from missionctl.maps.cache import MapCache
     from missionctl.maps.pointcheck import validate_with_map
+    from missionctl.mission.behaviour import library_problems
     from missionctl.planning.reach import ReachCheck
 
     if as_json:
@@ -58,7 +58,7 @@ def validate(
         paths,
         check_map=not no_map,
         cache=not no_cache,
-        library_checks=[library_tree_problems],
+        library_checks=[library_problems],
         reach=ReachCheck(None if no_cache else MapCache.default()),
     )
     for note in report.notes:

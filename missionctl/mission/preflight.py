@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from missionctl.planning import Planner
 
 __all__ = [
+    "check_behaviour",
     "check_ceilings",
     "check_faults",
     "check_points",
@@ -166,3 +167,14 @@ def check_trees(mission: Mission, tasks: Sequence[tuple[Task, str]]) -> None:
         for task_type in types:
             if set(library.goal_for_task_type(task_type)) <= library.produced_conditions:
                 mission_trees(library, task_type)
+
+
+def check_behaviour(mission: Mission, tasks: Sequence[tuple[Task, str]]) -> None:
+    """What the agents will run: their trees can be synthesized (:func:`check_trees`), then every
+    primitive the trees run is one the vehicles provide
+    (:func:`~missionctl.mission.behaviour.check_primitives`), in ``validate``'s order: a library
+    of 30 diamonds gets the one message that matters."""
+    from missionctl.mission.behaviour import check_primitives
+
+    check_trees(mission, tasks)
+    check_primitives(mission)

@@ -21,7 +21,35 @@ from missionctl.spec.model import Vec3
 if TYPE_CHECKING:
     from missionctl.planning import Planner
 
-__all__ = ["AgentPrimitives", "PathFollower"]
+__all__ = ["ACTION_PRIMITIVES", "CONDITION_PRIMITIVES", "AgentPrimitives", "PathFollower"]
+
+#: The action primitives every agent provides, the dry run's and PX4's alike (one
+#: :class:`AgentPrimitives` drives both). A library that names another cannot fly: ``validate``,
+#: ``plan`` and ``run`` refuse it at its line (:mod:`missionctl.mission.behaviour`).
+ACTION_PRIMITIVES: tuple[str, ...] = (
+    "set_home_location",
+    "arm",
+    "set_flight_mode_offboard",
+    "takeoff",
+    "update_path",
+    "follow_path",
+    "return_home",
+    "land",
+)
+#: The condition primitives every agent provides: its vehicle's and its own (``has_task`` and
+#: ``idle_timeout_elapsed``, which the root tree asks).
+CONDITION_PRIMITIVES: tuple[str, ...] = (
+    "has_home_location",
+    "is_armed",
+    "in_offboard_mode",
+    "is_flying",
+    "has_path",
+    "at_goal_point",
+    "at_home",
+    "is_landed",
+    "has_task",
+    "idle_timeout_elapsed",
+)
 
 
 class PathFollower:
@@ -170,7 +198,9 @@ class AgentPrimitives:
         )
 
     def register(self, registry: PrimitiveRegistry) -> None:
-        """Bind every primitive this agent provides under its primitive name."""
+        """Bind every primitive this agent provides under its primitive name (the agent adds
+        ``has_task`` and ``idle_timeout_elapsed``); :data:`ACTION_PRIMITIVES` and
+        :data:`CONDITION_PRIMITIVES` list them, and a test keeps them equal."""
         v = self.vehicle
         registry.register_action("set_home_location", v.set_home)
         registry.register_action("arm", v.arm)

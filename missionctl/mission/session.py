@@ -40,11 +40,11 @@ from missionctl.mission.clock import Clock, MissionClock, WallClock
 from missionctl.mission.coordinator import Coordinator
 from missionctl.mission.events import AddTask, CancelTask, EventLog, OperatorEvent
 from missionctl.mission.preflight import (
+    check_behaviour,
     check_ceilings,
     check_faults,
     check_points,
     check_reachable,
-    check_trees,
     mission_tasks,
     scripted_events,
 )
@@ -140,7 +140,7 @@ class MissionRun:
             else dataclasses.replace(mission.auction, policy=policy)
         )
         tasks = mission_tasks(mission, self.pending)
-        check_trees(mission, tasks)  # before the map: it costs nothing next to loading one
+        check_behaviour(mission, tasks)  # before the map: it costs nothing next to loading one
         self.grid = (
             voxel_map
             if voxel_map is not None

@@ -7,6 +7,7 @@ mission and library, so that each is hostile in one way only.
 
 from __future__ import annotations
 
+import itertools
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,10 +41,21 @@ def laughs(depth: int, width: int = 9) -> str:
     return "\n".join(lines) + "\n"
 
 
+def compact_laughs() -> str:
+    """The issue's 400-byte billion laughs: 9 levels of 9 aliases, 9^9 values expanded."""
+    names = "abcdefghi"
+    lines = ["kind: Mission", "a: &a [1,1,1,1,1,1,1,1,1]"]
+    lines += [f"{n}: &{n} [{','.join([f'*{p}'] * 9)}]" for p, n in itertools.pairwise(names)]
+    text = "\n".join(lines) + "\n"
+    assert len(text) <= 400, len(text)
+    return text
+
+
 def yaml_documents() -> dict[str, tuple[str | bytes, str]]:
     """Hostile document text -> the message it must give (exit 1)."""
     agents_at = MISSION_TEXT.index("agents:")
     return {
+        "billion_laughs_400_bytes": (compact_laughs(), "document too large"),
         "billion_laughs": (
             "kind: Mission\nname: m\n" + laughs(9).replace("l0:", "description: x\nl0:", 1),
             "document too large: more than 1,000,000 values with its aliases expanded",
@@ -137,11 +149,19 @@ def yaml_cases(folder: Path) -> dict[str, Case]:
         )
         cases[f"validate-map-{kind}"] = Case(("validate", str(as_map)), 1, "map.file: '")
         cases[f"run-map-{kind}"] = Case(("run", str(as_map)), 1, "map.file: '")
-    # Fault files take the same YAML under the same limits.
+    # Fault files take the same YAML under the same limits, and the same rule for numbers.
     for name in ("billion_laughs", "self_alias", "deep_flow"):
         text, message = yaml_documents()[name]
         path = folder / f"faults_{name}.yaml"
         path.write_text(str(text).replace("kind: Mission\n", ""), encoding="utf-8")
+        cases[f"emulate_faults-{name}"] = Case(("emulate", "--faults", str(path)), 1, message)
+    for name, text, message in (
+        ("nan_delay", "vehicles: {1: {delay_out_s: .nan}}\n", "must be a finite number, got .nan"),
+        ("boolean_probability", "all: {loss_in: true}\n", "must be a probability in [0, 1]"),
+        ("boolean_count", "all: {ack_lost: true}\n", "must be a count from 0"),
+    ):
+        path = folder / f"faults_{name}.yaml"
+        path.write_text(text)
         cases[f"emulate_faults-{name}"] = Case(("emulate", "--faults", str(path)), 1, message)
     # What must keep working: anchors and merge keys within the limit (a merged key may not be
     # written again: that is a duplicate key).
@@ -155,6 +175,7 @@ def yaml_cases(folder: Path) -> dict[str, Case]:
     cases.update(number_cases(folder))
     cases.update(tree_cases(folder))
     cases.update(map_cases(folder))
+    cases.update(name_and_output_cases(folder))
     return cases
 
 
@@ -199,6 +220,9 @@ def map_cases(folder: Path) -> dict[str, Case]:
     return cases
 
 
+SPEED = "    speed_mps: 1.0\n"
+
+
 def number_cases(folder: Path) -> dict[str, Case]:
     """Numbers that are not numbers, through validate and run: refused before anything runs."""
     edits = {
@@ -208,6 +232,13 @@ def number_cases(folder: Path) -> dict[str, Case]:
         "huge_integer": ("seed: 7", "seed: " + "9" * 400, "an integer of 400 digits"),
         "nan_speed": ("speed_mps: 1.0", "speed_mps: .nan", "must be a finite number"),
         "inf_idle": ("idle_timeout_s: 20", "idle_timeout_s: .inf", "must be a finite number"),
+        "nan_added_at": ("added_at_s: 116", "added_at_s: .nan", "must be a finite number"),
+        "nan_dwell": ("dwell_s: 10}", "dwell_s: .nan}", "must be a finite number"),
+        "inf_heartbeat": ("heartbeat_timeout_s: 5", "heartbeat_timeout_s: .inf", "finite number"),
+        "nan_cost_scale": (SPEED, f"{SPEED}    cost_scale: .nan\n", "must be a finite number"),
+        "nan_vertical": (SPEED, f"{SPEED}    vertical_speed_mps: .nan\n", "finite number"),
+        "inf_takeoff": (SPEED, f"{SPEED}    takeoff_height_m: .inf\n", "must be a finite number"),
+        "boolean_dwell": ("dwell_s: 10}", "dwell_s: true}", "expected a number, got boolean"),
     }
     cases: dict[str, Case] = {}
     for name, (old, new, message) in edits.items():
@@ -243,4 +274,44 @@ def tree_cases(folder: Path) -> dict[str, Case]:
         )
         cases[f"validate-{name}"] = Case(("validate", "--no-map", str(library)), 1, message)
         cases[f"run-{name}"] = Case(("run", str(mission)), 1, message)
+    return cases
+
+
+def name_and_output_cases(folder: Path) -> dict[str, Case]:
+    """Names that would escape a folder or that are no text, primitives no vehicle has, and
+    outputs that would overwrite an input: refused before anything is written or flown."""
+    cases: dict[str, Case] = {}
+    escape = folder / "name_dotdot.yaml"
+    escape.write_text(MISSION_TEXT.replace("name: uav1", "name: ..", 1))
+    cases["synth_mission-agent_named_dotdot"] = Case(
+        ("synth", str(escape), "-o", str(folder / "out_dotdot")), 1, "agents[0].name: '..' is not"
+    )
+    surrogate = folder / "name_surrogate.yaml"
+    surrogate.write_text(MISSION_TEXT.replace("name: field_demo", 'name: "\\udc80"', 1))
+    cases["run-surrogate_name_with_plot"] = Case(
+        ("run", str(surrogate), "--plot", str(folder / "surrogate.png")), 1, "not text: '\\udc80'"
+    )
+    library = folder / "unbound_library.yaml"
+    library.write_text(
+        REFERENCE_LIBRARY.read_text().replace(
+            "  - name: Arm\n", "  - name: Arm\n    primitive: fly\n"
+        )
+    )
+    unbound = folder / "unbound_mission.yaml"
+    unbound.write_text(MISSION_TEXT.replace(REFERENCE_LIBRARY.as_posix(), str(library)))
+    message = "actions[1].primitive: action 'Arm' runs the primitive 'fly', which neither"
+    for command in ("plan", "run"):
+        cases[f"{command}-unbound_primitive"] = Case((command, str(unbound)), 1, message)
+    mission = folder / "overwritten.yaml"
+    mission.write_text(MISSION_TEXT)
+    for flag in ("--report", "--plot"):
+        cases[f"run-{flag[2:]}_over_the_mission"] = Case(
+            ("run", str(mission), flag, str(mission)), 1, "refusing to overwrite an input"
+        )
+    cases["run-report_over_the_library"] = Case(
+        ("run", str(mission), "--report", REFERENCE_LIBRARY.as_posix()), 1, "is the library of"
+    )
+    cases["run-report_and_plot_the_same_file"] = Case(
+        ("run", str(mission), "--report", "p.png", "--plot", "p.png"), 1, "is also --report"
+    )
     return cases

@@ -202,3 +202,21 @@ tasks:
         "above the floor; 3.55 m here), 0.8 m from free space; nearest free point (5.00, 5.00, "
         "3.00)",
     ]
+
+
+def test_a_run_that_ends_in_an_error_still_writes_its_report(cli: CliRun, tmp_path: Path) -> None:
+    """Issue 17: a run that ended in a MissionError wrote no report. Every agent fails at 5 s
+    under ``reassign``: the mission cannot end, the fleet is brought down, and the report holds
+    the error."""
+    text = FIELD_DEMO.read_text().replace("policy: assume_done", "policy: reassign")
+    text = text.replace("../../capability_libraries/px4_quadrotor.yaml", str(REFERENCE_LIBRARY))
+    mission = tmp_path / "m.yaml"
+    mission.write_text(text)
+    report = tmp_path / "r.json"
+    fails = [arg for name in ("uav1", "uav2", "uav3") for arg in ("--fail", f"{name}@5")]
+    code, _, err = cli("run", str(mission), *fails, "--report", str(report))
+    assert code == 1
+    assert err.splitlines()[-1].startswith("error: every agent has failed (the last at 5 s)")
+    marker = json.loads(report.read_text())["interrupted"]
+    assert marker["reason"].startswith("error: every agent has failed (the last at 5 s)")
+    assert marker["action"] == "land" and marker["settled"] is True

@@ -20,11 +20,11 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from missionctl.bt.checks import library_tree_problems
 from missionctl.dry_run import dry_run
 from missionctl.errors import MissionctlError
 from missionctl.maps import FREE, OCCUPIED, VoxelMap
 from missionctl.maps.pointcheck import validate_with_map
+from missionctl.mission.behaviour import library_problems
 from missionctl.spec import load_mission
 from tests.bt.libraries import CYCLE_TEXT, REFERENCE_TEXT, with_chain, with_diamonds
 
@@ -88,9 +88,13 @@ NUMBERS = (
     | st.integers(0, 300)
     | st.floats(allow_nan=True, allow_infinity=True)
 )
-#: Libraries: the reference, and ones synthesis refuses (a cycle, diamonds, a deep chain).
+#: Libraries: the reference, ones synthesis refuses (a cycle, diamonds, a deep chain), and one
+#: whose trees run a primitive no vehicle provides.
 LIBRARIES = {
     "reference": REFERENCE_TEXT,
+    "unbound": REFERENCE_TEXT.replace(
+        "  - name: Arm\n", "  - name: Arm\n    primitive: arm_motors\n"
+    ),
     "cycle": CYCLE_TEXT,
     "diamonds": with_diamonds(20),
     "deep": with_chain(161),
@@ -134,7 +138,7 @@ def write_case(
 
 
 def validate_ok(path: Path) -> bool:
-    report = validate_with_map([path], library_checks=[library_tree_problems])
+    report = validate_with_map([path], library_checks=[library_problems])
     return report.ok
 
 

@@ -60,3 +60,13 @@ def test_schemas_are_draft_2020_12_and_closed() -> None:
         schema = json.loads(path.read_text())
         Draft202012Validator.check_schema(schema)
         assert schema["additionalProperties"] is False, path
+
+
+def test_every_example_link_listens_on_loopback_only() -> None:
+    # Issue 17: the examples listened on udpin:0.0.0.0, where anybody on the site's network
+    # could fail an agent with five spoofed heartbeats (docs/px4.md says how to bind a radio).
+
+    missions = [p for p in sorted(EXAMPLES.rglob("*.yaml")) if "kind: Mission" in p.read_text()]
+    links = [a.link for p in missions for a in load_mission(p).agents if a.link is not None]
+    assert len(links) >= 3
+    assert all(link.split(":")[1] == "127.0.0.1" for link in links), links

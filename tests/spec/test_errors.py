@@ -240,7 +240,8 @@ def test_mission_library_without_default_goal(tmp_path: Path) -> None:
     write(
         tmp_path,
         "lib.yaml",
-        "kind: CapabilityLibrary\nname: l\nactions:\n  - {name: Go, post: [At goal point]}\n",
+        "kind: CapabilityLibrary\nname: l\nactions:\n"
+        "  - {name: Go, primitive: follow_path, post: [At goal point]}\n",
     )
     path = write(tmp_path, "m.yaml", MISSION.replace(LIB, "lib.yaml"))
     code, out = validate(path)

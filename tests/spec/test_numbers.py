@@ -100,6 +100,18 @@ CASES = {
         MISSION + "auction: {rate_hz: false}\n",
         ["13:20: auction.rate_hz: expected a number, got boolean false"],
     ),
+    "nan_vertical_speed": (
+        MISSION.replace("    speed_mps: 1\n", "    speed_mps: 1\n    vertical_speed_mps: .nan\n"),
+        ["10:25: agents[0].vertical_speed_mps: must be a finite number, got .nan"],
+    ),
+    "inf_heartbeat_timeout": (
+        MISSION + "auction: {heartbeat_timeout_s: .inf}\n",
+        ["13:32: auction.heartbeat_timeout_s: must be a finite number, got .inf"],
+    ),
+    "nan_idle_timeout": (
+        MISSION + "default_behaviour: {idle_timeout_s: .nan}\n",
+        ["13:37: default_behaviour.idle_timeout_s: must be a finite number, got .nan"],
+    ),
     "nan_dwell": (
         MISSION.replace("[1, 2, 3]}", "[1, 2, 3], dwell_s: .nan}"),
         ["12:46: tasks[0].dwell_s: must be a finite number, got .nan"],
