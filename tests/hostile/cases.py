@@ -7,7 +7,6 @@ mission and library, so that each is hostile in one way only.
 
 from __future__ import annotations
 
-import itertools
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +19,8 @@ from tests.maps.hostile_maps import make as make_map
 MISSION_TEXT = FIELD_DEMO.read_text().replace(
     "../../capability_libraries/px4_quadrotor.yaml", REFERENCE_LIBRARY.as_posix()
 )
+#: The first agent's speed, after which its other numbers go.
+SPEED = "    speed_mps: 1.0\n"
 
 
 @dataclass(frozen=True)
@@ -45,7 +46,7 @@ def compact_laughs() -> str:
     """The issue's 400-byte billion laughs: 9 levels of 9 aliases, 9^9 values expanded."""
     names = "abcdefghi"
     lines = ["kind: Mission", "a: &a [1,1,1,1,1,1,1,1,1]"]
-    lines += [f"{n}: &{n} [{','.join([f'*{p}'] * 9)}]" for p, n in itertools.pairwise(names)]
+    lines += [f"{n}: &{n} [{','.join([f'*{names[k]}'] * 9)}]" for k, n in enumerate(names[1:])]
     text = "\n".join(lines) + "\n"
     assert len(text) <= 400, len(text)
     return text
@@ -149,6 +150,7 @@ def yaml_cases(folder: Path) -> dict[str, Case]:
         )
         cases[f"validate-map-{kind}"] = Case(("validate", str(as_map)), 1, "map.file: '")
         cases[f"run-map-{kind}"] = Case(("run", str(as_map)), 1, "map.file: '")
+    cases.update(name_and_output_cases(folder))
     # Fault files take the same YAML under the same limits, and the same rule for numbers.
     for name in ("billion_laughs", "self_alias", "deep_flow"):
         text, message = yaml_documents()[name]
@@ -175,7 +177,6 @@ def yaml_cases(folder: Path) -> dict[str, Case]:
     cases.update(number_cases(folder))
     cases.update(tree_cases(folder))
     cases.update(map_cases(folder))
-    cases.update(name_and_output_cases(folder))
     return cases
 
 
@@ -218,9 +219,6 @@ def map_cases(folder: Path) -> dict[str, Case]:
         mission.write_text(MISSION_TEXT.replace("resolution_m: 0.5}", f"{generator}}}", 1))
         cases[f"run-generator_{name}"] = Case(("run", str(mission)), 1, message)
     return cases
-
-
-SPEED = "    speed_mps: 1.0\n"
 
 
 def number_cases(folder: Path) -> dict[str, Case]:

@@ -21,6 +21,8 @@ from typing import Any
 
 #: The address-space limit every case runs under.
 MEMORY_LIMIT_BYTES = 2 * 2**30
+#: The results' entry that holds the limits the driver ran under (no case has this name).
+LIMIT_KEY = "_limits"
 
 
 class CaseTimeout(BaseException):
@@ -62,6 +64,8 @@ def main() -> None:
     with open(cases_path, encoding="utf-8") as handle:
         cases = json.load(handle)
     results = {name: run_case(case["argv"], case["timeout_s"]) for name, case in cases.items()}
+    # What the cases ran under, read back from the kernel: the suite's test checks it.
+    results[LIMIT_KEY] = {"rlimit_as": list(resource.getrlimit(resource.RLIMIT_AS))}
     with open(results_path, "w", encoding="utf-8") as handle:
         json.dump(results, handle)
 

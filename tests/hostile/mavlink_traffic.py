@@ -266,7 +266,7 @@ CASES: dict[str, Callable[[Target], None]] = {
 
 def main() -> None:
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES))
-    results: dict[str, dict[str, Any]] = {}
+    results: dict[str, Any] = {}
     target = Target()
     try:
         for i, (name, case) in enumerate(CASES.items()):
@@ -279,6 +279,7 @@ def main() -> None:
             results[name] = {"problem": problem, "seconds": time.monotonic() - start}
     finally:
         target.close()
+    results["_limits"] = {"rlimit_as": list(resource.getrlimit(resource.RLIMIT_AS))}
     with open(sys.argv[1], "w", encoding="utf-8") as handle:
         json.dump(results, handle)
 

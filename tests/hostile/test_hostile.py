@@ -15,6 +15,7 @@ import pytest
 
 from tests.conftest import ROOT
 from tests.hostile.cases import Case, yaml_cases
+from tests.hostile.driver import LIMIT_KEY, MEMORY_LIMIT_BYTES
 
 with tempfile.TemporaryDirectory() as _scratch:
     NAMES = sorted(yaml_cases(Path(_scratch)))
@@ -54,3 +55,10 @@ def test_hostile_case(name: str, run: tuple[dict[str, Case], dict[str, Any]]) ->
     if case.exit == 1:
         (message,) = messages(result)
         assert case.message in message
+
+
+def test_every_case_ran_under_2_gb(run: tuple[dict[str, Case], dict[str, Any]]) -> None:
+    cases, results = run
+    assert LIMIT_KEY not in cases
+    assert MEMORY_LIMIT_BYTES == 2 * 2**30
+    assert results[LIMIT_KEY]["rlimit_as"] == [MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES]

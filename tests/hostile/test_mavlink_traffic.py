@@ -13,7 +13,7 @@ from typing import Any
 import pytest
 
 from tests.conftest import ROOT
-from tests.hostile.mavlink_traffic import CASES
+from tests.hostile.mavlink_traffic import CASES, MEMORY_LIMIT_BYTES
 
 
 @pytest.fixture(scope="module")
@@ -34,3 +34,8 @@ def test_hostile_traffic(name: str, results: dict[str, Any]) -> None:
     result = results[name]
     assert result["problem"] is None, result["problem"]
     assert result["seconds"] < 60.0
+
+
+def test_the_traffic_ran_under_2_gb(results: dict[str, Any]) -> None:
+    assert MEMORY_LIMIT_BYTES == 2 * 2**30 and "_limits" not in CASES
+    assert results["_limits"]["rlimit_as"] == [MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES]
