@@ -130,6 +130,14 @@ def yaml_cases(folder: Path) -> dict[str, Case]:
         cases[f"emulate_faults-{kind}"] = Case(("emulate", "--faults", p), 1, message)
         cases[f"map_info-{kind}"] = Case(("map", "info", p), 1, message)
         cases[f"report_journal-{kind}"] = Case(("report", "--journal", p), 1, message)
+        cases[f"serve-{kind}"] = Case(("serve", p), 1, message)
+        out = str(folder / f"from_{kind}")
+        cases[f"map_import-{kind}"] = Case(
+            ("map", "import", p, "-o", f"{out}.npz", "-r", "1"), 1, message
+        )
+        cases[f"map_render-{kind}"] = Case(("map", "render", p, "-o", f"{out}.png"), 1, message)
+        cases[f"map_query-{kind}"] = Case(("map", "query", p, "1,1,1"), 1, message)
+        cases[f"map_points-{kind}"] = Case(("map", "points", p, "--count", "3"), 1, message)
         # As the files a mission names.
         as_library = folder / f"library_{kind}.yaml"
         as_library.write_text(MISSION_TEXT.replace(REFERENCE_LIBRARY.as_posix(), p, 1))
