@@ -11,6 +11,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from tests.bt.libraries import with_chain, with_diamonds
 from tests.conftest import FIELD_DEMO, REFERENCE_LIBRARY
 from tests.maps.hostile_maps import HOSTILE_MAPS
@@ -92,6 +94,16 @@ def yaml_documents() -> dict[str, tuple[str | bytes, str]]:
         "many_unknown_keys": (
             MISSION_TEXT + "".join(f"junk_{i}: {i}\n" for i in range(2_000)),
             "unknown field 'junk_0'",
+        ),
+        # What held before issue 17, and must keep holding.
+        "python_object_tag": (
+            'kind: Mission\nname: !!python/object/apply:os.system ["echo pwned"]\n',
+            "could not determine a constructor for the tag",
+        ),
+        "duplicate_key": ("kind: Mission\nname: a\nname: b\n", "duplicate key 'name'"),
+        "duplicate_key_through_merge": (
+            "kind: Mission\nd: &d {name: a}\n<<: *d\nname: b\n",
+            "duplicate key 'name' (first defined at line 2)",
         ),
         "not_utf8": (b"kind: Mission\nname: \xff\n", "not a text file (not valid UTF-8)"),
         "binary": (b"\x7fELF\x00\x00\x00", "not a text file (binary content)"),
@@ -308,6 +320,11 @@ def name_and_output_cases(folder: Path) -> dict[str, Case]:
     message = "actions[1].primitive: action 'Arm' runs the primitive 'fly', which neither"
     for command in ("plan", "run"):
         cases[f"{command}-unbound_primitive"] = Case((command, str(unbound)), 1, message)
+    pickled = folder / "pickled.npz"  # what held: an .npz is never unpickled
+    np.savez(pickled, free=np.array([{"a": 1}], dtype=object), origin=np.zeros(3), resolution=0.5)
+    cases["map_info-npz_with_a_pickle"] = Case(
+        ("map", "info", str(pickled)), 1, "'free' holds object values, not numbers"
+    )
     mission = folder / "overwritten.yaml"
     mission.write_text(MISSION_TEXT)
     for flag in ("--report", "--plot"):
