@@ -12,10 +12,12 @@ import pytest
 
 CHROMIUM = Path("/usr/bin/chromium")
 #: Flags that keep a headless chromium quiet and working on a CI machine: no sandbox (a
-#: container), no GPU, no network of its own (updates, sync, QUIC probes).
+#: container), no GPU, shared memory in /tmp (a container's /dev/shm is often 64 MB), no
+#: network of its own (updates, sync, QUIC probes).
 CHROMIUM_FLAGS = [
     "--headless",
     "--no-sandbox",
+    "--disable-dev-shm-usage",
     "--disable-gpu",
     "--disable-quic",
     "--no-first-run",
@@ -26,9 +28,12 @@ CHROMIUM_FLAGS = [
 VIEWPORT = {"width": 1400, "height": 860}
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def browser(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Any]:
-    """A persistent chromium context with a fresh user-data folder, for the whole session."""
+    """A persistent chromium context with a fresh user-data folder, for the console's tests.
+
+    Not for the whole session: while Playwright's sync API is open, the main thread counts as
+    running an asyncio loop, and every later ``asyncio.run()`` (MAVSDK's tests) would fail."""
     from playwright.sync_api import sync_playwright
 
     if not os.access(CHROMIUM, os.X_OK):
