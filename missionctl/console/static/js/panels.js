@@ -265,7 +265,7 @@ export function wireTaskList() {
 
 // -- the event log ------------------------------------------------------------------------
 const LOG_ROWS = 300;
-const CHATTY = new Set(["bid", "announced"]);
+const CHATTY = new Set(["bid", "bids", "announced"]); // every round: shown on request
 const OPERATOR = new Set(["task_added", "task_cancelled", "task_edited", "agent_command", "mission_paused", "mission_resumed", "mission_aborted"]);
 const TROUBLE = new Set(["agent_failed", "agent_lost", "comm_lost", "preempted", "unassigned", "assumed_done", "reassigned", "finish_ignored"]);
 
@@ -278,6 +278,10 @@ function describe(e) {
       return `${e.agent}: ${Object.keys(d.bids ?? {}).length} bids, round ${d.round}`;
     case "announced":
       return `round ${d.round}: ${(d.tasks ?? []).length} tasks`;
+    case "bids": {
+      const best = Object.entries(d.best ?? {}).map(([a, [t, c]]) => `${a} ${t} (${c})`);
+      return `round ${d.round}: ${d.bidders} agents, ${d.count} bids${best.length ? `; best ${best.join(", ")}` : ""}`;
+    }
     case "task_added":
       return `${e.task} at ${fmt.xyz(d.location_m ?? [0, 0, 0])}`;
     case "agent_command":
