@@ -16,8 +16,13 @@ of the report JSON, the mission's duration, its rounds and events. Goals (issue 
 - the 5 x 25 cave mission (``reference_experiments.py`` scenario (i), LTU cave) at least 100
   times faster than real time from a cold start.
 
+Growth (issue 17): ``--growth 100,1000,3000,10000`` runs 3 agents with that many tasks each, on
+the same mine with the default policy (``reactive``), for a curve in tasks at a fixed fleet. Goal:
+near linear, 3 x 10,000 in at most 5 minutes.
+
 Run: ``python benchmarks/mission_scale.py [--sizes 5x25,10x100,20x200,50x500]
-[--policies reactive,bundle]`` from the repository root.
+[--policies reactive,bundle] [--no-cave] [--growth 100,1000,3000,10000]`` from the repository
+root.
 """
 
 from __future__ import annotations
@@ -117,19 +122,23 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--sizes", default="5x25,10x100,20x200,50x500")
     parser.add_argument("--policies", default="reactive,bundle")
     parser.add_argument("--no-cave", action="store_true", help="skip the 5 x 25 cave mission")
+    parser.add_argument(
+        "--growth", default="", help="3 agents with each of these task counts (reactive only)"
+    )
     args = parser.parse_args(argv)
-    sizes = [tuple(int(v) for v in s.split("x")) for s in args.sizes.split(",")]
+    sizes = [tuple(int(v) for v in s.split("x")) for s in args.sizes.split(",") if s]
     header = (
         "| mission | policy | wall s | CPU s (+ pool) | imports + map s | peak RSS MB | report MB "
         "| duration s | real-time factor | rounds | events | tasks done |"
     )
     print(header)
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")
-    cases = [("mine", a, t) for a, t in sizes]
+    cases = [("mine", a, t, args.policies.split(",")) for a, t in sizes]
     if not args.no_cave:
-        cases.append(("cave", 5, 25))
-    for kind, n_agents, n_tasks in cases:
-        for policy in args.policies.split(","):
+        cases.append(("cave", 5, 25, args.policies.split(",")))
+    cases += [("mine", 3, int(n), ["reactive"]) for n in args.growth.split(",") if n]
+    for kind, n_agents, n_tasks, policies in cases:
+        for policy in policies:
             r = run(kind, n_agents, n_tasks, policy)
             label = f"{n_agents} x {n_tasks}" + (" LTU cave (i)" if kind == "cave" else " mine")
             print(

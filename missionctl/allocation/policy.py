@@ -113,6 +113,15 @@ class AllocationPolicy(ABC):
     def __init__(self, settings: AuctionSettings) -> None:
         self.settings = settings
 
+    def bids_wanted(self, n_bidders: int, n_tasks: int) -> int:
+        """How many bids each agent need make in a mission of ``n_tasks`` tasks, its cheapest
+        (0: one on every task).
+
+        A mission asks its agents for no more (``Announce.best``): the rest cannot change the
+        awards, and bidding on all of a 10,000-task pool every round makes a mission quadratic.
+        """
+        return 0
+
     def bid_mask(
         self, agents: Sequence[AgentState], tasks: Sequence[TaskState]
     ) -> NDArray[np.bool_] | None:

@@ -11,7 +11,12 @@ import numpy as np
 from missionctl.allocation.assignment import solve_assignment
 from missionctl.allocation.policy import Allocation, AllocationPolicy, RoundProblem, register_policy
 
-__all__ = ["ReactivePolicy", "free_bids"]
+__all__ = ["BEST_BIDS", "BOUNDED_BIDS_FROM", "ReactivePolicy", "free_bids"]
+
+#: Pools of more tasks than this are bid on by each agent's cheapest (see ``bids_wanted``).
+BOUNDED_BIDS_FROM = 1000
+#: How many bids an agent makes then, at least (one per bidder is enough, see ``bids_wanted``).
+BEST_BIDS = 2
 
 
 def free_bids(problem: RoundProblem) -> np.ndarray:
@@ -29,6 +34,20 @@ class ReactivePolicy(AllocationPolicy):
 
     name = "reactive"
     summary = "the reference one-task linear assignment"
+
+    def bids_wanted(self, n_bidders: int, n_tasks: int) -> int:
+        """In a mission of more than :data:`BOUNDED_BIDS_FROM` tasks, each agent's
+        ``n_bidders`` cheapest (at least :data:`BEST_BIDS`); priorities weigh in the profit, so
+        with a priority weight every bid counts.
+
+        A task outside an agent's ``n_bidders`` cheapest never improves an assignment: one of
+        those is always free for it. The profit's constant (``max_c``) is then taken over the
+        bids made, so the awards can differ from those of all bids where two agents want one
+        task; below the bound every bid is made, as the reference LIP says.
+        """
+        if n_tasks <= BOUNDED_BIDS_FROM or self.settings.priority_weight != 0:
+            return 0
+        return max(BEST_BIDS, n_bidders)
 
     def allocate(self, problem: RoundProblem) -> Allocation:
         priorities = np.array([t.priority for t in problem.tasks], dtype=float)

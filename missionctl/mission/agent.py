@@ -29,6 +29,7 @@ from missionctl.allocation.oracle import PlannerCostOracle
 from missionctl.allocation.state import AgentState
 from missionctl.bt.primitives import PrimitiveRegistry
 from missionctl.mission.behaviour import TreeRunnerLike, check_bindings, make_root_runner
+from missionctl.mission.bidding import AgentPool
 from missionctl.mission.primitives import AgentPrimitives
 from missionctl.mission.vehicle import VehicleBackend
 from missionctl.outcome import Outcome
@@ -121,6 +122,7 @@ class MissionAgent:
         self._tree = ""
         self._in_contact = True
         self._bids = PlannerCostOracle(planner)
+        self.pool = AgentPool(planner, spec.capabilities)
         self._bidder = AgentState(name=spec.name, position_m=spec.start_m)
         self.primitives = AgentPrimitives(
             vehicle,
@@ -202,15 +204,13 @@ class MissionAgent:
                 self._command(message.command)
 
     def _bid(self, announce: Announce) -> None:
-        """Lengths to every announced task the agent may do, and to the task it executes."""
-        can = self.spec.capabilities
-        mine = [t for t in announce.tasks if t.requires is None or t.requires in can]
-        if self.task is not None and all(t.id != self.task.id for t in mine):
-            mine.append(self.task)  # a queue policy weighs the way to the task it keeps
+        """Lengths to the announced tasks the agent may do (every one, or its cheapest
+        ``best``), and to the task it executes; nothing if the round keeps its task."""
+        if not self.pool.apply(announce):
+            return  # a change to a pool it missed: the coordinator sends it the whole pool
         lengths: dict[str, float] = {}
-        if mine:
-            values = self.bid_lengths_m([t.location_m for t in mine])
-            lengths = {t.id: float(v) for t, v in zip(mine, values, strict=True) if np.isfinite(v)}
+        if self.name not in announce.keep:
+            lengths = self.pool.lengths_m(self.position_m(), announce.best, self.task)
         self.endpoint.send(
             Bid(round=announce.round, agent=self.name, lengths_m=lengths), COORDINATOR
         )

@@ -52,6 +52,7 @@ from missionctl.allocation.round import RoundResult, run_round
 from missionctl.allocation.state import AgentState, agent_state, task_state
 from missionctl.mission.bidding import BidOracle
 from missionctl.mission.events import EventLog
+from missionctl.mission.pool import PoolIndex
 from missionctl.mission.views import AgentView, TaskRecord
 from missionctl.protocol import (
     AgentCommand,
@@ -79,6 +80,11 @@ class _OpenRound:
     number: int
     opened_s: float
     expected: frozenset[str]
+    #: The tasks new to the pool in this announce (in pool order), and the pool's size.
+    new: list[str] = field(default_factory=list)
+    count: int = 0
+    #: ``Announce.best``: 0, or how many bids each agent made (its cheapest).
+    best: int = 0
     bids: dict[str, dict[str, float]] = field(default_factory=dict)
 
 
@@ -142,6 +148,12 @@ class Coordinator:
         # pool stands still has nothing to reconcile (the agents send one every step).
         self._version = 0
         self._reconciled: dict[str, tuple[int, str | None, tuple[str, ...]]] = {}
+        self._index = PoolIndex()
+        # The last announce's number and pool, and the last round each agent bid in: the next
+        # announce sends the difference to the agents that have that pool, the pool to others.
+        self._last_pool: set[str] = set()
+        self._last_number = 0
+        self._answered: dict[str, int] = {}
 
     def restore_views(self, now_s: float, *, lost: set[str]) -> None:
         """A resumed mission at ``now_s``: every agent heard now except those lost before, and
@@ -158,15 +170,18 @@ class Coordinator:
         heartbeat is reconciled against it, even one that repeats the last."""
         self._version += 1
         self._reconciled.clear()
+        self._index.rebuild(self.tasks.values())
+        self._last_pool, self._last_number = set(), 0
 
     @property
     def all_closed(self) -> bool:
-        return all(r.closed for r in self.tasks.values())
+        return not self._index.live
 
     # -- the task pool (the operator module checks requests before it calls these) ---------------
     def add_task(self, task: Task, now_s: float) -> None:
         self._version += 1
-        self.tasks[task.id] = TaskRecord(task=task, added_s=now_s)
+        rec = self.tasks[task.id] = TaskRecord(task=task, added_s=now_s)
+        self._index.attach(rec)
         self.log.append(now_s, "task_added", task=task.id, location_m=list(task.location_m))
         self._round_due = True
 
@@ -208,7 +223,8 @@ class Coordinator:
         """Read messages, detect lost agents, reallocate, and hold a round if one is due."""
         self._receive(now_s)
         self._detect_lost(now_s)
-        for rec in self.tasks.values():
+        for tid in self._index.ordered(self._index.reassigning):
+            rec = self.tasks[tid]
             if rec.reassign_at_s is not None and now_s >= rec.reassign_at_s and not rec.closed:
                 self.log.append(now_s, "reassigned", task=rec.task.id, agent=rec.agent)
                 self.reopen(rec)
@@ -240,6 +256,8 @@ class Coordinator:
         if isinstance(message, Heartbeat):
             self._heartbeat(message, now_s)
         elif isinstance(message, Bid):
+            if message.round > self._answered.get(message.agent, 0):
+                self._answered[message.agent] = message.round
             if self._open is not None and message.round == self._open.number:
                 self._open.bids[message.agent] = message.lengths_m
         elif isinstance(message, Started):
@@ -274,9 +292,8 @@ class Coordinator:
         if self._reconciled.get(name) == state:
             return  # the same holdings against the same pool: nothing can have changed
         held = {hb.executing, *hb.queue}
-        for rec in self.tasks.values():
-            if rec.agent != name:
-                continue
+        for tid in self._index.ordered(self._index.held.get(name, ())):
+            rec = self.tasks[tid]
             if rec.status in ("queued", "executing") and rec.task.id not in held:
                 # The agent dropped it (it finished its task out of contact and let its queue go,
                 # or an operator command sent it home).
@@ -312,9 +329,8 @@ class Coordinator:
             view.lost = True
             self._version += 1
             self.log.append(now_s, "agent_lost", agent=name, last_heard_s=view.last_heard_s)
-            for rec in self.tasks.values():
-                if rec.agent != name or rec.closed:
-                    continue
+            for tid in self._index.ordered(self._index.held.get(name, ())):
+                rec = self.tasks[tid]
                 if rec.status == "queued":
                     self.log.append(
                         now_s, "unassigned", task=rec.task.id, agent=name, reason="lost"
@@ -333,32 +349,85 @@ class Coordinator:
         view = self.views[name]
         return not view.lost and view.command is None
 
-    def _pool(self, bidders: Sequence[str]) -> list[TaskRecord]:
-        return [
-            r
-            for r in self.tasks.values()
-            if r.status == "open" or (r.status in ("queued", "executing") and r.agent in bidders)
-        ]
+    def _pool(self, bidders: Sequence[str]) -> set[str]:
+        """The round's pool: the open tasks and the bidders' tasks (queued or in execution)."""
+        ids = set(self._index.open)
+        for name in bidders:
+            ids |= self._index.held.get(name, set())
+        return ids
+
+    def _executing(self, names: Sequence[str]) -> set[str]:
+        """The tasks that ``names`` execute, in the coordinator's view of the pool."""
+        held = self._index.held
+        return {t for n in names for t in held.get(n, ()) if self.tasks[t].status == "executing"}
+
+    def _keepers(self, names: Sequence[str]) -> tuple[str, ...]:
+        """The agents whose bids a one-step policy will not use: their heartbeat and the pool
+        agree that they execute a task (so the round keeps it with them)."""
+        if self.policy.plans_queues or self.settings.preempt:
+            return ()
+        out = []
+        for name in names:
+            rec = self.tasks.get(self.views[name].executing or "")
+            if rec is not None and rec.status == "executing" and rec.agent == name:
+                out.append(name)
+        return tuple(out)
 
     def _announce(self, now_s: float) -> None:
         if self.paused or self.aborted:
             return
         expected = [n for n in self.views if self.in_auction(n)]
-        candidates = [
-            r for r in self._pool(expected) if r.status != "executing" or self.settings.preempt
-        ]
-        if not expected or not candidates:
+        ids = self._pool(expected)
+        if not self.settings.preempt:
+            ids -= self._executing(expected)
+        if not expected or not ids:
             return
         self._announced += 1
-        self._open = _OpenRound(self._announced, now_s, frozenset(expected))
-        tasks = tuple(TaskInfo.of(r.task) for r in candidates)
-        self.endpoint.send(Announce(round=self._announced, tasks=tasks), BROADCAST)
+        number, index = self._announced, self._index
+        base, last = self._last_number, self._last_pool
+        new = ids - last
+        # By the mission's size, not the pool's: a pool that shrinks as tasks are done would
+        # switch back to a field per task when most fields were never computed.
+        best = self.policy.bids_wanted(len(expected), len(self.tasks))
+        keep = self._keepers(expected)
+        self._open = _OpenRound(
+            number, now_s, frozenset(expected), index.ordered(new), len(ids), best
+        )
+        stale = [n for n in expected if base == 0 or self._answered.get(n) != base]
+        if len(stale) < len(expected):
+            changed = index.ordered(new | (index.edited & ids))
+            delta = Announce(
+                number,
+                tuple(TaskInfo.of(self.tasks[t].task) for t in changed),
+                since=base,
+                withdrawn=tuple(index.ordered(last - ids)),
+                best=best,
+                keep=keep,
+            )
+            self.endpoint.send(delta, BROADCAST)
+        if stale:
+            pool = tuple(TaskInfo.of(self.tasks[t].task) for t in index.ordered(ids))
+            whole = Announce(number, pool, best=best, keep=keep)
+            if len(stale) == len(expected):
+                self.endpoint.send(whole, BROADCAST)
+            else:
+                for name in stale:
+                    self.endpoint.send(whole, name)
+        index.edited.clear()
+        self._last_pool, self._last_number = ids, number
 
     def _close(self, now_s: float) -> None:
         assert self._open is not None
-        bids, self._open = self._open.bids, None
+        held, self._open = self._open, None
+        bids = held.bids
         bidders = [n for n in self.views if n in bids and self.in_auction(n)]
-        pool = self._pool(bidders)
+        ids = self._pool(bidders)
+        if held.best:
+            # Bounded bids: the tasks nobody bid on cannot be awarded; the bidders' own stay.
+            bid_on = set().union(*(bids[n].keys() for n in bidders))
+            mine = set().union(*(self._index.held.get(n, set()) for n in bidders))
+            ids &= bid_on | mine
+        pool = [self.tasks[t] for t in self._index.ordered(ids)]
         announceable = [r for r in pool if r.status != "executing" or self.settings.preempt]
         if not bidders or not announceable:
             return
@@ -367,7 +436,7 @@ class Coordinator:
         oracle = BidOracle({n: bids[n] for n in bidders}, self.task_oracle)
         result = run_round(states, tstates, self.policy, oracle, preempt=self.settings.preempt)
         self.rounds += 1
-        self.log.append(now_s, "announced", round=self.rounds, tasks=list(result.announced))
+        self.log.append(now_s, "announced", round=self.rounds, tasks=held.new, count=held.count)
         self._log_bids(result, now_s)
         awards = {n: tuple(result.awards.get(n, ())) for n in bidders}
         self._apply(awards, now_s)
@@ -423,8 +492,9 @@ class Coordinator:
         for name, queue in awards.items():
             # Tasks this bidder held (not in execution) that went elsewhere or nowhere: back to
             # the pool unless re-awarded below.
-            for rec in self.tasks.values():
-                if rec.agent == name and rec.status == "queued" and rec.task.id not in given:
+            for tid in list(self._index.held.get(name, ())):
+                rec = self.tasks[tid]
+                if rec.status == "queued" and tid not in given:
                     rec.status, rec.agent = "open", None
             for k, tid in enumerate(queue):
                 rec = self.tasks[tid]

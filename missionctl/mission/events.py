@@ -5,7 +5,8 @@ Event types (``Event.type``):
 ``task_added``, ``task_cancelled``
     The operator added or cancelled a task (cancelled tasks are never awarded again).
 ``announced``
-    A round opened: ``data["tasks"]`` lists the announced task ids, ``data["round"]`` its number.
+    A round was held: ``data["round"]`` its number, ``data["tasks"]`` the task ids new to the pool
+    since the round before (added, or given back), ``data["count"]`` how many it announced.
 ``bids``
     A round's bids, summarized: ``data["bidders"]`` and ``data["count"]`` (agents that bid, and
     bids made), and ``data["best"]``, each bidder's lowest bid as ``[task id, cost]``.

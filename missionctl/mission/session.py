@@ -153,6 +153,8 @@ class MissionRun:
         else:
             self.planner = planner
             self.planners = {a.name: planner for a in mission.agents}
+        for shared in {id(p): p for p in self.planners.values()}.values():
+            shared.clear_searches()
         check_points(mission, self.pending, self.grid)
         check_ceilings(mission, self.grid, self.planners)
         check_reachable(mission, tasks, self.planners)

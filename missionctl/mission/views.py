@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import Any
 
 from missionctl.protocol import AgentCommand
 from missionctl.spec.model import Task, Vec3
@@ -24,6 +25,8 @@ __all__ = [
 
 #: The statuses of a task that is done with: never announced again.
 CLOSED = frozenset({"finished", "cancelled", "assumed_done"})
+#: The attributes of a task record whose changes its pool index follows.
+_INDEXED = frozenset({"task", "status", "agent", "reassign_at_s"})
 
 
 class MissionState(StrEnum):
@@ -49,6 +52,15 @@ class TaskRecord:
     assigned_s: float | None = None
     finished_s: float | None = None
     reassign_at_s: float | None = None
+    #: The coordinator's :class:`~missionctl.mission.pool.PoolIndex`, told of every change.
+    _index: Any = field(default=None, init=False, repr=False, compare=False)
+
+    def __setattr__(self, name: str, value: object) -> None:
+        object.__setattr__(self, name, value)
+        if name in _INDEXED:
+            index = self.__dict__.get("_index")
+            if index is not None:
+                index.changed(self, name)
 
     @property
     def closed(self) -> bool:

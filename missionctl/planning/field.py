@@ -6,6 +6,7 @@ goal, and the shortest-path tree rooted at the goal gives every voxel's next ste
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -19,10 +20,12 @@ __all__ = [
     "NO_STEP",
     "POOL_MIN_FIELDS",
     "CostToGoField",
+    "SearchTree",
     "compute_field",
     "compute_fields",
     "field_arrays",
     "field_from",
+    "nearest_search",
     "tree_lengths_m",
 ]
 
@@ -235,3 +238,77 @@ def field_from(
     if n_nodes and not np.all((step < 27) | (step == NO_STEP)):
         return None  # a step that is no neighbour would walk a path off the graph
     return CostToGoField(goal_node=goal_node, length_m=length, step=step, graph=graph)
+
+
+@dataclass(frozen=True, eq=False)
+class SearchTree:
+    """A least-cost search from one start node, settled up to ``limit`` of cost.
+
+    Every node with ``cost <= limit`` has its least cost and its way back to the root
+    (``parent``); the others are ``inf`` and -1. The graph is symmetric, so the reversed way back
+    is a least-cost path from the root out to the node, as a goal's field would give it.
+    """
+
+    root: int
+    cost: npt.NDArray[np.float64]
+    parent: npt.NDArray[np.int32]
+    limit: float
+    graph: VoxelGraph = field(repr=False)
+
+    def node_path(self, node: int) -> npt.NDArray[np.int64]:
+        """Nodes from the root to ``node`` (which must be settled)."""
+        out = [int(node)]
+        parent = self.parent
+        while out[-1] != self.root:
+            out.append(int(parent[out[-1]]))
+        return np.asarray(out[::-1], dtype=np.int64)
+
+    def lengths_m(self, nodes: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
+        """Length [m] of the way from the root to each of ``nodes`` (settled), all at once."""
+        cur = np.asarray(nodes, dtype=np.int64).copy()
+        acc = np.zeros(len(cur))
+        coords, parent, res = self.graph.coords, self.parent, self.graph.resolution_m
+        going = cur != self.root
+        while going.any():
+            at = cur[going]
+            up = parent[at].astype(np.int64)
+            acc[going] += np.sqrt(np.count_nonzero(coords[up] != coords[at], axis=1)) * res
+            cur[going] = up
+            going = cur != self.root
+        return acc
+
+
+def nearest_search(
+    graph: VoxelGraph,
+    start: int,
+    targets: npt.NDArray[np.bool_],
+    k: int,
+    *,
+    limit: float,
+) -> tuple[SearchTree, npt.NDArray[np.int64]]:
+    """The ``k`` target nodes cheapest to reach from ``start`` (fewer if fewer can be reached).
+
+    A Dijkstra bounded at ``limit`` of cost (:func:`scipy.sparse.csgraph.dijkstra`), widened
+    fourfold until it settles ``k`` targets or the whole region of ``start``: a search settles
+    the nearest few hundred voxels, not the map. Returns the search and the targets found,
+    cheapest first.
+    """
+    from scipy.sparse.csgraph import dijkstra
+
+    want = min(int(k), int(np.count_nonzero(targets)))
+    limit = max(float(limit), 1e-9)
+    reached = -1
+    while True:
+        cost, parent = dijkstra(
+            graph.matrix, directed=True, indices=start, limit=limit, return_predecessors=True
+        )
+        settled = np.isfinite(cost)
+        hit = np.flatnonzero(settled & targets)
+        n_settled = int(np.count_nonzero(settled))
+        if len(hit) >= want or n_settled == reached or math.isinf(limit):
+            break
+        reached = n_settled
+        limit *= 4.0
+    tree = SearchTree(int(start), cost, parent.astype(np.int32), limit, graph)
+    order = np.argsort(cost[hit], kind="stable")[:want]
+    return tree, hit[order].astype(np.int64)

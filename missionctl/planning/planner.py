@@ -14,19 +14,24 @@ from missionctl.maps.diagnosis import diagnose
 from missionctl.maps.voxelmap import VoxelMap, format_point
 from missionctl.planning.field import (
     CostToGoField,
+    SearchTree,
     compute_field,
     compute_fields,
     field_arrays,
     field_from,
+    nearest_search,
 )
 from missionctl.planning.graph import VoxelGraph, build_graph
 from missionctl.planning.path import PlannedPath, polyline_length_m, simplify
 from missionctl.spec.model import RiskParams, Vec3
 
-__all__ = ["DEFAULT_UNKNOWN_REACH_M", "Planner"]
+__all__ = ["DEFAULT_UNKNOWN_REACH_M", "KEPT_SEARCHES", "Planner"]
 
 #: How far [m] into unknown space, from the nearest free voxel, the planner may go by default.
 DEFAULT_UNKNOWN_REACH_M = 1.0
+#: How many bounded searches (:meth:`Planner.nearest`) a planner keeps, by start voxel: an agent
+#: bids from where it hovers and flies from there next, and agents share their planner.
+KEPT_SEARCHES = 16
 
 
 class Planner:
@@ -92,6 +97,9 @@ class Planner:
         self._store = cache if graph_key is not None else None
         self._graph_key = graph_key
         self._labels: npt.NDArray[np.int32] | None = None
+        self._searches: OrderedDict[int, SearchTree] = OrderedDict()
+        self._edge_max = math.nan
+        self._reach = 0.0
 
     # -- points -----------------------------------------------------------------------------
     def nodes_at(self, points_m: npt.ArrayLike) -> npt.NDArray[np.int64]:
@@ -207,13 +215,62 @@ class Planner:
         labels = self.components()
         return (starts >= 0) & (labels[np.maximum(starts, 0)] == labels[goal])
 
+    def nearest(
+        self, start_m: npt.ArrayLike, targets: npt.NDArray[np.bool_], k: int
+    ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.float64]]:
+        """The ``k`` nodes of ``targets`` (a mask over the graph's nodes) that the start reaches
+        at least cost, cheapest first, and their path lengths [m]; fewer if fewer are reachable.
+
+        One Dijkstra bounded to the nearest of them (:func:`~.field.nearest_search`) instead of
+        a cost-to-go field per target: a pool of 10,000 tasks has no room for their fields. The
+        search is kept, and :meth:`path` from the same start voxel to a node it settled is read
+        off it.
+        """
+        start = int(self.nodes_at(start_m)[0])
+        if start < 0 or k < 1:
+            return np.zeros(0, np.int64), np.zeros(0)
+        if math.isnan(self._edge_max):
+            data = np.asarray(getattr(self.graph.matrix, "data", np.zeros(1)))
+            self._edge_max = float(data.max()) if data.size else 1.0
+        tree = self._searches.get(start)
+        if tree is not None:
+            self._searches.move_to_end(start)
+            hit = np.flatnonzero(np.isfinite(tree.cost) & targets)
+            if len(hit) >= k or math.isinf(tree.limit):
+                hit = hit[np.argsort(tree.cost[hit], kind="stable")[:k]]
+                return hit.astype(np.int64), tree.lengths_m(hit)
+        # The last search's reach is the best guess for this one (the agent moved on by a task,
+        # the pool by one less): a search costs little more than the voxels it settles.
+        tree, hit = nearest_search(
+            self.graph, start, targets, k, limit=max(2.0 * self._edge_max, 1.5 * self._reach)
+        )
+        if len(hit):
+            self._reach = float(tree.cost[hit[-1]])
+        self._searches[start] = tree
+        while len(self._searches) > KEPT_SEARCHES:
+            self._searches.popitem(last=False)
+        return hit, tree.lengths_m(hit)
+
+    def _search_from(self, start_node: int, goal_node: int) -> SearchTree | None:
+        tree = self._searches.get(start_node) if start_node >= 0 and goal_node >= 0 else None
+        if tree is None or not math.isfinite(float(tree.cost[goal_node])):
+            return None
+        return tree
+
     @property
     def cached_fields(self) -> int:
         return len(self._fields)
 
     def clear_cache(self) -> None:
-        """Forget every cached cost-to-go field."""
+        """Forget every cached cost-to-go field and kept search."""
         self._fields.clear()
+        self.clear_searches()
+
+    def clear_searches(self) -> None:
+        """Forget the kept searches (a new mission on this planner: its paths must not depend
+        on where an earlier one bid from)."""
+        self._searches.clear()
+        self._reach = 0.0
 
     # -- lengths and costs ------------------------------------------------------------------
     def lengths_m(self, starts_m: npt.ArrayLike, goal_m: npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -295,8 +352,18 @@ class Planner:
         NoPath
             As :meth:`length_m`.
         """
-        start_node, field = self._pair(start_m, goal_m)
-        nodes = field.node_path(start_node)
+        ends = self.nodes_at(np.vstack([np.reshape(start_m, 3), np.reshape(goal_m, 3)]))
+        tree = self._search_from(int(ends[0]), int(ends[1]))
+        if tree is not None:
+            # The start's bounded search reached the goal (the agent bid from here).
+            nodes = tree.node_path(int(ends[1]))
+            length = float(tree.lengths_m(nodes[-1:])[0])
+            cost = float(tree.cost[nodes[-1]])
+        else:
+            start_node, field = self._pair(start_m, goal_m)
+            nodes = field.node_path(start_node)
+            length = float(field.length_m[start_node])
+            cost = field.path_cost(nodes)
         vm = self.voxel_map
         start = np.asarray(start_m, dtype=float).reshape(3)
         goal = np.asarray(goal_m, dtype=float).reshape(3)
@@ -309,7 +376,7 @@ class Planner:
         waypoints = tuple((float(x), float(y), float(z)) for x, y, z in pts)
         return PlannedPath(
             waypoints_m=waypoints,
-            length_m=float(field.length_m[start_node]),
-            cost=field.path_cost(nodes),
+            length_m=length,
+            cost=cost,
             flown_length_m=polyline_length_m(pts),
         )

@@ -105,7 +105,14 @@ def _fields(m: Message) -> list[Any]:
             None if m.command is None else m.command.value,
         ]
     if isinstance(m, Announce):
-        return [m.round, [_task(t) for t in m.tasks]]
+        return [
+            m.round,
+            [_task(t) for t in m.tasks],
+            m.since,
+            list(m.withdrawn),
+            m.best,
+            list(m.keep),
+        ]
     if isinstance(m, Bid):
         return [m.round, m.agent, m.lengths_m]
     if isinstance(m, Award):
@@ -259,8 +266,15 @@ def _heartbeat(f: list[Any]) -> Heartbeat:
 _DECODERS: dict[int, tuple[str, int, Callable[[list[Any]], Message]]] = {
     1: (
         "announce",
-        2,
-        lambda f: Announce(_int(f[0], "round"), tuple(map(_task_info, _list(f[1], "tasks")))),
+        6,
+        lambda f: Announce(
+            _int(f[0], "round"),
+            tuple(map(_task_info, _list(f[1], "tasks"))),
+            _int(f[2], "since"),
+            _strs(f[3], "withdrawn"),
+            _int(f[4], "best"),
+            _strs(f[5], "keep"),
+        ),
     ),
     2: ("bid", 3, lambda f: Bid(_int(f[0], "round"), _str(f[1], "agent"), _lengths(f[2]))),
     3: (

@@ -33,7 +33,7 @@ __all__ = [
 ]
 
 #: The version every encoded message carries; a receiver refuses any other.
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 #: The address of the coordinator on a transport (agents are addressed by their names).
 COORDINATOR = "coordinator"
 
@@ -78,10 +78,25 @@ class TaskInfo:
 
 @dataclass(frozen=True)
 class Announce:
-    """Round ``round`` is open: bid on these tasks."""
+    """Round ``round`` is open: bid on the tasks of the pool.
+
+    With ``since`` 0, ``tasks`` is the whole pool. Otherwise the pool is that of announce
+    ``since``, less the ``withdrawn`` ids, with ``tasks`` added (or replacing a task of the same
+    id, edited): a round announces what changed, not the whole pool again. An agent that did not
+    apply announce ``since`` ignores it; the coordinator sends the whole pool to every agent that
+    did not bid in round ``since``.
+
+    ``best`` 0 asks for a bid on every task of the pool; ``best`` k > 0 on the k tasks the agent
+    reaches at least cost (a one-step policy over a large pool needs no more). The agents named
+    in ``keep`` keep their task in execution this round and answer with an empty bid.
+    """
 
     round: int
     tasks: tuple[TaskInfo, ...]
+    since: int = 0
+    withdrawn: tuple[str, ...] = ()
+    best: int = 0
+    keep: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -34,11 +34,17 @@ REPORTS = Path(__file__).parent / "reports"
 def _comparable(doc: dict[str, Any]) -> dict[str, Any]:
     """The report without what changed on purpose since: the byte count (now of the encoded
     messages), in ``tasks[]`` the new ``status`` and ``execution_s`` (now the difference of
-    the times as written, which can move it by 1 ms), and the bids (since issue 16 one ``bids``
-    summary per round instead of a ``bid`` event per agent, unless ``--log-bids``)."""
+    the times as written, which can move it by 1 ms), the bids (since issue 16 one ``bids``
+    summary per round instead of a ``bid`` event per agent, unless ``--log-bids``) and what an
+    ``announced`` event lists (since issue 17's growth, the tasks new to the pool and a count,
+    not the whole pool again)."""
     doc = dict(doc)
     doc.pop("bytes_exchanged")
-    doc["events"] = [e for e in doc["events"] if e["type"] not in ("bid", "bids")]
+    doc["events"] = [
+        {**e, "data": {"round": e["data"]["round"]}} if e["type"] == "announced" else e
+        for e in doc["events"]
+        if e["type"] not in ("bid", "bids")
+    ]
     doc["tasks"] = [
         {k: v for k, v in t.items() if k not in ("status", "execution_s")} for t in doc["tasks"]
     ]

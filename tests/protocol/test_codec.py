@@ -42,7 +42,15 @@ tasks = st.builds(
     priority=times,
 )
 messages = st.one_of(
-    st.builds(Announce, round=seqs, tasks=st.tuples(tasks) | st.tuples(tasks, tasks)),
+    st.builds(
+        Announce,
+        round=seqs,
+        tasks=st.tuples(tasks) | st.tuples(tasks, tasks),
+        since=seqs,
+        withdrawn=st.tuples() | st.tuples(names),
+        best=seqs,
+        keep=st.tuples() | st.tuples(names, names),
+    ),
     st.builds(Bid, round=seqs, agent=names, lengths_m=st.dictionaries(names, times, max_size=5)),
     st.builds(Award, agent=names, seq=seqs, round=seqs, queue=st.tuples() | st.tuples(tasks)),
     st.builds(Cancel, agent=names, seq=seqs, task=names, reason=names),
@@ -102,7 +110,7 @@ def test_a_heartbeat_is_compact() -> None:
 @pytest.mark.parametrize(
     ("items", "message"),
     [
-        ([2, 6, "a", "T1", 1.0], f"protocol version 2; this side speaks {PROTOCOL_VERSION}"),
+        ([3, 6, "a", "T1", 1.0], f"protocol version 3; this side speaks {PROTOCOL_VERSION}"),
         ([PROTOCOL_VERSION, 99, "a"], "unknown message kind 99"),
         ([PROTOCOL_VERSION, 6, "a", "T1"], "a started message has 3 fields, not 2"),
         ([PROTOCOL_VERSION, 6, "a", 7, 1.0], "started: task must be a string, not int"),

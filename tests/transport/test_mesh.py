@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import logging
 
-from missionctl.protocol import COORDINATOR, Announce, Finished, Message, Started
+from missionctl.protocol import (
+    COORDINATOR,
+    PROTOCOL_VERSION,
+    Announce,
+    Finished,
+    Message,
+    Started,
+)
 from missionctl.spec.model import CommsNode, Vec3
 from missionctl.transport import BROADCAST, SimulatedMesh
 
@@ -57,7 +64,8 @@ def test_bytes_that_do_not_decode_are_logged_dropped_and_counted() -> None:
     logger = logging.getLogger("missionctl.transport")
     logger.addHandler(handler)  # on the logger itself: whatever other tests did to propagation
     try:
-        coordinator._deliver(b"\x93\x01\x63\xa1x")  # [1, 99, "x"]: an unknown kind
+        # [version, 99, "x"]: an unknown kind
+        coordinator._deliver(bytes([0x93, PROTOCOL_VERSION, 0x63, 0xA1]) + b"x")
         coordinator._deliver(b"\xc1")
         assert coordinator.receive() == []  # a polling endpoint decodes here
     finally:
