@@ -26,6 +26,7 @@ __all__ = [
     "field_arrays",
     "field_from",
     "nearest_search",
+    "path_length_m",
     "tree_lengths_m",
 ]
 
@@ -258,24 +259,22 @@ class SearchTree:
     def node_path(self, node: int) -> npt.NDArray[np.int64]:
         """Nodes from the root to ``node`` (which must be settled)."""
         out = [int(node)]
-        parent = self.parent
-        while out[-1] != self.root:
+        parent, root = self.parent, self.root
+        while out[-1] != root:
             out.append(int(parent[out[-1]]))
         return np.asarray(out[::-1], dtype=np.int64)
 
     def lengths_m(self, nodes: npt.NDArray[np.int64]) -> npt.NDArray[np.float64]:
-        """Length [m] of the way from the root to each of ``nodes`` (settled), all at once."""
-        cur = np.asarray(nodes, dtype=np.int64).copy()
-        acc = np.zeros(len(cur))
-        coords, parent, res = self.graph.coords, self.parent, self.graph.resolution_m
-        going = cur != self.root
-        while going.any():
-            at = cur[going]
-            up = parent[at].astype(np.int64)
-            acc[going] += np.sqrt(np.count_nonzero(coords[up] != coords[at], axis=1)) * res
-            cur[going] = up
-            going = cur != self.root
-        return acc
+        """Length [m] of the way from the root to each of ``nodes`` (settled)."""
+        return np.array([path_length_m(self.graph, self.node_path(n)) for n in nodes.tolist()])
+
+
+def path_length_m(graph: VoxelGraph, nodes: npt.NDArray[np.int64]) -> float:
+    """Length [m] of a path of 26-neighbour steps: each is 1, 2 or 3 axes of one voxel."""
+    if len(nodes) < 2:
+        return 0.0
+    steps = np.count_nonzero(np.diff(graph.coords[nodes], axis=0), axis=1)
+    return float(np.sqrt(steps).sum() * graph.resolution_m)
 
 
 def nearest_search(

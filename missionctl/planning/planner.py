@@ -20,6 +20,7 @@ from missionctl.planning.field import (
     field_arrays,
     field_from,
     nearest_search,
+    path_length_m,
 )
 from missionctl.planning.graph import VoxelGraph, build_graph
 from missionctl.planning.path import PlannedPath, polyline_length_m, simplify
@@ -357,7 +358,7 @@ class Planner:
         if tree is not None:
             # The start's bounded search reached the goal (the agent bid from here).
             nodes = tree.node_path(int(ends[1]))
-            length = float(tree.lengths_m(nodes[-1:])[0])
+            length = path_length_m(self.graph, nodes)
             cost = float(tree.cost[nodes[-1]])
         else:
             start_node, field = self._pair(start_m, goal_m)
