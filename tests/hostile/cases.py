@@ -181,8 +181,13 @@ def yaml_cases(folder: Path) -> dict[str, Case]:
         ("nan_delay", "vehicles: {1: {delay_out_s: .nan}}\n", "must be a finite number, got .nan"),
         ("boolean_probability", "all: {loss_in: true}\n", "must be a probability in [0, 1]"),
         ("boolean_count", "all: {ack_lost: true}\n", "must be a count from 0"),
+        # JSON's NaN and Infinity are no JSON, and no fault value.
+        ("json_nan.json", '{"all": {"delay_out_s": NaN}}', "not valid JSON: NaN is not a number"),
+        ("json_boolean.json", '{"vehicles": {"1": {"loss_in": true}}}', "got True"),
+        ("json_same_vehicle.json", '{"vehicles": {"1": {}, "01": {}}}', "is given twice"),
     ):
-        path = folder / f"faults_{name}.yaml"
+        path = folder / (name if name.endswith(".json") else f"faults_{name}.yaml")
+        name = name.removesuffix(".json")
         path.write_text(text)
         cases[f"emulate_faults-{name}"] = Case(("emulate", "--faults", str(path)), 1, message)
     # What must keep working: anchors and merge keys within the limit (a merged key may not be
