@@ -25,7 +25,7 @@ import numpy.typing as npt
 
 from missionctl.errors import MapError
 from missionctl.maps.budget import grid_shape
-from missionctl.maps.voxelmap import FREE, OCCUPIED, Labelling, VoxelMap
+from missionctl.maps.voxelmap import FREE, OCCUPIED, Labelling, VoxelMap, count_values
 
 __all__ = [
     "DEFAULT_CAVE_SIZE_M",
@@ -298,7 +298,7 @@ def generate_cave(
         carve(np.minimum(a, b) - radius - 1, np.maximum(a, b) + radius + 1, capsule)
     labels, n = ndimage.label(free)
     if n > 1:
-        sizes = np.bincount(labels.reshape(-1))
+        sizes = count_values(labels, n + 1)
         sizes[0] = 0
         free = labels == int(np.argmax(sizes))
     state = np.where(free, np.uint8(FREE), np.uint8(OCCUPIED))

@@ -247,32 +247,18 @@ def declared_counts(path: Path, size: int, *, as_points: bool = False) -> Declar
     return found
 
 
+DOWNSAMPLE = "downsample it (for example open3d's voxel_down_sample at the map's resolution)"
+
+
 def check_declared(path: Path, found: Declared) -> None:
     """Refuse a file whose declared triangles, vertices or points pass the budget."""
-    if found.triangles is not None:
-        check_count(
-            found.triangles,
-            MAX_TRIANGLES,
-            subject=f"{path}: the mesh has",
-            unit="triangles",
-            fix=DECIMATE,
-        )
-    if found.vertices is not None:
-        check_count(
-            found.vertices,
-            MAX_VERTICES,
-            subject=f"{path}: the mesh has",
-            unit="vertices",
-            fix=DECIMATE,
-        )
-    if found.points is not None:
-        check_count(
-            found.points,
-            MAX_POINTS,
-            subject=f"{path}: the point cloud has",
-            unit="points",
-            fix="downsample it (for example open3d's voxel_down_sample at the map's resolution)",
-        )
+    for count, limit, what, unit, fix in (
+        (found.triangles, MAX_TRIANGLES, "mesh", "triangles", DECIMATE),
+        (found.vertices, MAX_VERTICES, "mesh", "vertices", DECIMATE),
+        (found.points, MAX_POINTS, "point cloud", "points", DOWNSAMPLE),
+    ):
+        if count is not None:
+            check_count(count, limit, subject=f"{path}: the {what} has", unit=unit, fix=fix)
 
 
 #: The most bytes an ``.npz`` map's small members (origin, resolution, labelling) may hold.

@@ -20,7 +20,15 @@ import numpy.typing as npt
 from missionctl.errors import MapError
 from missionctl.maps.freespace import close_gaps, closed_space, open_top_space
 from missionctl.maps.progress import Report, noop
-from missionctl.maps.voxelmap import FREE, OCCUPIED, UNKNOWN, Labelling, VoxelMap, format_point
+from missionctl.maps.voxelmap import (
+    FREE,
+    OCCUPIED,
+    UNKNOWN,
+    Labelling,
+    VoxelMap,
+    count_values,
+    format_point,
+)
 from missionctl.spec.model import FreeSpaceSpec, Vec3
 
 __all__ = ["MIN_FREE_FRACTION", "MIN_FREE_VOXELS", "label_free_space"]
@@ -95,7 +103,7 @@ def _fill(
     if not seeds:
         if n == 0:
             return _Fill(rule, np.zeros(space.shape, dtype=bool))
-        sizes = np.bincount(labels.reshape(-1))
+        sizes = count_values(labels, n + 1)
         sizes[0] = 0
         return _Fill(rule, labels == int(np.argmax(sizes)))
     chosen = set()

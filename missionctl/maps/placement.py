@@ -17,7 +17,7 @@ import numpy.typing as npt
 from missionctl.errors import MapError
 from missionctl.maps.ceiling import under_ceiling
 from missionctl.maps.risk import clearance_m as _clearance
-from missionctl.maps.voxelmap import FREE, OCCUPIED, VoxelMap
+from missionctl.maps.voxelmap import FREE, OCCUPIED, VoxelMap, count_values
 from missionctl.spec.model import Vec3
 
 __all__ = [
@@ -40,8 +40,8 @@ def _labels(state: npt.NDArray[np.uint8]) -> tuple[npt.NDArray[np.int32], int]:
 
 def largest_free_component(state: npt.NDArray[np.uint8]) -> npt.NDArray[np.bool_]:
     """Mask of the largest 26-connected region of free voxels."""
-    labels, _ = _labels(state)
-    sizes = np.bincount(labels.ravel())
+    labels, n = _labels(state)
+    sizes = count_values(labels, n + 1)
     sizes[0] = 0
     return np.asarray(labels == int(np.argmax(sizes)))
 

@@ -25,7 +25,7 @@ from missionctl.errors import MapError
 from missionctl.files import atomic_output, require_input
 from missionctl.maps.headers import check_npz
 
-__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "Labelling", "VoxelMap", "format_point"]
+__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "Labelling", "VoxelMap", "count_values", "format_point"]
 
 #: State of a voxel that is known to be empty.
 FREE = 0
@@ -75,6 +75,21 @@ class Labelling:
             open_top_height_m=None if height is None else float(height),
             warnings=tuple(str(w) for w in data.get("warnings", ())),
         )
+
+
+#: Values counted at a time by :func:`count_values`.
+CHUNK_VALUES = 1 << 23
+
+
+def count_values(values: npt.NDArray[np.integer], n: int) -> npt.NDArray[np.int64]:
+    """How many of ``values`` (a grid of labels or states) are 0, 1, ... n - 1, a chunk at a
+    time: ``np.bincount`` casts its whole input to int64, which for a grid at the voxel budget
+    is an 800 MB copy."""
+    flat = values.reshape(-1)
+    tally = np.zeros(n, dtype=np.int64)
+    for lo in range(0, len(flat), CHUNK_VALUES):
+        tally += np.bincount(flat[lo : lo + CHUNK_VALUES], minlength=n)
+    return tally
 
 
 def format_point(point: Any) -> str:
@@ -173,7 +188,7 @@ class VoxelMap:
 
     def counts(self) -> dict[str, int]:
         """Number of free, occupied and unknown voxels."""
-        tally = np.bincount(self._state.reshape(-1), minlength=3)
+        tally = count_values(self._state, 3)
         return {
             "free": int(tally[FREE]),
             "occupied": int(tally[OCCUPIED]),
