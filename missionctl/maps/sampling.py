@@ -81,25 +81,28 @@ def _turned(
     """Corners (a, b, c) of triangles (T, 3, 3), turned so that a-b is the longest edge (found
     if ``turn`` is None), and the turn."""
     if turn is None:
-        edges = np.linalg.norm(corners - np.roll(corners, -1, axis=1), axis=2)
-        turn = np.argmax(edges, axis=1).astype(np.int8)
+        turn = np.argmax(_lengths(np.roll(corners, -1, axis=1) - corners), axis=1).astype(np.int8)
     order = (turn[:, None].astype(np.int64) + np.arange(3)[None, :]) % 3
     turned = np.take_along_axis(corners, order[:, :, None], axis=1)
     return turned[:, 0], turned[:, 1], turned[:, 2], turn
 
 
-def sample_bound(
-    a: FloatArray, b: FloatArray, c: FloatArray, rows: IntArray, spacing_m: float
-) -> FloatArray:
-    """An upper bound of the samples of each triangle's segments.
+def _lengths(vectors: FloatArray) -> FloatArray:
+    """Euclidean lengths over the last axis (einsum: half ``np.linalg.norm``'s time)."""
+    return np.sqrt(np.einsum("...k,...k->...", vectors, vectors))
 
-    Row ``k`` of ``r`` is ``|b - a| (1 - k / r)`` long, so its samples are at most that over the
+
+def sample_bound(
+    base_m: FloatArray, sides_m: FloatArray, rows: IntArray, spacing_m: float
+) -> FloatArray:
+    """An upper bound of the samples of each triangle's segments, from its longest edge
+    (``base_m``), the sum of its two other edges (``sides_m``) and its rows.
+
+    Row ``k`` of ``r`` is ``base (1 - k / r)`` long, so its samples are at most that over the
     spacing plus 2; the two other edges take at most their length over the spacing plus 2.
     """
-    base = np.linalg.norm(b - a, axis=1) / spacing_m
-    sides = (np.linalg.norm(c - b, axis=1) + np.linalg.norm(a - c, axis=1)) / spacing_m
     n_rows = rows.astype(np.float64) + 1
-    return base * n_rows / 2 + 2 * n_rows + sides + 4
+    return base_m / spacing_m * n_rows / 2 + 2 * n_rows + sides_m / spacing_m + 4
 
 
 def triangle_rows(vertices: FloatArray, triangles: IntArray, spacing_m: float) -> TriangleRows:
@@ -115,14 +118,19 @@ def triangle_rows(vertices: FloatArray, triangles: IntArray, spacing_m: float) -
     bound = 0.0
     for lo in range(0, n, BLOCK_TRIANGLES):
         hi = min(n, lo + BLOCK_TRIANGLES)
-        a, b, c, turn[lo:hi] = _turned(vertices[triangles[lo:hi]])
-        base = np.linalg.norm(b - a, axis=1)
-        twice_area = np.linalg.norm(np.cross(b - a, c - a), axis=1)
+        corners = vertices[triangles[lo:hi]]
+        edges = np.roll(corners, -1, axis=1) - corners  # edge k runs from corner k to k + 1
+        lengths = _lengths(edges)
+        longest = np.argmax(lengths, axis=1)
+        turn[lo:hi] = longest
+        base = np.take_along_axis(lengths, longest[:, None], axis=1)[:, 0]
+        twice_area = _lengths(np.cross(edges[:, 0], edges[:, 1]))
         height = np.divide(twice_area, base, out=np.zeros_like(base), where=base > 0)
         # In floats first: a triangle of 1e300 m must not wrap an int64 round to a negative.
         r = np.maximum(1.0, np.ceil(height / spacing_m))
         rows[lo:hi] = np.minimum(r, 2.0**62).astype(np.int64)
-        bound += float(sample_bound(a, b, c, rows[lo:hi], spacing_m).sum())
+        sides = lengths.sum(axis=1) - base
+        bound += float(sample_bound(base, sides, rows[lo:hi], spacing_m).sum())
     first = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(rows + 3, out=first[1:])
     return TriangleRows(rows=rows, turn=turn, first=first, bound=bound)
@@ -166,8 +174,7 @@ def triangle_segments(
     edge_bc, edge_ca = local == rows + 1, local == rows + 2
     starts[edge_bc], ends[edge_bc] = b[edge_bc], c[edge_bc]
     starts[edge_ca], ends[edge_ca] = c[edge_ca], a[edge_ca]
-    lengths = np.linalg.norm(ends - starts, axis=1)
-    steps = np.ceil(lengths / spacing_m).astype(np.int64)
+    steps = np.ceil(_lengths(ends - starts) / spacing_m).astype(np.int64)
     return starts, ends, steps
 
 
@@ -206,17 +213,21 @@ def segment_voxels(
     u = np.arange(len(seg), dtype=np.float64)
     u -= np.repeat((np.cumsum(counts) - counts).astype(np.float64), counts)
     u /= np.repeat(np.maximum(steps, 1).astype(np.float64), counts)
-    flat = np.zeros(len(seg), dtype=np.int64)
+    # The flat index summed in floats (exact: a grid has far fewer than 2^53 voxels), so that
+    # each axis costs no integer copy.
+    flat = np.zeros(len(seg), dtype=np.float64)
     inside = np.ones(len(seg), dtype=bool)
     strides = (shape[1] * shape[2], shape[2], 1)
     for axis in range(3):
-        c = starts[seg, axis]
-        c += u * deltas[seg, axis]
+        c = np.ascontiguousarray(starts[:, axis])[seg]
+        c += u * np.ascontiguousarray(deltas[:, axis])[seg]
         c += 0.5
         np.floor(c, out=c)
-        inside &= (c >= 0) & (c < shape[axis])
-        flat += c.astype(np.int64) * strides[axis]
-    return flat[inside]
+        inside &= c >= 0
+        inside &= c < shape[axis]
+        c *= strides[axis]
+        flat += c
+    return flat[inside].astype(np.int64)
 
 
 def _chunks(
