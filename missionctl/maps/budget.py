@@ -9,8 +9,8 @@ triangles, points and the samples that voxelize them) the same way, from their h
 format has one.
 
 The limits and what they cost are in docs/planning.md, "Size limits": a generated map at the
-voxel limit peaks at 0.4 to 0.8 GB and an import of 68 M voxels at 1.2 GB, within the 2 GB of
-address space the hostile-input suite gives every command.
+voxel limit peaks at 0.4 to 0.8 GB and an import of 96.5 M voxels at 1.1 GB, within the 2 GB
+of address space the hostile-input suite gives every command.
 """
 
 from __future__ import annotations
