@@ -16,7 +16,7 @@ import numpy as np
 
 from missionctl.errors import MapError
 from missionctl.files import require_input
-from missionctl.maps.budget import MAX_SAMPLES, check_count, grid_shape
+from missionctl.maps.budget import MAX_SAMPLES, check_count, check_voxels, grid_shape
 from missionctl.maps.labelling import label_free_space
 from missionctl.maps.octomap import octomap_to_map, read_octomap
 from missionctl.maps.progress import Report, noop
@@ -139,6 +139,13 @@ def import_map(
     lo, hi = _bounds(vertices, triangles)
     spec = free_space or FreeSpaceSpec()
     pad = spec.gap_voxels + 2
+    # The padding does not shrink at a coarser resolution: its own size is a separate fix.
+    check_voxels(
+        float(2 * pad + 1) ** 3,
+        subject=f"{path}: with gap_voxels {spec.gap_voxels} the grid's padding alone ({pad:,} "
+        "voxels a side) has",
+        fix="use fewer gap voxels (--gap-voxels, map.free_space.gap_voxels)",
+    )
     # Checked before sampling: a tiny resolution would otherwise spend minutes on samples.
     shape = grid_shape(lambda r: grid_for_bounds(lo, hi, r, pad)[1], resolution_m, what=str(path))
     origin, _ = grid_for_bounds(lo, hi, resolution_m, pad)

@@ -13,6 +13,7 @@ import pytest
 from missionctl.errors import MapError
 from missionctl.maps import OCCUPIED, VoxelMap, sampling
 from missionctl.maps.importers import import_map
+from missionctl.spec.model import FreeSpaceSpec
 from tests.maps.hostile_maps import HOSTILE_MAPS, PCD_HEADER, make, stl_of
 
 
@@ -131,4 +132,16 @@ def test_an_allocation_open3d_cannot_make_is_reported_as_such(
     assert str(refused.value) == (
         f"{path}: open3d ran out of memory reading the point cloud (std::bad_alloc): the file is "
         "corrupt, or more than this machine's memory holds"
+    )
+
+
+def test_a_padding_no_resolution_can_fit_names_the_gap_voxels(tmp_path: Path) -> None:
+    path = tmp_path / "t.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    with pytest.raises(MapError) as refused:
+        import_map(path, resolution_m=0.5, free_space=FreeSpaceSpec(gap_voxels=100_000))
+    assert str(refused.value) == (
+        f"{path}: with gap_voxels 100000 the grid's padding alone (100,002 voxels a side) has "
+        "8e+15 voxels (limit 100,000,000); use fewer gap voxels (--gap-voxels, "
+        "map.free_space.gap_voxels)"
     )
