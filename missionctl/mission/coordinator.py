@@ -5,12 +5,18 @@ The coordinator sees the agents only through the messages its transport endpoint
 
 Round timing
     A round is due every ``1 / auction.rate_hz`` seconds of mission time (on a fixed cadence
-    from t = 0) and, in addition, immediately when a task is added, finished, cancelled or given
-    back to the pool. A round with nothing to announce, or no agent to bid, is not held and not
-    counted. The announce is broadcast; an agent that hears it answers with a bid (possibly
-    empty). On a synchronous transport (in process) every bid has arrived when the broadcast
-    returns, and the round closes at once; otherwise it closes when every agent in the auction
-    has bid, or after ``bid_timeout_s``.
+    from t = 0) and, in addition, when a task is added, finished, cancelled or given back to the
+    pool, or an agent is heard again: at once, unless another round asked for by such an event
+    was held less than :data:`EVENT_ROUND_GAP_S` ago (or the period, if shorter); then once that
+    gap has passed. The gap coalesces bursts: an operator adding 20 tasks a second, or a fleet
+    finishing tasks every few steps, gets one round a second that sees them all, rather than a
+    round at every step that re-announces every open task to every agent; a task added is still
+    awarded within one round of the cadence. Periodic rounds do not count against the gap, so a
+    lone event right after one is still answered at once. A round with nothing to announce, or no
+    agent to bid, is not held and not counted. The announce is broadcast; an agent that hears it
+    answers with a bid (possibly empty). On a synchronous transport (in process) every bid has
+    arrived when the broadcast returns, and the round closes at once; otherwise it closes when
+    every agent in the auction has bid, or after ``bid_timeout_s``.
 
 Who bids
     The agents that answered the announce, and are neither lost nor taken out of the auction by
@@ -70,7 +76,11 @@ from missionctl.protocol import (
 from missionctl.spec.model import Agent, AuctionSettings, Task
 from missionctl.transport.base import BROADCAST, Endpoint
 
-__all__ = ["Coordinator", "TaskRecord"]
+__all__ = ["EVENT_ROUND_GAP_S", "Coordinator", "TaskRecord"]
+
+#: The shortest time between a round and one that an event (an add, a finish...) asks for [s of
+#: mission time]; periodic rounds keep their cadence.
+EVENT_ROUND_GAP_S = 1.0
 
 
 @dataclass
@@ -142,6 +152,8 @@ class Coordinator:
         self._period_s = 1.0 / settings.rate_hz if settings.rate_hz > 0 else math.inf
         self._next_round_s = 0.0
         self._round_due = False
+        self._gap_s = min(EVENT_ROUND_GAP_S, self._period_s)
+        self._last_event_round_s = -math.inf
         self._announced = 0
         self._open: _OpenRound | None = None
         # Bumped by every change to the pool: a heartbeat that repeats the last one while the
@@ -237,9 +249,12 @@ class Coordinator:
         if periodic:
             while self._next_round_s <= now_s + 1e-9:
                 self._next_round_s += self._period_s
-        if (periodic or self._round_due) and self._open is None:
+        asked = self._round_due and now_s + 1e-9 >= self._last_event_round_s + self._gap_s
+        if (periodic or asked) and self._open is None:
             self._round_due = False
             self._announce(now_s)
+            if self._open is not None and not periodic:
+                self._last_event_round_s = now_s
             if self._open is not None and self.synchronous:
                 self._receive(now_s)  # the bids, delivered while the announce was sent
                 self._close(now_s)

@@ -40,6 +40,26 @@ def test_a_task_added_mid_mission_is_announced_at_once_and_finished(run: Mission
     assert run.log.since(seqs[-1] - 1) == [seen[-1]]
 
 
+def test_adds_at_every_step_get_one_round_a_second_each_add_in_the_next(run: MissionRun) -> None:
+    # An operator adding a task every step (5 a second): rounds an event asks for come at most
+    # one a second, each with every task added since, so each is announced within a second.
+    _until(run, 31.0)
+    added: dict[str, float] = {}
+    while run.now_s() < 34.0 - 1e-9:
+        tid = f"OP{len(added)}"
+        added[tid] = run.now_s()
+        run.add_task(Task(id=tid, location_m=(30.0, 30.0, 2.0), dwell_s=1.0))
+        run.step()
+        run.advance()
+    run.step()
+    rounds = [e for e in run.log.since(0) if e.type == "announced" and e.t_s >= 31.0 - 1e-9]
+    times = [e.t_s for e in rounds if e.t_s <= 34.0 + 1e-9]
+    assert times == pytest.approx([31.0, 32.0, 33.0, 34.0])
+    for tid, at_s in added.items():
+        first = next(e.t_s for e in rounds if tid in e.data["tasks"])
+        assert at_s - 1e-9 <= first <= at_s + 1.0 + 1e-9
+
+
 def test_refused_requests_say_why(run: MissionRun) -> None:
     with pytest.raises(Conflict, match="task id 'T1' is already taken"):
         run.add_task(Task(id="T1", location_m=(30.0, 30.0, 2.0)))
