@@ -20,7 +20,14 @@ from missionctl.spec.model import Task, Vec3
 if TYPE_CHECKING:
     from missionctl.maps import VoxelMap
 
-__all__ = ["add_task", "cancel_task", "check_location", "command_agent", "edit_task"]
+__all__ = [
+    "add_task",
+    "cancel_task",
+    "check_location",
+    "check_task",
+    "command_agent",
+    "edit_task",
+]
 
 
 def check_location(
@@ -54,12 +61,21 @@ def add_task(
     flight ceiling ``ceiling_m`` of the agents that can do it)."""
     if task.id in coordinator.tasks:
         raise Conflict(f"task id '{task.id}' is already taken")
+    check_task(coordinator, grid, task, ceiling_m=ceiling_m)
+    coordinator.add_task(task, now_s)
+
+
+def check_task(
+    coordinator: Coordinator, grid: VoxelMap, task: Task, *, ceiling_m: float | None = None
+) -> None:
+    """What :func:`add_task` checks of a task apart from its id: a capability some agent has and
+    a free location. It reads only what a mission never changes (the fleet, the map), so it may
+    run without the mission's lock."""
     if task.requires is not None and not any(
         task.requires in a.capabilities for a in coordinator.specs.values()
     ):
         raise Conflict(f"task '{task.id}' requires '{task.requires}', which no agent carries")
     check_location(grid, task.location_m, f"task '{task.id}': location_m", ceiling_m=ceiling_m)
-    coordinator.add_task(task, now_s)
 
 
 def edit_task(

@@ -219,6 +219,9 @@ class MissionRun:
         self._next_s = 0.0
         self._lock = threading.RLock()
         self._names: dict[tuple[str, str], tuple[str, ...]] = {}
+        #: Asked last, when the mission could finish: False keeps it running (a served mission
+        #: with an operator's task acknowledged but not yet in the pool).
+        self.may_finish: Callable[[], bool] = lambda: True
 
     # -- the loop -----------------------------------------------------------------------------
     def start_at(self, t_s: float) -> None:
@@ -278,7 +281,7 @@ class MissionRun:
             self.done = self._land_at_s is None and self._stopped_at_rest()
             return
         at_rest = all(a.failed or a.at_rest_home() for a in agents.values())
-        if not pending and self.coordinator.all_closed and at_rest:
+        if not pending and self.coordinator.all_closed and at_rest and self.may_finish():
             self.done = True
             self._state = MissionState.FINISHED
             return

@@ -2,16 +2,29 @@
 read and commanded by the API's threads, journaled as it goes.
 
 Concurrency: one lock covers the run and what is journaled of it. The mission loop holds it for
-a step; an API call holds it to read a view or to apply a command. A command's batch (the
-command and the events it caused) and every step's batch go, in the order taken, to the
-journal's writing thread; the API answers a command only once its batch is on disk
+a step; a command (other than an add) holds it to apply itself. A command's batch (the command
+and the events it caused) and every step's batch go, in the order taken, to the journal's
+writing thread; the API answers a command only once its batch is on disk
 (:class:`~missionctl.service.writer.Ticket`). The event feeds (``GET /api/events`` and the SSE
 stream) only show events already on disk, so no client ever sees an event that a crash could
 take back.
+
+Nothing the operator reads or adds waits for a step (a round over a thousand open tasks can
+take a while):
+
+- the views (mission, agents, tasks) are published whole after every step and command, as
+  objects never changed afterwards, and read without the lock;
+- ``POST /api/tasks`` checks the task against what never changes (the fleet, the map) and the
+  ids taken, journals it (the command and the task's row, open), and puts it in an inbox that
+  the next step (or command) moves into the pool, under a lock of its own held for microseconds.
+  The answer is the task, open. Until the step takes it, the task views show it open and a
+  command on it first empties the inbox; the mission does not finish with a task in the inbox
+  (:attr:`MissionRun.may_finish`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import threading
 import time
@@ -20,11 +33,13 @@ from typing import Any
 from pydantic import TypeAdapter
 
 from missionctl.errors import Conflict, JournalError, MissionError, UnknownEntity
-from missionctl.mission import MissionRun
+from missionctl.maps.pointcheck import task_point_ceiling_m
+from missionctl.mission import MissionRun, operator
 from missionctl.mission.checkpoint import agent_row, progress_row, task_row
+from missionctl.mission.events import AddTask
 from missionctl.mission.result import report_json
 from missionctl.mission.safestop import SafeStop
-from missionctl.mission.views import MissionState, TaskSnapshot
+from missionctl.mission.views import MissionState, TaskRecord, TaskSnapshot
 from missionctl.service.hub import EventHub
 from missionctl.service.journal import Journal, JournalBatch
 from missionctl.service.live import JournalUnavailable
@@ -82,21 +97,37 @@ class ServedMission:
         self._task_revs: dict[str, int] = {}
         self._agent_rows: dict[str, dict[str, Any]] = {}
         self._agents_at = -1e9
-        self._steps = 0
-        self._agents_cache: tuple[int, list[AgentView], bytes] | None = None
         self._trees: dict[tuple[str, str], list[tuple[str, str, int]]] = {}
+        # The views as of the last step or command; each is replaced whole, never changed.
+        self._task_views: dict[str, TaskView] = {}
+        self._published_tasks: tuple[int, dict[str, TaskView], dict[str, int]] = (0, {}, {})
+        self._published_mission: MissionView | None = None
+        self._published_agents: tuple[list[AgentView], bytes] = ([], b"[]")
+        # Tasks the API acknowledged that the pool does not hold yet, and every id taken.
+        self._inbox_lock = threading.Lock()
+        self._inbox: list[Task] = []
+        self._taken = set(run.coordinator.tasks) | {
+            e.task.id for e in run.pending if isinstance(e, AddTask)
+        }
+        run.may_finish = self._may_finish
         self._writer = JournalWriter(journal, self._on_durable)
         if journal is not None:
             self._task_rows = {t["id"]: t for t in journal.tasks()}
-        self._submit(self._batch(force_rows=True))
+        with self.lock:
+            self._submit(self._batch(force_rows=True))
+            self._publish()
 
     # -- the loop ---------------------------------------------------------------------------
     def step(self) -> None:
-        """One mission step, journaled (the move to the next step is :meth:`advance`)."""
+        """One mission step, journaled and published (the move to the next one is the run's
+        :meth:`advance`)."""
         with self.lock:
+            self._take_inbox()
+            started = self.run.clock.started
             self.run.step()
-            self._steps += 1
             self._submit(self._batch())
+            if started or self.run.clock.started:
+                self._publish()
 
     def loop(self, stop: SafeStop, *, exit_when_done: bool = False) -> None:
         """Step the mission, paced by its clock, until it is done (then, unless
@@ -133,6 +164,7 @@ class ServedMission:
     def close(self) -> dict[str, Any]:
         """The final report (also journaled under ``meta.report``); closes the journal."""
         with self.lock:
+            self._take_inbox()
             report = json.loads(report_json(self.run.report()))
             batch = self._batch(force_rows=True)
             batch.meta["report"] = report
@@ -161,6 +193,7 @@ class ServedMission:
             self._task_keys[rec.task.id] = key
             self._task_rev += 1
             self._task_revs[rec.task.id] = self._task_rev
+            self._task_views[rec.task.id] = _task_view(TaskSnapshot.of(rec))
             row = task_row(rec)
             if self._task_rows.get(rec.task.id) != row:
                 self._task_rows[rec.task.id] = row
@@ -183,91 +216,115 @@ class ServedMission:
 
     def _journal(self, kind: str, body: dict[str, Any]) -> None:
         """Journal a command just applied (lock held) and wait until it is on disk."""
-        self._agents_cache = None
         batch = self._batch()
         batch.commands.append((self.run.clock.now_s(), kind, body))
         ticket = self._submit(batch)
+        self._publish()
         self.lock.release()
         try:
-            ticket.wait(30.0)
-        except JournalError as exc:
-            raise JournalUnavailable(f"the command was applied but not journaled: {exc}") from None
+            _wait(ticket)
         finally:
             self.lock.acquire()
 
+    # -- the inbox of added tasks -------------------------------------------------------------
+    def _take_inbox(self) -> None:
+        """Move the acknowledged tasks into the pool (lock held), in the order they came."""
+        with self._inbox_lock:
+            tasks, self._inbox = self._inbox, []
+        for task in tasks:
+            self.run.add_task(task)
+            # Added when the operator was answered (as its journal row says), though the
+            # coordinator, and its log, take it at this step.
+            self.run.coordinator.tasks[task.id].added_s = task.added_at_s
+
+    def _may_finish(self) -> bool:
+        """The run's last question before it finishes: no task on its way in (a task added to
+        a finished mission is taken at once, and runs it again)."""
+        with self._inbox_lock:
+            return not self._inbox
+
     # -- views ------------------------------------------------------------------------------
+    def _publish(self) -> None:
+        """Publish the views of the mission as it is now (lock held)."""
+        run = self.run
+        rev, _, _ = self._published_tasks
+        if rev != self._task_rev:
+            self._published_tasks = (self._task_rev, dict(self._task_views), dict(self._task_revs))
+        counts: dict[str, int] = {}
+        for rec in run.coordinator.tasks.values():
+            counts[rec.status] = counts.get(rec.status, 0) + 1
+        self._published_mission = MissionView(
+            name=run.mission.name,
+            state=run.state.value,
+            t_s=0.0,
+            policy=run.settings.policy,
+            rounds=run.coordinator.rounds,
+            tasks=counts,
+            agents=len(run.agents),
+            started=run.clock.started,
+            last_event=0,
+            stop_action=run.stop_action,
+            settled=run.state is MissionState.ABORTED and run.done,
+            journal=self.journal_path,
+        )
+        self._published_agents = self._build_agents()
+
+    def _pending(self) -> list[Task]:
+        with self._inbox_lock:
+            return list(self._inbox)
+
     def mission_view(self) -> MissionView:
-        with self.lock:
-            run = self.run
-            counts: dict[str, int] = {}
-            for rec in run.coordinator.tasks.values():
-                counts[rec.status] = counts.get(rec.status, 0) + 1
-            return MissionView(
-                name=run.mission.name,
-                state=run.state.value,
-                t_s=round(run.clock.now_s(), 3),
-                policy=run.settings.policy,
-                rounds=run.coordinator.rounds,
-                tasks=counts,
-                agents=len(run.agents),
-                started=run.clock.started,
-                last_event=self._durable_seq,
-                stop_action=run.stop_action,
-                settled=run.state is MissionState.ABORTED and run.done,
-                journal=self.journal_path,
-            )
+        view = self._published_mission
+        assert view is not None  # published in __init__
+        update: dict[str, Any] = {
+            "t_s": round(self.run.clock.now_s(), 3),
+            "last_event": self._durable_seq,
+        }
+        pending = len(self._pending())
+        if pending:
+            update["tasks"] = {**view.tasks, "open": view.tasks.get("open", 0) + pending}
+        return view.model_copy(update=update)
 
     def agents_view(self) -> list[AgentView]:
-        """Every agent as the coordinator last heard it (built once per step)."""
-        return self._agents()[0]
+        """Every agent as the coordinator heard it by the last step."""
+        return self._published_agents[0]
 
     def agents_json(self) -> bytes:
         """:meth:`agents_view` as JSON, serialized once per step: fifty pollers at 2 Hz would
         otherwise serialize twenty agents and their trees a hundred times a second."""
-        return self._agents()[1]
+        return self._published_agents[1]
 
-    def _agents(self) -> tuple[list[AgentView], bytes]:
-        cache = self._agents_cache
-        if cache is not None and not self.lock.acquire(blocking=False):
-            # A step is running (a round over many tasks can take a while): the fleet as of the
-            # last step, rather than a poll that waits for the step to end.
-            return cache[1], cache[2]
-        with self.lock:
-            if cache is not None:
-                self.lock.release()  # the non-blocking acquire above
-            if self._agents_cache is not None and self._agents_cache[0] == self._steps:
-                return self._agents_cache[1], self._agents_cache[2]
-            run = self.run
-            views = []
-            for a in run.snapshot().agents:
-                tree_type = run.coordinator.views[a.name].tree_type
-                nodes = self._tree_nodes(a.name, tree_type)
-                views.append(
-                    AgentView(
-                        name=a.name,
-                        position_m=list(a.position_m),
-                        state=a.state,
-                        executing=a.executing,
-                        queue=list(a.queue),
-                        link=a.link,
-                        lost=a.lost,
-                        command=None if a.command is None else a.command.value,
-                        battery=a.battery,
-                        last_heard_s=round(a.last_heard_s, 3),
-                        distance_m=round(run.tracker.distance_m(a.name), 3),
-                        home_m=list(run.agents[a.name].primitives.home_m()),
-                        heading_deg=heading_deg(run.tracker.paths[a.name]),
-                        capabilities=sorted(run.coordinator.specs[a.name].capabilities),
-                        tree_type=tree_type,
-                        tree=[
-                            TreeNode(name=name, type=kind, depth=depth, status=_STATUS[letter])  # type: ignore[arg-type]
-                            for (name, kind, depth), (_, letter) in zip(nodes, a.tree, strict=False)
-                        ],
-                    )
+    def _build_agents(self) -> tuple[list[AgentView], bytes]:
+        """Every agent as the coordinator heard it (lock held)."""
+        run = self.run
+        views = []
+        for a in run.snapshot().agents:
+            tree_type = run.coordinator.views[a.name].tree_type
+            nodes = self._tree_nodes(a.name, tree_type)
+            views.append(
+                AgentView(
+                    name=a.name,
+                    position_m=list(a.position_m),
+                    state=a.state,
+                    executing=a.executing,
+                    queue=list(a.queue),
+                    link=a.link,
+                    lost=a.lost,
+                    command=None if a.command is None else a.command.value,
+                    battery=a.battery,
+                    last_heard_s=round(a.last_heard_s, 3),
+                    distance_m=round(run.tracker.distance_m(a.name), 3),
+                    home_m=list(run.agents[a.name].primitives.home_m()),
+                    heading_deg=heading_deg(run.tracker.paths[a.name]),
+                    capabilities=sorted(run.coordinator.specs[a.name].capabilities),
+                    tree_type=tree_type,
+                    tree=[
+                        TreeNode(name=name, type=kind, depth=depth, status=_STATUS[letter])  # type: ignore[arg-type]
+                        for (name, kind, depth), (_, letter) in zip(nodes, a.tree, strict=False)
+                    ],
                 )
-            body = _AGENTS.dump_json(views)
-            self._agents_cache = (self._steps, views, body)
-            return views, body
+            )
+        return views, _AGENTS.dump_json(views)
 
     def _tree_nodes(self, agent: str, tree_type: str) -> list[tuple[str, str, int]]:
         """The root tree's nodes in the order of a heartbeat's status letters."""
@@ -282,22 +339,28 @@ class ServedMission:
         return self._trees[key]
 
     def tasks_view(self) -> list[TaskView]:
-        with self.lock:
-            return [_task_view(TaskSnapshot.of(r)) for r in self.run.coordinator.tasks.values()]
+        _, views, _ = self._published_tasks
+        pending = [_pending_view(t) for t in self._pending() if t.id not in views]
+        return [*views.values(), *pending]
 
     def task_view(self, task_id: str) -> TaskView:
-        with self.lock:
-            rec = self.run.coordinator.tasks.get(task_id)
-            if rec is None:
+        view = self._published_tasks[1].get(task_id)
+        if view is not None:
+            return view
+        pending = next((t for t in self._pending() if t.id == task_id), None)
+        if pending is None:
+            # Taken from the inbox since: published by now.
+            view = self._published_tasks[1].get(task_id)
+            if view is None:
                 raise UnknownEntity(f"no task '{task_id}' in this mission")
-            return _task_view(TaskSnapshot.of(rec))
+            return view
+        return _pending_view(pending)
 
     def tasks_since(self, rev: int) -> tuple[int, list[TaskView]]:
-        """The latest task revision, and the tasks changed after revision ``rev`` (0: all)."""
-        with self.lock:
-            tasks = self.run.coordinator.tasks
-            changed = [tid for tid, r in self._task_revs.items() if r > rev]
-            return self._task_rev, [_task_view(TaskSnapshot.of(tasks[tid])) for tid in changed]
+        """The latest task revision, and the tasks changed after revision ``rev`` (0: all)
+        (tasks still in the inbox come with the step that takes them)."""
+        latest, views, revs = self._published_tasks
+        return latest, [views[tid] for tid, r in revs.items() if r > rev]
 
     def trails(self, step_m: float) -> dict[str, list[list[float]]]:
         """Each agent's path flown so far, about one point per ``step_m``."""
@@ -329,23 +392,49 @@ class ServedMission:
             raise Conflict("the mission is finished; only a new task runs it again")
 
     def add_task(self, body: NewTask) -> TaskView:
-        with self.lock:
+        """Check, journal and queue a task for the next step; it never waits for a step."""
+        run = self.run
+        task = Task(
+            id=body.id,
+            location_m=_point(body.location_m),
+            type=body.type,
+            dwell_s=body.dwell_s,
+            requires=body.requires,
+            priority=body.priority,
+        )
+        self._writable(reopens=True)
+        operator.check_task(
+            run.coordinator,
+            run.grid,
+            task,
+            ceiling_m=task_point_ceiling_m(run.mission, run.grid, task),
+        )
+        with self._inbox_lock:
             self._writable(reopens=True)
-            task = Task(
-                id=body.id,
-                location_m=_point(body.location_m),
-                type=body.type,
-                dwell_s=body.dwell_s,
-                requires=body.requires,
-                priority=body.priority,
-                added_at_s=self.run.clock.now_s(),
-            )
-            self.run.add_task(task)
-            self._journal("add_task", body.model_dump())
-            return self.task_view(body.id)
+            if task.id in self._taken:
+                raise Conflict(f"task id '{task.id}' is already taken")
+            now = run.clock.now_s()
+            task = dataclasses.replace(task, added_at_s=now)
+            self._taken.add(task.id)
+            self._inbox.append(task)
+            batch = JournalBatch()
+            batch.commands.append((now, "add_task", body.model_dump()))
+            batch.tasks.append(task_row(TaskRecord(task=task, added_s=now)))
+            # Under the inbox lock: this batch goes to the journal before the step's that takes
+            # the task, whose row then overwrites this one.
+            ticket = self._writer.submit(batch, self._submitted_seq)
+        if run.state is MissionState.FINISHED:
+            # A finished mission is not stepped: it runs again for the task now.
+            with self.lock:
+                self._take_inbox()
+                self._submit(self._batch())
+                self._publish()
+        _wait(ticket)
+        return self.task_view(task.id)
 
     def edit_task(self, task_id: str, body: TaskEdit) -> TaskView:
         with self.lock:
+            self._take_inbox()
             self._writable()
             self.run.edit_task(
                 task_id,
@@ -358,6 +447,7 @@ class ServedMission:
 
     def cancel_task(self, task_id: str) -> TaskView:
         with self.lock:
+            self._take_inbox()
             self._writable()
             self.run.cancel_task(task_id)
             self._journal("cancel_task", {"id": task_id})
@@ -365,6 +455,7 @@ class ServedMission:
 
     def command_agent(self, name: str, command: str) -> CommandResult:
         with self.lock:
+            self._take_inbox()
             self._writable()
             self.run.command_agent(name, command)
             self._journal("agent_command", {"agent": name, "command": command})
@@ -373,6 +464,7 @@ class ServedMission:
     def control(self, action: str) -> CommandResult:
         """``start``, ``pause``, ``resume`` or ``abort`` the mission."""
         with self.lock:
+            self._take_inbox()
             run = self.run
             if action == "start":
                 if run.clock.started or run.state is not MissionState.PAUSED:
@@ -388,6 +480,18 @@ class ServedMission:
                 run.abort()
             self._journal(action, {})
         return CommandResult(detail=f"mission {action}", mission=self.mission_view())
+
+
+def _wait(ticket: Ticket) -> None:
+    try:
+        ticket.wait(30.0)
+    except JournalError as exc:
+        raise JournalUnavailable(f"the command was applied but not journaled: {exc}") from None
+
+
+def _pending_view(task: Task) -> TaskView:
+    """A task acknowledged and not yet taken into the pool: open."""
+    return _task_view(TaskSnapshot.of(TaskRecord(task=task, added_s=task.added_at_s)))
 
 
 def _task_view(t: TaskSnapshot) -> TaskView:

@@ -144,17 +144,21 @@ def test_a_command_is_on_disk_when_the_api_answers(make_served: MakeServed, tmp_
     with api_client(served) as client:
         r = client.post("/api/tasks", json={"id": "T9", "location_m": [30.0, 30.0, 2.5]})
         assert r.status_code == 201
-        # Another connection (as another process would) sees the command and its event.
+        # Another connection (as another process would) sees the command and the task, open:
+        # a resume from here auctions it.
         other = sqlite3.connect(path)
         kinds = [k for (k,) in other.execute("SELECT kind FROM commands")]
+        status = other.execute("SELECT status FROM tasks WHERE id = 'T9'").fetchone()
+        assert kinds == ["add_task"]
+        assert status == ("open",)
+        # The pool takes it at the next step, which logs (and journals) its event.
+        steps(served, 1)
+        served._writer.submit(JournalBatch(), 0).wait(30)  # after the step's batch
         added = other.execute(
             "SELECT seq FROM events WHERE type = 'task_added' AND task = 'T9'"
         ).fetchall()
-        status = other.execute("SELECT status FROM tasks WHERE id = 'T9'").fetchone()
         other.close()
-        assert kinds == ["add_task"]
         assert len(added) == 1
-        assert status == ("open",)
         # The event feed shows only what is on disk, so its last seq is the journal's.
         last = client.get("/api/mission").json()["last_event"]
         assert last >= added[0][0]

@@ -14,7 +14,7 @@ from tests.conftest import FIELD_DEMO
 from tests.service.procs import ServeProcess, wait_for
 
 
-def _serve(journal: Path, report: Path) -> tuple[ServeProcess, str]:
+def _serve(journal: Path, report: Path, time_scale: float = 20) -> tuple[ServeProcess, str]:
     proc = ServeProcess(
         "serve",
         str(FIELD_DEMO),
@@ -23,7 +23,7 @@ def _serve(journal: Path, report: Path) -> tuple[ServeProcess, str]:
         "--report",
         str(report),
         "--time-scale",
-        "20",
+        str(time_scale),
         "--port",
         "0",
     )
@@ -69,7 +69,9 @@ def test_sigterm_brings_the_fleet_home_and_closes_the_journal(tmp_path: Path) ->
 
 def test_a_second_signal_ends_at_once_and_the_journal_resumes(tmp_path: Path) -> None:
     journal, report = tmp_path / "m.journal", tmp_path / "r.json"
-    proc, url = _serve(journal, report)
+    # In real time: the fleet, just off the ground, must still be on its way home when the
+    # second signal comes (at 20x it can be home first on a loaded machine, and the loop ends).
+    proc, url = _serve(journal, report, time_scale=1)
     try:
         proc.proc.send_signal(signal.SIGINT)
         # Signals of one kind do not queue: the second must come after the first was taken.
