@@ -106,6 +106,7 @@ class ServedMission:
         # Tasks the API acknowledged that the pool does not hold yet, and every id taken.
         self._inbox_lock = threading.Lock()
         self._inbox: list[Task] = []
+        self._unpublished: list[Task] = []  # in the pool, not yet in the published views
         self._taken = set(run.coordinator.tasks) | {
             e.task.id for e in run.pending if isinstance(e, AddTask)
         }
@@ -231,6 +232,7 @@ class ServedMission:
         """Move the acknowledged tasks into the pool (lock held), in the order they came."""
         with self._inbox_lock:
             tasks, self._inbox = self._inbox, []
+            self._unpublished += tasks
         for task in tasks:
             self.run.add_task(task)
             # Added when the operator was answered (as its journal row says), though the
@@ -247,13 +249,13 @@ class ServedMission:
     def _publish(self) -> None:
         """Publish the views of the mission as it is now (lock held)."""
         run = self.run
-        rev, _, _ = self._published_tasks
-        if rev != self._task_rev:
-            self._published_tasks = (self._task_rev, dict(self._task_views), dict(self._task_revs))
+        tasks = self._published_tasks
+        if tasks[0] != self._task_rev:
+            tasks = (self._task_rev, dict(self._task_views), dict(self._task_revs))
         counts: dict[str, int] = {}
         for rec in run.coordinator.tasks.values():
             counts[rec.status] = counts.get(rec.status, 0) + 1
-        self._published_mission = MissionView(
+        mission = MissionView(
             name=run.mission.name,
             state=run.state.value,
             t_s=0.0,
@@ -267,20 +269,28 @@ class ServedMission:
             settled=run.state is MissionState.ABORTED and run.done,
             journal=self.journal_path,
         )
-        self._published_agents = self._build_agents()
+        agents = self._build_agents()
+        with self._inbox_lock:  # the views and the tasks still unpublished change together
+            self._published_tasks, self._published_mission = tasks, mission
+            self._published_agents = agents
+            self._unpublished = []
 
-    def _pending(self) -> list[Task]:
+    def _views(
+        self,
+    ) -> tuple[tuple[int, dict[str, TaskView], dict[str, int]], MissionView, list[Task]]:
+        """The published task and mission views, and the acknowledged tasks not in them."""
         with self._inbox_lock:
-            return list(self._inbox)
+            mission = self._published_mission
+            assert mission is not None  # published in __init__
+            return self._published_tasks, mission, [*self._unpublished, *self._inbox]
 
     def mission_view(self) -> MissionView:
-        view = self._published_mission
-        assert view is not None  # published in __init__
+        _, view, not_yet = self._views()
         update: dict[str, Any] = {
             "t_s": round(self.run.clock.now_s(), 3),
             "last_event": self._durable_seq,
         }
-        pending = len(self._pending())
+        pending = len(not_yet)
         if pending:
             update["tasks"] = {**view.tasks, "open": view.tasks.get("open", 0) + pending}
         return view.model_copy(update=update)
@@ -339,27 +349,23 @@ class ServedMission:
         return self._trees[key]
 
     def tasks_view(self) -> list[TaskView]:
-        _, views, _ = self._published_tasks
-        pending = [_pending_view(t) for t in self._pending() if t.id not in views]
-        return [*views.values(), *pending]
+        (_, views, _), _, not_yet = self._views()
+        return [*views.values(), *(_pending_view(t) for t in not_yet if t.id not in views)]
 
     def task_view(self, task_id: str) -> TaskView:
-        view = self._published_tasks[1].get(task_id)
+        (_, views, _), _, not_yet = self._views()
+        view = views.get(task_id)
         if view is not None:
             return view
-        pending = next((t for t in self._pending() if t.id == task_id), None)
+        pending = next((t for t in not_yet if t.id == task_id), None)
         if pending is None:
-            # Taken from the inbox since: published by now.
-            view = self._published_tasks[1].get(task_id)
-            if view is None:
-                raise UnknownEntity(f"no task '{task_id}' in this mission")
-            return view
+            raise UnknownEntity(f"no task '{task_id}' in this mission")
         return _pending_view(pending)
 
     def tasks_since(self, rev: int) -> tuple[int, list[TaskView]]:
         """The latest task revision, and the tasks changed after revision ``rev`` (0: all)
         (tasks still in the inbox come with the step that takes them)."""
-        latest, views, revs = self._published_tasks
+        (latest, views, revs), _, _ = self._views()
         return latest, [views[tid] for tid, r in revs.items() if r > rev]
 
     def trails(self, step_m: float) -> dict[str, list[list[float]]]:
@@ -403,6 +409,7 @@ class ServedMission:
             priority=body.priority,
         )
         self._writable(reopens=True)
+        self._check_id(task.id)  # first, as the pool checks it: a taken id says so
         operator.check_task(
             run.coordinator,
             run.grid,
@@ -411,8 +418,7 @@ class ServedMission:
         )
         with self._inbox_lock:
             self._writable(reopens=True)
-            if task.id in self._taken:
-                raise Conflict(f"task id '{task.id}' is already taken")
+            self._check_id(task.id)  # again: another add may have taken it meanwhile
             now = run.clock.now_s()
             task = dataclasses.replace(task, added_at_s=now)
             self._taken.add(task.id)
@@ -431,6 +437,10 @@ class ServedMission:
                 self._publish()
         _wait(ticket)
         return self.task_view(task.id)
+
+    def _check_id(self, task_id: str) -> None:
+        if task_id in self._taken:
+            raise Conflict(f"task id '{task_id}' is already taken")
 
     def edit_task(self, task_id: str, body: TaskEdit) -> TaskView:
         with self.lock:

@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from missionctl.service.journal import Journal
+from missionctl.service.journal import Journal, JournalBatch
 from tests.service.conftest import MakeServed, api_client, steps
 
 
@@ -70,6 +70,7 @@ def test_a_task_is_added_and_read_back_while_a_step_holds_the_mission(
         assert not served.run.may_finish()  # not with a task on its way in
         release.set()
         steps(served, 1)
+        served._writer.submit(JournalBatch(), 0).wait(30)  # the step's batch is on disk
         rec = served.run.coordinator.tasks["OP1"]
         assert rec.added_s == r.json()["added_s"]
         events = client.get("/api/events").json()
