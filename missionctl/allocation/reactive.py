@@ -14,7 +14,7 @@ from missionctl.allocation.policy import Allocation, AllocationPolicy, RoundProb
 __all__ = ["BEST_BIDS", "BOUNDED_BIDS_FROM", "ReactivePolicy", "free_bids"]
 
 #: Pools of more tasks than this are bid on by each agent's cheapest (see ``bids_wanted``).
-BOUNDED_BIDS_FROM = 1000
+BOUNDED_BIDS_FROM = 200
 #: How many bids an agent makes then, at least (one per bidder is enough, see ``bids_wanted``).
 BEST_BIDS = 2
 
