@@ -1,8 +1,8 @@
 """The operator API's request and response bodies (pydantic): the OpenAPI document comes from them.
 
-Every number a request carries must be finite (NaN and infinities are refused with 422), every
-string is bounded, and unknown fields are refused, so that a typo is an error and not a silent
-default.
+Every number a request carries must be a JSON number (not a boolean or a string) and finite
+(NaN and infinities are refused with 422), every string is bounded, and unknown fields are
+refused, so that a typo is an error and not a silent default.
 """
 
 from __future__ import annotations
@@ -49,7 +49,9 @@ TaskStatus = Literal["open", "queued", "executing", "finished", "cancelled", "as
 
 
 class _Request(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    # Strict: a JSON true is no number and "1.5" no coordinate (lax pydantic took both, so a
+    # boolean passed for a number here while the mission files refuse it).
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
 
 class ErrorBody(BaseModel):

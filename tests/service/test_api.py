@@ -236,6 +236,15 @@ def test_errors_are_json_one_line_messages(client: Any) -> None:
         headers={"content-type": "application/json"},
     )
     assert nan.status_code == 422
+    # A boolean or a string is no number, as in the mission files (lax pydantic took both).
+    for body in (
+        {"id": "T9", "location_m": [True, 2, 3]},
+        {"id": "T9", "location_m": ["30", 30, 2]},
+        {"id": "T9", "location_m": [30, 30, 2], "dwell_s": True},
+    ):
+        r = client.post("/api/tasks", json=body)
+        assert r.status_code == 422 and "valid number" in r.json()["detail"], body
+    assert client.patch("/api/tasks/T6", json={"priority": False}).status_code == 422
     assert client.get("/api/nothing").json() == {"detail": "Not Found"}
     assert client.get("/docs").status_code == 404  # Swagger UI would need a CDN
 
