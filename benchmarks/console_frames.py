@@ -325,7 +325,7 @@ def served_fleet(grid: Any, *, agents: int, tasks: int) -> Iterator[str]:
 #: Pans (or pans and zooms) the map every animation frame for ``seconds``, then returns the
 #: page's own timings: a redraw each frame, as while an operator drags the map or a task (pan)
 #: or turns the wheel without pause (zoom: the task layer is redrawn every frame).
-MEASURE_JS = """async ([seconds, zoom]) => {
+MEASURE_JS = """async ([seconds, zoom, minDraws]) => {
   const c = window.missionctlConsole;
   c.view.drawMs.length = 0; c.view.frameGaps.length = 0; c.store.ingestMs.length = 0;
   c.view._lastDrawAt = 0;
@@ -336,7 +336,11 @@ MEASURE_JS = """async ([seconds, zoom]) => {
       const k = (now - t0) / 1000;
       c.view.panBy(Math.cos(k * 2) * 6, Math.sin(k * 3) * 4);
       if (zoom) c.view.zoomAt(1 + 0.02 * Math.sin(k * 5));
-      if (now - t0 < seconds * 1000) requestAnimationFrame(tick); else done();
+      // At least `seconds`, and on a loaded machine on until the page has drawn minDraws
+      // frames and taken a state frame (at most a minute), so that a test sees it keep up.
+      const short = c.view.drawMs.length < minDraws || c.store.frames === frames0;
+      if (now - t0 < seconds * 1000 || (short && now - t0 < 60000)) requestAnimationFrame(tick);
+      else done();
     };
     requestAnimationFrame(tick);
   });
@@ -348,10 +352,11 @@ MEASURE_JS = """async ([seconds, zoom]) => {
 
 
 def measure(
-    page: Any, url: str, *, seconds: float, tasks: int, agents: int
+    page: Any, url: str, *, seconds: float, tasks: int, agents: int, min_draws: int = 0
 ) -> dict[str, dict[str, Any]]:
     """Open the console at ``url`` in ``page``, wait for the whole fleet, and time it panning
-    and zooming (``{"pan": figures, "zoom": figures}``)."""
+    and zooming (``{"pan": figures, "zoom": figures}``) for ``seconds``, or longer (up to a
+    minute) until it has drawn ``min_draws`` frames and taken a state frame in each."""
     page.goto(url)
     page.wait_for_selector("body[data-ready=true]", timeout=60_000)
     page.wait_for_function(
@@ -362,7 +367,7 @@ def measure(
     # The agent panel open on an agent: its tree redrawn with every frame too.
     page.click("#fleet tbody tr button")
     return {
-        mode: summarize(page.evaluate(MEASURE_JS, [seconds, mode == "zoom"]))
+        mode: summarize(page.evaluate(MEASURE_JS, [seconds, mode == "zoom", min_draws]))
         for mode in ("pan", "zoom")
     }
 

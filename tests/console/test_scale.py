@@ -16,7 +16,9 @@ from benchmarks.console_frames import measure, scale_map, served_fleet
 
 def test_the_console_follows_50_agents_and_1000_tasks_and_measures_its_frames(page: Any) -> None:
     with served_fleet(scale_map(), agents=50, tasks=1000) as url:
-        figures = measure(page, url, seconds=2.0, tasks=1000, agents=50)
+        # Measured for 2 s, or until it has drawn 10 frames on a loaded machine: what the page
+        # does is asserted, not how fast it does it.
+        figures = measure(page, url, seconds=2.0, tasks=1000, agents=50, min_draws=10)
     print(json.dumps(figures))
     for mode, r in figures.items():
         assert (r["tasks"], r["agents"]) == (1000, 50), mode
