@@ -171,19 +171,25 @@ async def mission_clock(client: httpx.AsyncClient) -> tuple[float, float]:
     return time.monotonic(), float((await client.get("/api/mission")).json()["t_s"])
 
 
+def cpu_s(pid: int) -> float:
+    """CPU time [s] the process has used (user + system, all its threads), from /proc."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 async def measure(
-    url: str, points: list[list[float]], clients: int, subscribers: int
+    url: str, points: list[list[float]], clients: int, subscribers: int, pid: int
 ) -> dict[str, Any]:
     limits = httpx.Limits(max_connections=clients + 10, max_keepalive_connections=clients + 10)
     async with httpx.AsyncClient(base_url=url, timeout=30, limits=limits) as client:
         note("reference: one poller for 10 s")
         stop, ref = asyncio.Event(), []
-        w0 = await mission_clock(client)
+        w0, c0 = await mission_clock(client), cpu_s(pid)
         task = asyncio.create_task(poller(client, stop, ref, 0.0))
         await asyncio.sleep(10)
         stop.set()
         await task
-        w1 = await mission_clock(client)
+        w1, c1 = await mission_clock(client), cpu_s(pid)
         note(f"load: {clients} pollers, {subscribers} streams, {len(points)} tasks at 20/s")
         stop = asyncio.Event()
         polls: list[float] = []
@@ -194,9 +200,9 @@ async def measure(
             asyncio.create_task(poller(client, stop, polls, 0.5 * i / clients))
             for i in range(clients)
         ]
-        l0 = await mission_clock(client)
+        l0, d0 = await mission_clock(client), cpu_s(pid)
         await adder(client, points, 20.0, posts)
-        l1 = await mission_clock(client)
+        l1, d1 = await mission_clock(client), cpu_s(pid)
         last = int((await client.get("/api/mission")).json()["last_event"])
         note(f"added; {last} events; waiting for the streams")
         deadline = time.monotonic() + 10
@@ -240,6 +246,10 @@ async def measure(
         "duplicated_per_stream": duplicated,
         "mission_rate_reference": (w1[1] - w0[1]) / (w1[0] - w0[0]),
         "mission_rate_load": (l1[1] - l0[1]) / (l1[0] - l0[0]),
+        # The server's CPU seconds per wall second: what it needed, or what a loaded machine
+        # gave it.
+        "server_cpu_reference": (c1 - c0) / (w1[0] - w0[0]),
+        "server_cpu_load": (d1 - d0) / (l1[0] - l0[0]),
     }
 
 
@@ -257,7 +267,7 @@ def main() -> None:
         proc, url = start_server(mission, folder / "load.journal", folder / "serve.log")
         note(f"serving on {url}")
         try:
-            result = asyncio.run(measure(url, points, args.clients, args.subscribers))
+            result = asyncio.run(measure(url, points, args.clients, args.subscribers, proc.pid))
         finally:
             # Two signals: the fleet lands where it is and the server ends at once.
             proc.send_signal(signal.SIGINT)
