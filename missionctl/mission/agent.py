@@ -7,7 +7,8 @@ and every step ticks the root tree, which runs the task tree while a task is hel
 and the default tree (return home and land) once no task has been held for the idle timeout
 (``idle_timeout_elapsed``). Once the task tree reports "At goal point" the agent hovers for the
 task's ``dwell_s`` and reports the task finished. It sends a heartbeat with its whole state every
-step while in contact.
+step while in contact (or, with ``heartbeat_period_s``, at least that often and whenever what it
+holds or does changes: what a radio link wants).
 
 Out of contact with the coordinator the agent finishes its current task, drops the rest of its
 queue (the coordinator re-announces it) and at once runs the default behaviour, which brings it
@@ -20,6 +21,7 @@ applied is ignored, so a repeated or late message changes nothing.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -46,6 +48,7 @@ from missionctl.protocol import (
     Message,
     Started,
     TaskInfo,
+    VehicleFlags,
 )
 from missionctl.spec.model import Agent, Vec3
 from missionctl.transport.base import Endpoint
@@ -82,6 +85,10 @@ class MissionAgent:
     log:
         Event sink, ``log(t_s, type, agent=..., task=..., **data)``: the mission's record of what
         the agent did (not a channel to the coordinator).
+    heartbeat_period_s:
+        0: a heartbeat every step (in process, where it costs nothing). Otherwise at least one
+        every ``heartbeat_period_s`` of mission time, and one whenever the agent's task, queue,
+        state, tree, command, applied ``seq`` or vehicle flags change, and when contact returns.
     """
 
     def __init__(
@@ -94,6 +101,7 @@ class MissionAgent:
         idle_timeout_s: float,
         is_free: Callable[[Vec3], bool],
         log: LogFn,
+        heartbeat_period_s: float = 0.0,
     ) -> None:
         self.spec = spec
         self.name = spec.name
@@ -121,6 +129,12 @@ class MissionAgent:
         self._last_outcome = Outcome.FAILURE
         self._tree = ""
         self._in_contact = True
+        self.heartbeat_period_s = heartbeat_period_s
+        self._beat: tuple[Any, ...] | None = None
+        self._beat_s = -math.inf
+        self.distance_m: Callable[[], float | None] = vehicle.odometer_m
+        """The distance the vehicle has flown [m], as heartbeats report it (default its odometer;
+        an agent process that integrates its track sets its own)."""
         self._bids = PlannerCostOracle(planner)
         self.pool = AgentPool(planner, spec.capabilities)
         self._bidder = AgentState(name=spec.name, position_m=spec.start_m)
@@ -202,6 +216,16 @@ class MissionAgent:
                 self._cancel(message.task)
             else:
                 self._command(message.command)
+
+    @property
+    def last_seq(self) -> int:
+        """The sequence number of the last award, cancel or command applied."""
+        return self._last_seq
+
+    def adopt_seq(self, seq: int) -> None:
+        """Ignore from now on every award, cancel or command not newer than ``seq`` (a joining
+        agent process learns where its coordinator's numbering stands)."""
+        self._last_seq = max(self._last_seq, seq)
 
     def _bid(self, announce: Announce) -> None:
         """Lengths to the announced tasks the agent may do (every one, or its cheapest
@@ -337,10 +361,33 @@ class MissionAgent:
             self._tick(now_s)
         self._note_transitions(now_s)
         if self.in_contact:
+            reported = bool(self._reports)
             for report in self._reports:
                 self.endpoint.send(report, COORDINATOR)
             self._reports.clear()
-            self.endpoint.send(self.heartbeat(), COORDINATOR)
+            beat = self.heartbeat()
+            if self._beat_due(beat, now_s, force=reported):
+                self.endpoint.send(beat, COORDINATOR)
+        else:
+            self._beat = None  # contact comes back with a heartbeat at once
+
+    def _beat_due(self, beat: Heartbeat, now_s: float, *, force: bool) -> bool:
+        if self.heartbeat_period_s <= 0:
+            return True
+        key = (
+            beat.state,
+            beat.executing,
+            beat.queue,
+            beat.tree_type,
+            beat.tree,
+            beat.command,
+            beat.seq,
+            beat.flags,
+        )
+        if force or key != self._beat or now_s - self._beat_s >= self.heartbeat_period_s - 1e-9:
+            self._beat, self._beat_s = key, now_s
+            return True
+        return False
 
     def _tick(self, now_s: float) -> None:
         if self.task is None and self.queue:
@@ -351,7 +398,9 @@ class MissionAgent:
             self._dwell_start_s = None
             self._default_active = False
             self._log(now_s, "started", agent=self.name, task=self.task.id)
-            self._reports.append(Started(agent=self.name, task=self.task.id, t_s=now_s))
+            self._reports.append(
+                Started(agent=self.name, task=self.task.id, t_s=now_s, seq=self._last_seq)
+            )
         sig = self._signature()
         if self._dirty or sig is None or sig != self._last_signature:
             self._dirty = False
@@ -381,7 +430,29 @@ class MissionAgent:
             tree_type=self._task_type,
             tree=self._tree,
             command=self.command,
+            seq=self._last_seq,
+            distance_m=self.distance_m(),
+            flags=self.flags(),
         )
+
+    def flags(self) -> VehicleFlags:
+        """The vehicle's state as a heartbeat carries it."""
+        v, f = self.vehicle, VehicleFlags.NONE
+        if v.is_flying():
+            f |= VehicleFlags.FLYING
+        if v.is_landed():
+            f |= VehicleFlags.LANDED
+        if v.is_armed():
+            f |= VehicleFlags.ARMED
+        if v.in_offboard():
+            f |= VehicleFlags.OFFBOARD
+        if self.primitives.at_home():
+            f |= VehicleFlags.AT_HOME
+        return f
+
+    def home_m(self) -> Vec3:
+        """Where the agent's default behaviour brings it (its vehicle's home, else its start)."""
+        return self.primitives.home_m()
 
     def _dwell(self, now_s: float) -> None:
         assert self.task is not None

@@ -24,14 +24,18 @@ from missionctl.protocol.messages import (
     AgentCommand,
     Announce,
     Award,
+    Beacon,
     Bid,
     Cancel,
     Command,
     Finished,
     Heartbeat,
+    Join,
     Message,
     Started,
     TaskInfo,
+    VehicleFlags,
+    Welcome,
 )
 from missionctl.spec.model import Vec3
 
@@ -47,6 +51,9 @@ KINDS: dict[type, int] = {
     Started: 6,
     Finished: 7,
     Heartbeat: 8,
+    Join: 9,
+    Welcome: 10,
+    Beacon: 11,
 }
 
 
@@ -103,6 +110,9 @@ def _fields(m: Message) -> list[Any]:
             m.tree_type,
             _pack_tree(m.tree),
             None if m.command is None else m.command.value,
+            m.seq,
+            m.distance_m,
+            int(m.flags),
         ]
     if isinstance(m, Announce):
         return [
@@ -121,7 +131,25 @@ def _fields(m: Message) -> list[Any]:
         return [m.agent, m.seq, m.task, m.reason]
     if isinstance(m, Command):
         return [m.agent, m.seq, m.command.value]
-    return [m.agent, m.task, m.t_s]  # Started, Finished
+    if isinstance(m, Started):
+        return [m.agent, m.task, m.t_s, m.seq]
+    if isinstance(m, Finished):
+        return [m.agent, m.task, m.t_s]
+    if isinstance(m, Join):
+        return [m.agent, m.incarnation, m.seq]
+    if isinstance(m, Welcome):
+        where = None if m.position_m is None else list(m.position_m)
+        return [
+            m.agent,
+            m.incarnation,
+            m.coordinator,
+            m.t_s,
+            m.time_scale,
+            m.seq,
+            where,
+            int(m.flags),
+        ]
+    return [m.coordinator, m.t_s]  # Beacon
 
 
 def encode(message: Message) -> bytes:
@@ -163,6 +191,13 @@ def _finite(v: Any, what: str) -> float:
 
 def _opt_num(v: Any, what: str) -> float | None:
     return None if v is None else _finite(v, what)
+
+
+def _flags(v: Any) -> VehicleFlags:
+    n = _int(v, "flags")
+    if not 0 <= n < 2 * max(VehicleFlags):
+        raise ProtocolError(f"flags: unknown bits in {n}")
+    return VehicleFlags(n)
 
 
 def _list(v: Any, what: str) -> list[Any]:
@@ -218,7 +253,8 @@ def _heartbeat(f: list[Any]) -> Heartbeat:
     # Fast path for the message every agent sends every step: exact types, finite numbers
     # (x - x is 0.0 only for a finite x). Anything else takes the field-by-field path below,
     # which accepts integers for numbers and names what is wrong.
-    agent, t_s, pos, state, executing, queue, battery, tree_type, tree, command = f
+    agent, t_s, pos, state, executing, queue, battery, tree_type, tree, command = f[:10]
+    seq, distance, flags = f[10:]
     if (
         type(agent) is str
         and type(t_s) is float
@@ -236,6 +272,10 @@ def _heartbeat(f: list[Any]) -> Heartbeat:
         and battery is None
         and type(tree_type) is str
         and command is None
+        and type(seq) is int
+        and seq >= 0
+        and (distance is None or (type(distance) is float and distance - distance == 0.0))
+        and type(flags) is int
     ):
         return Heartbeat(
             agent,
@@ -248,6 +288,9 @@ def _heartbeat(f: list[Any]) -> Heartbeat:
             tree_type,
             _unpack_tree(tree),
             None,
+            seq,
+            distance,
+            _flags(flags),
         )
     return Heartbeat(
         agent=_str(f[0], "agent"),
@@ -260,7 +303,37 @@ def _heartbeat(f: list[Any]) -> Heartbeat:
         tree_type=_str(f[7], "tree_type"),
         tree=_unpack_tree(f[8]),
         command=None if f[9] is None else _command(f[9], "command"),
+        seq=_seq(f[10], "seq"),
+        distance_m=_opt_num(f[11], "distance_m"),
+        flags=_flags(f[12]),
     )
+
+
+def _seq(v: Any, what: str) -> int:
+    n = _int(v, what)
+    if n < 0:
+        raise ProtocolError(f"{what} must not be negative, not {n}")
+    return n
+
+
+def _welcome(f: list[Any]) -> Welcome:
+    return Welcome(
+        agent=_str(f[0], "agent"),
+        incarnation=_int(f[1], "incarnation"),
+        coordinator=_int(f[2], "coordinator"),
+        t_s=_opt_num(f[3], "t_s"),
+        time_scale=_positive(f[4], "time_scale"),
+        seq=_seq(f[5], "seq"),
+        position_m=None if f[6] is None else _vec(f[6], "position_m"),
+        flags=_flags(f[7]),
+    )
+
+
+def _positive(v: Any, what: str) -> float:
+    x = _finite(v, what)
+    if x <= 0:
+        raise ProtocolError(f"{what} must be positive, not {x}")
+    return x
 
 
 _DECODERS: dict[int, tuple[str, int, Callable[[list[Any]], Message]]] = {
@@ -301,15 +374,24 @@ _DECODERS: dict[int, tuple[str, int, Callable[[list[Any]], Message]]] = {
     ),
     6: (
         "started",
-        3,
-        lambda f: Started(_str(f[0], "agent"), _str(f[1], "task"), _finite(f[2], "t_s")),
+        4,
+        lambda f: Started(
+            _str(f[0], "agent"), _str(f[1], "task"), _finite(f[2], "t_s"), _seq(f[3], "seq")
+        ),
     ),
     7: (
         "finished",
         3,
         lambda f: Finished(_str(f[0], "agent"), _str(f[1], "task"), _finite(f[2], "t_s")),
     ),
-    8: ("heartbeat", 10, _heartbeat),
+    8: ("heartbeat", 13, _heartbeat),
+    9: (
+        "join",
+        3,
+        lambda f: Join(_str(f[0], "agent"), _int(f[1], "incarnation"), _seq(f[2], "seq")),
+    ),
+    10: ("welcome", 8, _welcome),
+    11: ("beacon", 2, lambda f: Beacon(_int(f[0], "coordinator"), _finite(f[1], "t_s"))),
 }
 
 

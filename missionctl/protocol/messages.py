@@ -1,18 +1,25 @@
 """The typed messages of a mission, version :data:`PROTOCOL_VERSION`.
 
-From the coordinator to the agents: :class:`Announce` (broadcast), :class:`Award`,
-:class:`Cancel` and :class:`Command` (each to one agent). From an agent to the coordinator:
-:class:`Bid`, :class:`Started`, :class:`Finished` and :class:`Heartbeat`. Every field is
-documented in ``docs/protocol.md``; positions are ENU world metres, times mission seconds.
+From the coordinator to the agents: :class:`Announce` and :class:`Beacon` (broadcast),
+:class:`Award`, :class:`Cancel`, :class:`Command` and :class:`Welcome` (each to one agent). From
+an agent to the coordinator: :class:`Join`, :class:`Bid`, :class:`Started`, :class:`Finished` and
+:class:`Heartbeat`. Every field is documented in ``docs/protocol.md``; positions are ENU world
+metres, times mission seconds.
 
 Awards, cancels and commands carry ``seq``, a number that grows by one with every such message to
-the same agent, so that an agent can apply each once and ignore a repeated or late one.
+the same agent, so that an agent can apply each once and ignore a repeated or late one; the
+agent's heartbeats and ``Started`` reports carry the last ``seq`` it applied, so that the
+coordinator knows what the agent has seen when it reads what the agent holds.
+
+``Join``, ``Welcome`` and ``Beacon`` exist for agents on their own machines (a network
+transport): an agent process joins the coordinator, learns the mission clock from it, and hears
+its beacon as the sign that the coordinator is in reach.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import StrEnum
+from enum import IntFlag, StrEnum
 
 from missionctl.spec.model import Task, Vec3
 
@@ -22,17 +29,24 @@ __all__ = [
     "AgentCommand",
     "Announce",
     "Award",
+    "Beacon",
     "Bid",
     "Cancel",
     "Command",
     "Finished",
     "Heartbeat",
+    "Join",
     "Message",
     "Started",
     "TaskInfo",
+    "VehicleFlags",
+    "Welcome",
 ]
 
-#: The version every encoded message carries; a receiver refuses any other.
+#: The version every encoded message carries; a receiver refuses any other. Version 2 added
+#: ``Join``, ``Welcome`` and ``Beacon``, the applied ``seq`` (with the distance flown and the
+#: vehicle's flags) to heartbeats and ``Started``, and announces of what changed since the last
+#: round (``since``, ``withdrawn``, ``best``, ``keep``).
 PROTOCOL_VERSION = 2
 #: The address of the coordinator on a transport (agents are addressed by their names).
 COORDINATOR = "coordinator"
@@ -51,6 +65,20 @@ class AgentCommand(StrEnum):
     """Undo ``return_home``, ``hold``, ``land`` or ``exclude``: back in the auction."""
     EXCLUDE = "exclude"
     """Leave the auction: the queue goes back to the pool, the task in execution is finished."""
+
+
+class VehicleFlags(IntFlag):
+    """What a heartbeat says of the vehicle, one bit each: what the coordinator of agents on
+    other machines needs to tell a fleet that has come home and landed."""
+
+    NONE = 0
+    FLYING = 1
+    LANDED = 2
+    """On the ground, armed or not."""
+    ARMED = 4
+    OFFBOARD = 8
+    AT_HOME = 16
+    """Within the vehicle's arrival tolerance of its home."""
 
 
 @dataclass(frozen=True)
@@ -143,11 +171,13 @@ class Command:
 
 @dataclass(frozen=True)
 class Started:
-    """The agent took the head of its queue and began flying to it at ``t_s``."""
+    """The agent took the head of its queue and began flying to it at ``t_s``, having applied the
+    coordinator's messages up to ``seq``."""
 
     agent: str
     task: str
     t_s: float
+    seq: int = 0
 
 
 @dataclass(frozen=True)
@@ -168,6 +198,9 @@ class Heartbeat:
     follow from the agent's capability library, which both sides hold
     (:func:`missionctl.bt.mission_trees.root_node_names`), so they never cross the radio.
     ``battery`` is the remaining charge in [0, 1], or None when the vehicle does not say.
+    ``seq`` is the last award, cancel or command the agent applied; ``distance_m`` the distance
+    its vehicle has flown since the agent process started [m] (None if it does not measure it);
+    ``flags`` its :class:`VehicleFlags`.
     """
 
     agent: str
@@ -180,6 +213,71 @@ class Heartbeat:
     tree_type: str
     tree: str
     command: AgentCommand | None = None
+    seq: int = 0
+    distance_m: float | None = None
+    flags: VehicleFlags = VehicleFlags.NONE
 
 
-Message = Announce | Bid | Award | Cancel | Command | Started | Finished | Heartbeat
+@dataclass(frozen=True)
+class Join:
+    """An agent process asks to take part: when it starts, and again when it hears a coordinator
+    it has not joined (a restarted one).
+
+    ``incarnation`` is a number the process drew when it started, so that the coordinator tells a
+    restarted agent process (which lost its task and queue) from one that only lost contact;
+    ``seq`` is the last award, cancel or command it applied (0 for a new process).
+    """
+
+    agent: str
+    incarnation: int
+    seq: int
+
+
+@dataclass(frozen=True)
+class Welcome:
+    """The coordinator's answer to a :class:`Join`.
+
+    ``incarnation`` echoes the join's; ``coordinator`` is the coordinator process's own
+    incarnation (its beacons carry it). ``t_s`` is the mission clock now, None before the mission
+    starts; ``time_scale`` the mission seconds per wall second the coordinator runs at. ``seq``
+    is the last sequence number the coordinator used for this agent: the agent ignores anything
+    not newer. ``position_m`` and ``flags`` are where the coordinator last heard the agent's
+    vehicle (None and 0 if never): a simulated vehicle, which died with a restarted agent
+    process, starts again there.
+    """
+
+    agent: str
+    incarnation: int
+    coordinator: int
+    t_s: float | None
+    time_scale: float
+    seq: int
+    position_m: Vec3 | None = None
+    flags: VehicleFlags = VehicleFlags.NONE
+
+
+@dataclass(frozen=True)
+class Beacon:
+    """The coordinator is alive at mission time ``t_s`` (broadcast about once a second).
+
+    An agent on its own machine is in contact while it hears beacons, follows the mission clock
+    from them, and joins again when the ``coordinator`` incarnation changes (a restarted one).
+    """
+
+    coordinator: int
+    t_s: float
+
+
+Message = (
+    Announce
+    | Bid
+    | Award
+    | Cancel
+    | Command
+    | Started
+    | Finished
+    | Heartbeat
+    | Join
+    | Welcome
+    | Beacon
+)

@@ -15,13 +15,17 @@ from missionctl.protocol import (
     AgentCommand,
     Announce,
     Award,
+    Beacon,
     Bid,
     Cancel,
     Command,
     Finished,
     Heartbeat,
+    Join,
     Started,
     TaskInfo,
+    VehicleFlags,
+    Welcome,
     decode,
     encode,
 )
@@ -32,6 +36,7 @@ coords = st.floats(allow_nan=False, allow_infinity=False, width=64)
 vec3 = st.tuples(coords, coords, coords)
 times = st.floats(min_value=0, max_value=1e6, allow_nan=False)
 seqs = st.integers(min_value=0, max_value=2**62)
+flags = st.integers(min_value=0, max_value=31).map(VehicleFlags)
 tasks = st.builds(
     TaskInfo,
     id=names,
@@ -55,7 +60,7 @@ messages = st.one_of(
     st.builds(Award, agent=names, seq=seqs, round=seqs, queue=st.tuples() | st.tuples(tasks)),
     st.builds(Cancel, agent=names, seq=seqs, task=names, reason=names),
     st.builds(Command, agent=names, seq=seqs, command=st.sampled_from(AgentCommand)),
-    st.builds(Started, agent=names, task=names, t_s=times),
+    st.builds(Started, agent=names, task=names, t_s=times, seq=seqs),
     st.builds(Finished, agent=names, task=names, t_s=times),
     st.builds(
         Heartbeat,
@@ -69,7 +74,23 @@ messages = st.one_of(
         tree_type=names,
         tree=st.text(alphabet="SFR-", max_size=30),
         command=st.none() | st.sampled_from(AgentCommand),
+        seq=seqs,
+        distance_m=st.none() | times,
+        flags=flags,
     ),
+    st.builds(Join, agent=names, incarnation=st.integers(-(2**63), 2**63 - 1), seq=seqs),
+    st.builds(
+        Welcome,
+        agent=names,
+        incarnation=seqs,
+        coordinator=seqs,
+        t_s=st.none() | times,
+        time_scale=st.floats(min_value=0.01, max_value=1000),
+        seq=seqs,
+        position_m=st.none() | vec3,
+        flags=flags,
+    ),
+    st.builds(Beacon, coordinator=seqs, t_s=times),
 )
 
 
@@ -102,9 +123,26 @@ def test_a_corrupted_message_decodes_or_is_a_protocol_error(
 
 def test_a_heartbeat_is_compact() -> None:
     hb = Heartbeat(
-        "uav1", 123.4, (12.5, 30.25, 2.0), "to task", "T4", ("T6",), None, "inspect", "S" * 27
+        "uav1",
+        123.4,
+        (12.5, 30.25, 2.0),
+        "to task",
+        "T4",
+        ("T6",),
+        None,
+        "inspect",
+        "S" * 40,
+        seq=57,
+        distance_m=181.25,
+        flags=VehicleFlags.FLYING | VehicleFlags.ARMED | VehicleFlags.OFFBOARD,
     )
     assert len(encode(hb)) < 110
+
+
+def test_unknown_flags_are_refused() -> None:
+    data = msgpack.packb([PROTOCOL_VERSION, 10, "a", 1, 2, None, 1.0, 3, None, 64])
+    with pytest.raises(ProtocolError, match="welcome: flags: unknown bits in 64"):
+        decode(data)
 
 
 @pytest.mark.parametrize(
@@ -112,8 +150,14 @@ def test_a_heartbeat_is_compact() -> None:
     [
         ([3, 6, "a", "T1", 1.0], f"protocol version 3; this side speaks {PROTOCOL_VERSION}"),
         ([PROTOCOL_VERSION, 99, "a"], "unknown message kind 99"),
-        ([PROTOCOL_VERSION, 6, "a", "T1"], "a started message has 3 fields, not 2"),
-        ([PROTOCOL_VERSION, 6, "a", 7, 1.0], "started: task must be a string, not int"),
+        ([PROTOCOL_VERSION, 6, "a", "T1"], "a started message has 4 fields, not 2"),
+        ([PROTOCOL_VERSION, 6, "a", 7, 1.0, 0], "started: task must be a string, not int"),
+        ([PROTOCOL_VERSION, 6, "a", "T1", 1.0, -1], "started: seq must not be negative, not -1"),
+        ([PROTOCOL_VERSION, 11, 7, math.inf], "beacon: t_s must be finite, not inf"),
+        (
+            [PROTOCOL_VERSION, 10, "a", 1, 2, None, 0.0, 3, None, 0],
+            "welcome: time_scale must be positive, not 0.0",
+        ),
         ([PROTOCOL_VERSION, 7, "a", "T1", math.nan], "finished: t_s must be finite, not nan"),
         ([PROTOCOL_VERSION, 5, "a", 1, "fly"], "command: command: unknown command 'fly'"),
         ({"v": 1}, "a message is an array [version, kind, field...]"),
