@@ -25,7 +25,7 @@ from missionctl.mission.views import TaskRecord
 from missionctl.spec.model import Task, Vec3
 
 if TYPE_CHECKING:
-    from missionctl.mission.agent import MissionAgent
+    from missionctl.mission.member import FleetMember
     from missionctl.mission.session import MissionRun
 
 __all__ = ["agent_row", "progress_row", "restore_run", "task_from_json", "task_json", "task_row"]
@@ -137,7 +137,7 @@ def restore_run(
 
 
 def _restore_agent(
-    run: MissionRun, agent: MissionAgent, row: Mapping[str, Any], t_s: float
+    run: MissionRun, agent: FleetMember, row: Mapping[str, Any], t_s: float
 ) -> None:
     vehicle = agent.vehicle
     position = _vec(row["position_m"])

@@ -39,6 +39,14 @@ Lost agents
         announced again (``reassigned``) and another agent finishes it. If the first agent comes
         back and finishes it first, the other is told to drop it, so it is still finished once.
 
+Agents on other machines
+    On an asynchronous transport, :class:`~missionctl.mission.links.FleetLinks` adds joins,
+    beacons and acknowledgements (see there), and the coordinator reconciles what an agent says it
+    holds only once the agent has seen every message sent to it. Then a task that the agent holds
+    but the coordinator gives to another agent, or has closed, is settled at once: the agent that
+    already flies to it keeps it (the other is told to drop it, reason ``taken``), otherwise the
+    agent is told to drop it. So no task is ever executed by two agents on one award.
+
 The operator's requests (:mod:`missionctl.mission.operator`) act on the same state.
 """
 
@@ -58,6 +66,7 @@ from missionctl.allocation.round import RoundResult, run_round
 from missionctl.allocation.state import AgentState, agent_state, task_state
 from missionctl.mission.bidding import BidOracle
 from missionctl.mission.events import EventLog
+from missionctl.mission.links import FleetLinks
 from missionctl.mission.pool import PoolIndex
 from missionctl.mission.views import AgentView, TaskRecord
 from missionctl.protocol import (
@@ -69,6 +78,7 @@ from missionctl.protocol import (
     Command,
     Finished,
     Heartbeat,
+    Join,
     Message,
     Started,
     TaskInfo,
@@ -119,7 +129,8 @@ class Coordinator:
     log:
         The mission's event log.
     bid_timeout_s:
-        On an asynchronous transport, how long a round waits for bids [s].
+        On an asynchronous transport, how long a round waits for bids [s]; also how long before
+        unacknowledged messages are sent again.
     """
 
     def __init__(
@@ -148,7 +159,15 @@ class Coordinator:
         self.rounds = 0
         self.paused = False
         self.aborted = False
-        self.views = {a.name: AgentView(position_m=a.start_m) for a in agents}
+        self.views = {a.name: AgentView(position_m=a.start_m, joined=synchronous) for a in agents}
+        #: Joins, beacons and acknowledgements, on an asynchronous transport (else None).
+        self.links: FleetLinks | None = None
+        if not synchronous:
+            self.links = FleetLinks(
+                self,
+                resend_after_s=bid_timeout_s,
+                beacon_period_s=min(1.0, settings.heartbeat_timeout_s / 5),
+            )
         self._period_s = 1.0 / settings.rate_hz if settings.rate_hz > 0 else math.inf
         self._next_round_s = 0.0
         self._round_due = False
@@ -218,22 +237,42 @@ class Coordinator:
         rec.status, rec.reassign_at_s = "open", None
         self._round_due = True
 
+    def mark_changed(self) -> None:
+        """The pool changed (outside a round): every agent's next heartbeat is reconciled."""
+        self._version += 1
+
     # -- messages out -------------------------------------------------------------------------
     def _next_seq(self, name: str) -> int:
         view = self.views[name]
         view.seq += 1
         return view.seq
 
+    def _send(self, name: str, message: Award | Cancel | Command) -> None:
+        if self.links is not None:
+            self.links.sent(name, message)
+        self.endpoint.send(message, name)
+
     def send_cancel(self, name: str, task_id: str, reason: str) -> None:
-        self.endpoint.send(Cancel(name, self._next_seq(name), task_id, reason), name)
+        self._send(name, Cancel(name, self._next_seq(name), task_id, reason))
 
     def send_command(self, name: str, command: AgentCommand) -> None:
-        self.endpoint.send(Command(name, self._next_seq(name), command), name)
+        self._send(name, Command(name, self._next_seq(name), command))
+
+    def send_award(self, name: str, queue: tuple[TaskInfo, ...]) -> None:
+        self._send(name, Award(name, self._next_seq(name), self.rounds, queue))
 
     # -- one step -----------------------------------------------------------------------------
+    def listen(self, now_s: float) -> None:
+        """Before the mission starts: welcome the agents that join and hear their heartbeats."""
+        self._receive(now_s)
+        for view in self.views.values():
+            view.last_heard_s = now_s  # nobody is lost before the start
+
     def step(self, now_s: float) -> None:
         """Read messages, detect lost agents, reallocate, and hold a round if one is due."""
         self._receive(now_s)
+        if self.links is not None:
+            self.links.beacon(now_s)
         self._detect_lost(now_s)
         for tid in self._index.ordered(self._index.reassigning):
             rec = self.tasks[tid]
@@ -266,8 +305,10 @@ class Coordinator:
             self._on_message(message, now_s)
 
     def _on_message(self, message: Message, now_s: float) -> None:
-        if isinstance(message, Announce) or message.agent not in self.views:
-            return  # not for a coordinator, or a stranger's: nothing to do with this fleet
+        if not isinstance(message, Heartbeat | Bid | Started | Finished | Join):
+            return  # not for a coordinator
+        if message.agent not in self.views:
+            return  # a stranger's: nothing to do with this fleet
         if isinstance(message, Heartbeat):
             self._heartbeat(message, now_s)
         elif isinstance(message, Bid):
@@ -276,21 +317,61 @@ class Coordinator:
             if self._open is not None and message.round == self._open.number:
                 self._open.bids[message.agent] = message.lengths_m
         elif isinstance(message, Started):
-            rec = self.tasks.get(message.task)
-            if rec is not None and not rec.closed:
-                self._version += 1
-                rec.status, rec.agent, rec.reassign_at_s = "executing", message.agent, None
+            self._started(message, now_s)
         elif isinstance(message, Finished):
             self._finished(message.agent, message.task, message.t_s, now_s)
+        elif self.links is not None:
+            self.links.join(message, now_s)
 
-    def _heartbeat(self, hb: Heartbeat, now_s: float) -> None:
-        name = hb.agent
+    def _started(self, message: Started, now_s: float) -> None:
+        name, rec = message.agent, self.tasks.get(message.task)
+        if self.links is None:
+            if rec is not None and not rec.closed:
+                self._version += 1
+                rec.status, rec.agent, rec.reassign_at_s = "executing", name, None
+            return
+        self._heard(name, now_s)
+        if self.links.will_drop(name, message.task, message.seq):
+            return  # a message on its way takes the task from it before it gets far
+        self._claim(name, message.task, executing=True, now_s=now_s)
+
+    def _claim(self, name: str, task_id: str, *, executing: bool, now_s: float) -> None:
+        """The agent, having seen every message sent to it, holds ``task_id`` (flies to it if
+        ``executing``): settle it with the pool (the module's "Agents on other machines")."""
+        rec = self.tasks.get(task_id)
+        if rec is not None and rec.status == "assumed_done" and rec.agent == name:
+            return  # it is finishing the task it was lost with: its report is welcome
+        if rec is None or rec.closed:
+            done = rec is not None and rec.status == "finished"
+            self.send_cancel(name, task_id, "finished elsewhere" if done else "cancelled")
+            return
+        other = rec.agent if rec.agent != name and rec.status != "open" else None
+        if other is not None and (rec.status == "executing" or not executing):
+            self.log.append(now_s, "cancelled", agent=name, task=task_id, reason="taken")
+            self.send_cancel(name, task_id, "taken")
+            return
+        if other is not None:
+            self.log.append(now_s, "cancelled", agent=other, task=task_id, reason="taken")
+            self.send_cancel(other, task_id, "taken")
+        status = "executing" if executing else "queued"
+        if (rec.status, rec.agent) != (status, name) and rec.status != "executing":
+            self._version += 1
+            rec.status, rec.agent, rec.reassign_at_s = status, name, None
+            if rec.assigned_s is None:
+                rec.assigned_s = now_s
+
+    def _heard(self, name: str, now_s: float) -> None:
         view = self.views[name]
         view.last_heard_s = now_s
         if view.lost:
             view.lost = False
             self.log.append(now_s, "agent_recovered", agent=name)
             self._round_due = True
+
+    def _heartbeat(self, hb: Heartbeat, now_s: float) -> None:
+        name = hb.agent
+        view = self.views[name]
+        self._heard(name, now_s)
         inspecting = hb.state == "inspecting" and hb.executing is not None
         if not inspecting:
             view.inspecting_since_s = None
@@ -303,6 +384,9 @@ class Coordinator:
             hb.tree_type,
             hb.tree,
         )
+        view.flags, view.distance_m = hb.flags, hb.distance_m
+        if self.links is not None and not self.links.heard(name, hb.seq, now_s):
+            return  # it has not seen all we sent it: what it holds is about to change
         state = (self._version, hb.executing, hb.queue)
         if self._reconciled.get(name) == state:
             return  # the same holdings against the same pool: nothing can have changed
@@ -317,6 +401,10 @@ class Coordinator:
             elif rec.task.id == hb.executing and rec.status == "open":
                 self._version += 1
                 rec.status, rec.reassign_at_s = "executing", None
+        if self.links is not None:
+            for k, tid in enumerate((hb.executing, *hb.queue)):
+                if tid is not None:
+                    self._claim(name, tid, executing=k == 0, now_s=now_s)
         self._reconciled[name] = (self._version, hb.executing, hb.queue)
 
     def _finished(self, name: str, task_id: str, at_s: float, now_s: float) -> None:
@@ -525,6 +613,6 @@ class Coordinator:
             infos = tuple(
                 TaskInfo.of(self.tasks[t].task) for t in queue if not self.tasks[t].closed
             )
-            self.endpoint.send(Award(name, self._next_seq(name), self.rounds, infos), name)
+            self.send_award(name, infos)
             view = self.views[name]
             view.queue = tuple(t for t in queue if t != view.executing)

@@ -6,7 +6,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from missionctl.mission.agent import MissionAgent
+from missionctl.mission.member import FleetMember
 from missionctl.mission.coordinator import Coordinator
 from missionctl.mission.reporting import Tracker
 
@@ -34,7 +34,7 @@ class MissionProgress:
 
 
 def progress_of(
-    now_s: float, coordinator: Coordinator, agents: Mapping[str, MissionAgent], tracker: Tracker
+    now_s: float, coordinator: Coordinator, agents: Mapping[str, FleetMember], tracker: Tracker
 ) -> MissionProgress:
     """The live-progress view of the mission at ``now_s``."""
     recs = coordinator.tasks.values()
@@ -55,7 +55,7 @@ def progress_of(
 
 
 def timeout_message(
-    now_s: float, coordinator: Coordinator, agents: Mapping[str, MissionAgent]
+    now_s: float, coordinator: Coordinator, agents: Mapping[str, FleetMember]
 ) -> str:
     """Why a mission did not end by the duration guard: what is open, unreachable, away."""
     open_tasks = [f"{r.task.id} ({r.status})" for r in coordinator.tasks.values() if not r.closed]

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
-from missionctl.mission.agent import MissionAgent
+from missionctl.mission.member import FleetMember
 from missionctl.mission.coordinator import Coordinator
 from missionctl.mission.events import Event, EventLog
 from missionctl.mission.result import AgentReport, MissionReport, TaskReport
@@ -17,7 +17,7 @@ __all__ = ["Tracker", "build_report"]
 class Tracker:
     """Paths flown and the distance at each agent's last finished task (distance to tasks)."""
 
-    def __init__(self, agents: Mapping[str, MissionAgent]) -> None:
+    def __init__(self, agents: Mapping[str, FleetMember]) -> None:
         self.agents = agents
         self.paths: dict[str, list[Vec3]] = {n: [a.position_m()] for n, a in agents.items()}
         self.track_m: dict[str, float] = dict.fromkeys(agents, 0.0)
@@ -79,7 +79,7 @@ def build_report(
     duration_s: float,
     mission: Mission,
     coordinator: Coordinator,
-    agents: Mapping[str, MissionAgent],
+    agents: Mapping[str, FleetMember],
     tracker: Tracker,
     log: EventLog,
     bytes_exchanged: int,
@@ -124,5 +124,5 @@ def build_report(
         tasks=task_reports,
         events=tuple(log),
         paths_m={n: tuple(p) for n, p in tracker.paths.items()},
-        homes_m={n: a.primitives.home_m() for n, a in agents.items()},
+        homes_m={n: a.home_m() for n, a in agents.items()},
     )

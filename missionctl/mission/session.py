@@ -18,6 +18,12 @@ differ. The mission ends when every task is closed (finished, cancelled or assum
 scripted event is pending, and every agent that has not failed is landed at home with nothing
 to do; after an abort, once every agent is home.
 
+A fleet of agents on their own machines (``transport=``, a network transport): the session then
+holds no agent and no vehicle, only a :class:`~missionctl.mission.remote.RemoteAgent` per agent,
+drawn from its messages. The mission clock starts once every agent has joined (or when the
+operator starts a paused mission); until then the coordinator only welcomes agents and hears
+their heartbeats.
+
 The operator methods (:meth:`add_task`, :meth:`edit_task`, :meth:`cancel_task`,
 :meth:`command_agent`, :meth:`pause`, :meth:`resume`, :meth:`abort`) and :meth:`snapshot` may be
 called from another thread between steps: one lock serializes them with :meth:`step`.
@@ -39,6 +45,7 @@ from missionctl.mission.behaviour import root_node_names
 from missionctl.mission.clock import Clock, MissionClock, WallClock
 from missionctl.mission.coordinator import Coordinator
 from missionctl.mission.events import AddTask, CancelTask, EventLog, OperatorEvent
+from missionctl.mission.member import FleetMember
 from missionctl.mission.preflight import (
     check_behaviour,
     check_ceilings,
@@ -49,12 +56,14 @@ from missionctl.mission.preflight import (
     scripted_events,
 )
 from missionctl.mission.progress import MissionProgress, progress_of, timeout_message
+from missionctl.mission.remote import RemoteAgent
 from missionctl.mission.reporting import Tracker, build_report, interruption
 from missionctl.mission.result import MissionReport
 from missionctl.mission.vehicle import VehicleBackend
 from missionctl.mission.views import AgentSnapshot, MissionSnapshot, MissionState, TaskSnapshot
 from missionctl.protocol import COORDINATOR, AgentCommand
 from missionctl.spec.model import Fault, Mission, Task, Vec3
+from missionctl.transport.base import Transport
 from missionctl.transport.mesh import SimulatedMesh
 
 if TYPE_CHECKING:
@@ -82,7 +91,13 @@ class MissionRun:
     vehicles:
         Vehicle backends by agent name, already connected and ready: ``Px4Vehicle`` objects, or
         the simulator's. Or a function of the map that makes them, called once the mission has
-        passed its checks (:func:`missionctl.dry_run.dry_run` gives one).
+        passed its checks (:func:`missionctl.dry_run.dry_run` gives one). None with
+        ``transport``.
+    transport:
+        A network transport to agents on their own machines (the coordinator's side); then the
+        session has no vehicles and no scripted faults.
+    bid_timeout_s:
+        With ``transport``: how long a round waits for bids [s of mission time].
     clock:
         The clock underneath mission time; default a :class:`WallClock` (a dry run's is a
         :class:`VirtualClock`). Mission time 0 is the first step.
@@ -113,7 +128,11 @@ class MissionRun:
         policy: str | None = None,
         faults: Sequence[Fault] = (),
         operator_events: Sequence[OperatorEvent] = (),
-        vehicles: Mapping[str, VehicleBackend] | Callable[[VoxelMap], Mapping[str, VehicleBackend]],
+        vehicles: Mapping[str, VehicleBackend]
+        | Callable[[VoxelMap], Mapping[str, VehicleBackend]]
+        | None = None,
+        transport: Transport | None = None,
+        bid_timeout_s: float = 1.0,
         clock: Clock | None = None,
         voxel_map: VoxelMap | None = None,
         planner: Planner | None = None,
@@ -133,6 +152,15 @@ class MissionRun:
         self.max_duration_s = max_duration_s
         all_faults = (*mission.faults, *faults)
         check_faults(mission, all_faults)
+        #: Whether the agents run on their own machines (``transport`` given).
+        self.remote = transport is not None
+        if self.remote and all_faults:
+            raise MissionError(
+                "scripted faults (faults:, --fail, --comm-loss) need agents in this process; "
+                "agents on their own machines fail and lose contact for real"
+            )
+        if (vehicles is None) == (transport is None):
+            raise ValueError("give MissionRun either vehicles or a transport")
         self.pending: list[OperatorEvent] = scripted_events(mission, operator_events)
         self.settings = (
             mission.auction
@@ -158,7 +186,9 @@ class MissionRun:
         check_points(mission, self.pending, self.grid)
         check_ceilings(mission, self.grid, self.planners)
         check_reachable(mission, tasks, self.planners)
-        self.fleet = _fleet(mission, vehicles(self.grid) if callable(vehicles) else vehicles)
+        self.fleet: dict[str, VehicleBackend] = {}
+        if vehicles is not None:
+            self.fleet = _fleet(mission, vehicles(self.grid) if callable(vehicles) else vehicles)
         self.log = EventLog()
         windows: dict[str, list[tuple[float, float]]] = {}
         for f in all_faults:
@@ -167,12 +197,15 @@ class MissionRun:
         self._fail_at = sorted(
             (f.fail_at_s, f.agent) for f in all_faults if f.fail_at_s is not None
         )
-        self.transport = SimulatedMesh(
-            [a.name for a in mission.agents],
-            position_of=lambda name: self.fleet[name].position_m(),
-            nodes=mission.comms_nodes,
-            loss_windows_s=windows,
-        )
+        self.mesh: SimulatedMesh | None = None
+        if transport is None:
+            self.mesh = SimulatedMesh(
+                [a.name for a in mission.agents],
+                position_of=lambda name: self.fleet[name].position_m(),
+                nodes=mission.comms_nodes,
+                loss_windows_s=windows,
+            )
+        self.transport: Transport = transport if transport is not None else self.mesh  # type: ignore[assignment]
         grid = self.grid
 
         def is_free(p: Vec3) -> bool:
@@ -189,9 +222,14 @@ class MissionRun:
             synchronous=self.transport.synchronous,
             log=self.log,
             log_bids=log_bids,
+            bid_timeout_s=bid_timeout_s,
         )
-        self.agents = {
-            a.name: MissionAgent(
+        self.agents: dict[str, FleetMember] = {}
+        for a in mission.agents:
+            if self.remote:
+                self.agents[a.name] = RemoteAgent(a, self.coordinator, self.planner)
+                continue
+            self.agents[a.name] = MissionAgent(
                 a,
                 self.fleet[a.name],
                 self.planners[a.name],
@@ -200,8 +238,6 @@ class MissionRun:
                 is_free=is_free,
                 log=self.log.append,
             )
-            for a in mission.agents
-        }
         for t in mission.tasks:
             if t.added_at_s <= 0:
                 self.coordinator.add_task(t, 0.0)
@@ -222,6 +258,12 @@ class MissionRun:
         #: Asked last, when the mission could finish: False keeps it running (a served mission
         #: with an operator's task acknowledged but not yet in the pool).
         self.may_finish: Callable[[], bool] = lambda: True
+        #: A remote fleet starts its clock once every agent has joined (unless the operator
+        #: starts it first).
+        self._wait_for_agents = self.remote
+        links = self.coordinator.links
+        if links is not None:
+            links.time_scale = getattr(self.clock.base, "time_scale", 1.0)
 
     # -- the loop -----------------------------------------------------------------------------
     def start_at(self, t_s: float) -> None:
@@ -246,10 +288,20 @@ class MissionRun:
         """
         with self._lock:
             if not self.clock.started:
-                if self._state is MissionState.PAUSED:
+                if self.remote:
+                    self.coordinator.listen(0.0)  # welcome the agents as they join
+                if self._state is MissionState.PAUSED or (
+                    self._wait_for_agents and not self.all_joined()
+                ):
                     return
                 self.clock.start()  # mission time 0: the fleet is ready and the loop runs
+                if self.coordinator.links is not None:
+                    self.coordinator.links.started = True
             self._step(self.clock.now_s())
+
+    def all_joined(self) -> bool:
+        """Whether every agent has joined the coordinator (always, for agents in process)."""
+        return all(v.joined for v in self.coordinator.views.values())
 
     def _step(self, now: float) -> None:
         coordinator, agents, pending = self.coordinator, self.agents, self.pending
@@ -419,7 +471,10 @@ class MissionRun:
                 return
             self._state = MissionState.RUNNING
             if not self.coordinator.paused:
-                return  # never started: the first step starts the clock
+                # Never started: the first step starts the clock, with the agents that have
+                # joined by then (the operator said so).
+                self._wait_for_agents = False
+                return
             self.coordinator.paused = False
             self.log.append(self.clock.now_s(), "mission_resumed")
             for name, view in self.coordinator.views.items():
@@ -495,7 +550,7 @@ class MissionRun:
                         battery=view.battery,
                         last_heard_s=view.last_heard_s,
                         lost=view.lost,
-                        link=self.transport.link_up(name),
+                        link=self._link(name),
                         command=view.command,
                         tree=tuple(zip(names, view.tree, strict=True)),
                     )
@@ -507,6 +562,11 @@ class MissionRun:
                 tasks=tuple(TaskSnapshot.of(r) for r in c.tasks.values()),
                 agents=tuple(agents),
             )
+
+    def _link(self, name: str) -> bool:
+        if self.mesh is not None:
+            return self.mesh.link_up(name)
+        return self.agents[name].in_contact
 
     def _tree_names(self, agent: str, task_type: str) -> tuple[str, ...]:
         key = (agent, task_type)

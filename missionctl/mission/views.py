@@ -6,11 +6,12 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
-from missionctl.protocol import AgentCommand
+from missionctl.protocol import AgentCommand, Award, Cancel, Command, VehicleFlags
 from missionctl.spec.model import Task, Vec3
 
 __all__ = [
@@ -86,6 +87,21 @@ class AgentView:
     """The last sequence number sent to the agent (awards, cancels, commands)."""
     inspecting_since_s: float | None = None
     """When the agent's heartbeats began to say it dwells at its task in execution."""
+    flags: VehicleFlags = VehicleFlags.NONE
+    """The vehicle's flags, as last heard."""
+    distance_m: float | None = None
+    """The distance flown, as the agent's last heartbeat said (None if it does not say)."""
+    # -- an agent on its own machine (an asynchronous transport, :mod:`missionctl.mission.links`)
+    joined: bool = False
+    """Whether the agent process joined this coordinator (always true in process)."""
+    incarnation: int | None = None
+    """The joined agent process's incarnation."""
+    acked_seq: int = 0
+    """The last sequence number the agent said it applied."""
+    outbox: list[Award | Cancel | Command] = field(default_factory=list)
+    """Awards, cancels and commands sent and not yet acknowledged by a heartbeat."""
+    resent_s: float = -math.inf
+    """When the outbox was last sent again [s]."""
 
 
 @dataclass(frozen=True)

@@ -324,7 +324,7 @@ class ServedMission:
                     battery=a.battery,
                     last_heard_s=round(a.last_heard_s, 3),
                     distance_m=round(run.tracker.distance_m(a.name), 3),
-                    home_m=list(run.agents[a.name].primitives.home_m()),
+                    home_m=list(run.agents[a.name].home_m()),
                     heading_deg=heading_deg(run.tracker.paths[a.name]),
                     capabilities=sorted(run.coordinator.specs[a.name].capabilities),
                     tree_type=tree_type,

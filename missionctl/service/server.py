@@ -220,7 +220,7 @@ def serve(
             journal=journal,
             journaled_seq=journal.last_seq() if journal is not None and options.resume else 0,
         )
-        homes = {n: a.primitives.home_m() for n, a in run.agents.items()}
+        homes = {n: a.home_m() for n, a in run.agents.items()}
         app = create_app(
             served,
             map_view=map_view(run.grid, homes),
