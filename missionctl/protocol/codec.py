@@ -149,7 +149,7 @@ def _fields(m: Message) -> list[Any]:
             where,
             int(m.flags),
         ]
-    return [m.coordinator, m.t_s]  # Beacon
+    return [m.coordinator, m.t_s, m.state]  # Beacon
 
 
 def encode(message: Message) -> bytes:
@@ -391,7 +391,11 @@ _DECODERS: dict[int, tuple[str, int, Callable[[list[Any]], Message]]] = {
         lambda f: Join(_str(f[0], "agent"), _int(f[1], "incarnation"), _seq(f[2], "seq")),
     ),
     10: ("welcome", 8, _welcome),
-    11: ("beacon", 2, lambda f: Beacon(_int(f[0], "coordinator"), _finite(f[1], "t_s"))),
+    11: (
+        "beacon",
+        3,
+        lambda f: Beacon(_int(f[0], "coordinator"), _finite(f[1], "t_s"), _str(f[2], "state")),
+    ),
 }
 
 

@@ -258,14 +258,17 @@ class Welcome:
 
 @dataclass(frozen=True)
 class Beacon:
-    """The coordinator is alive at mission time ``t_s`` (broadcast about once a second).
+    """The coordinator is alive at mission time ``t_s`` (broadcast about once a second), and the
+    mission is in ``state`` (``running``, ``paused``, ``finished``, ``aborted``).
 
     An agent on its own machine is in contact while it hears beacons, follows the mission clock
-    from them, and joins again when the ``coordinator`` incarnation changes (a restarted one).
+    from them, joins again when the ``coordinator`` incarnation changes (a restarted one), and
+    ends once the mission is over and it is on the ground.
     """
 
     coordinator: int
     t_s: float
+    state: str = "running"
 
 
 Message = (

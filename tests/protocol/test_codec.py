@@ -90,7 +90,7 @@ messages = st.one_of(
         position_m=st.none() | vec3,
         flags=flags,
     ),
-    st.builds(Beacon, coordinator=seqs, t_s=times),
+    st.builds(Beacon, coordinator=seqs, t_s=times, state=names),
 )
 
 
@@ -153,7 +153,7 @@ def test_unknown_flags_are_refused() -> None:
         ([PROTOCOL_VERSION, 6, "a", "T1"], "a started message has 4 fields, not 2"),
         ([PROTOCOL_VERSION, 6, "a", 7, 1.0, 0], "started: task must be a string, not int"),
         ([PROTOCOL_VERSION, 6, "a", "T1", 1.0, -1], "started: seq must not be negative, not -1"),
-        ([PROTOCOL_VERSION, 11, 7, math.inf], "beacon: t_s must be finite, not inf"),
+        ([PROTOCOL_VERSION, 11, 7, math.inf, "running"], "beacon: t_s must be finite, not inf"),
         (
             [PROTOCOL_VERSION, 10, "a", 1, 2, None, 0.0, 3, None, 0],
             "welcome: time_scale must be positive, not 0.0",
