@@ -24,6 +24,8 @@ from missionctl.spec.model import (
     StopSettings,
     Task,
     Vec3,
+    ZenohEndpoints,
+    ZenohSettings,
 )
 from missionctl.spec.schema import did_you_mean
 from missionctl.spec.yamlio import Document
@@ -159,6 +161,13 @@ def check_mission(doc: Document) -> list[tuple[Location, str]]:
                 f"tasks[{i}].cancel_at_s: {cancel} is before added_at_s {task['added_at_s']}",
             )
 
+    zenoh = (doc.section("comms") or {}).get("zenoh") or {}
+    if isinstance(zenoh, dict) and isinstance(zenoh.get("config_file"), str):
+        written = zenoh["config_file"]
+        problem = _file_problem("comms.zenoh.config_file", written, resolve(doc, written))
+        if problem is not None:
+            add(("comms", "zenoh", "config_file"), problem)
+
     for i, fault in doc.items("faults"):
         who = fault["agent"]
         if who not in names and all_agents:
@@ -219,6 +228,31 @@ def check_mission_goals(
 
 def _vec(value: Any) -> Vec3:
     return (float(value[0]), float(value[1]), float(value[2]))
+
+
+def _endpoints(data: Any, default: ZenohEndpoints) -> ZenohEndpoints:
+    if data is None:
+        return default
+    return ZenohEndpoints(
+        listen=tuple(data.get("listen", ())), connect=tuple(data.get("connect", ()))
+    )
+
+
+def _zenoh(doc: Document, data: Any) -> ZenohSettings:
+    base = ZenohSettings()
+    if data is None:
+        return base
+    return ZenohSettings(
+        mode=data.get("mode", base.mode),
+        coordinator=_endpoints(data.get("coordinator"), base.coordinator),
+        agents=_endpoints(data.get("agents"), base.agents),
+        multicast_scouting=bool(data.get("multicast_scouting", base.multicast_scouting)),
+        config_file=resolve(doc, data["config_file"]) if "config_file" in data else None,
+        security=data.get("security", base.security),
+        key_env=data.get("key_env", base.key_env),
+        prefix=data.get("prefix"),
+        reply_timeout_s=float(data.get("reply_timeout_s", base.reply_timeout_s)),
+    )
 
 
 def build_map_spec(doc: Document) -> MapSpec:
@@ -309,6 +343,7 @@ def build_mission(doc: Document, libraries: dict[int, CapabilityLibrary]) -> Mis
         )
         for n in data.get("comms", {}).get("nodes", [])
     )
+    zenoh = _zenoh(doc, data.get("comms", {}).get("zenoh"))
     faults = tuple(
         Fault(
             agent=f["agent"],
@@ -332,6 +367,7 @@ def build_mission(doc: Document, libraries: dict[int, CapabilityLibrary]) -> Mis
             settle_timeout_s=float(stop.get("settle_timeout_s", 120)),
         ),
         comms_nodes=comms,
+        zenoh=zenoh,
         faults=faults,
         signing_key_env=data.get("mavlink", {}).get("signing_key_env"),
         require_signing=bool(data.get("mavlink", {}).get("require_signing", False)),

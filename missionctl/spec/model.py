@@ -30,6 +30,8 @@ __all__ = [
     "StopSettings",
     "Task",
     "Vec3",
+    "ZenohEndpoints",
+    "ZenohSettings",
     "primitive_name",
 ]
 
@@ -236,6 +238,33 @@ class CommsNode:
 
 
 @dataclass(frozen=True)
+class ZenohEndpoints:
+    """Where one side of the Zenoh transport listens and what it connects to (Zenoh locators,
+    ``tcp/HOST:PORT``, ``udp/...``, ``quic/...``, ``tls/...``)."""
+
+    listen: tuple[str, ...] = ()
+    connect: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class ZenohSettings:
+    """``comms.zenoh``: the transport between the coordinator and agent processes.
+
+    ``reply_timeout_s`` is in wall seconds (the network's time, not the mission's).
+    """
+
+    mode: Literal["peer", "client"] = "peer"
+    coordinator: ZenohEndpoints = ZenohEndpoints(listen=("tcp/127.0.0.1:7447",))
+    agents: ZenohEndpoints = ZenohEndpoints(connect=("tcp/127.0.0.1:7447",))
+    multicast_scouting: bool = False
+    config_file: Path | None = None
+    security: Literal["hmac", "tls", "none"] = "hmac"
+    key_env: str = "MISSIONCTL_MISSION_KEY"
+    prefix: str | None = None
+    reply_timeout_s: float = 1.0
+
+
+@dataclass(frozen=True)
 class Fault:
     """A scripted fault: failure at ``fail_at_s`` or radio loss over ``comm_loss_s``."""
 
@@ -256,6 +285,7 @@ class Mission:
     default_behaviour: DefaultBehaviour = field(default_factory=DefaultBehaviour)
     stop: StopSettings = field(default_factory=StopSettings)
     comms_nodes: tuple[CommsNode, ...] = ()
+    zenoh: ZenohSettings = field(default_factory=ZenohSettings)
     faults: tuple[Fault, ...] = ()
     #: Environment variable that holds the MAVLink 2 signing key of PX4 missions, if the mission
     #: names one (then it must be set); None: ``$MISSIONCTL_MAVLINK_KEY``, if set.
