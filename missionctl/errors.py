@@ -25,6 +25,7 @@ __all__ = [
     "ServerError",
     "SpecError",
     "SynthesisError",
+    "TransportError",
     "TreeTooLarge",
     "UnsatisfiableGoal",
 ]
@@ -143,6 +144,11 @@ class ProtocolError(MissionctlError):
 
     The receiver logs it, counts it and goes on; one bad message never stops a mission.
     """
+
+
+class TransportError(MissionctlError):
+    """A network transport cannot start: a locator it cannot listen on, a missing mission key,
+    a Zenoh configuration it refuses."""
 
 
 class OperatorError(MissionError):

@@ -13,6 +13,8 @@ import os
 from types import ModuleType
 from typing import Any, ClassVar
 
+from missionctl.keys import key_from_text
+
 __all__ = [
     "SIGNING_KEY_ENV",
     "check_signature_first",
@@ -45,17 +47,9 @@ def mavutil() -> ModuleType:
 
 
 def signing_key_from_text(secret: str) -> bytes:
-    """The 32-byte MAVLink 2 signing key: 64 hex digits as given, else SHA-256 of a passphrase.
-
-    The SHA-256 rule is what QGroundControl and MAVProxy (``signing setup``) use.
-    """
-    text = secret.strip()
-    if len(text) == 64:
-        try:
-            return bytes.fromhex(text)
-        except ValueError:
-            pass
-    return hashlib.sha256(text.encode("utf-8")).digest()
+    """The 32-byte MAVLink 2 signing key: 64 hex digits as given, else SHA-256 of a passphrase
+    (:func:`missionctl.keys.key_from_text`)."""
+    return key_from_text(secret)
 
 
 def signing_key_from_env(variable: str = SIGNING_KEY_ENV) -> bytes | None:

@@ -46,6 +46,22 @@ class Endpoint(ABC):
     def in_contact(self) -> bool:
         """Whether this party can reach the coordinator (or, for the coordinator, anyone) now."""
 
+    def set_contact_timeout(self, wall_s: float) -> None:  # noqa: B027 (optional, empty)
+        """How long without a message from the other side before :meth:`in_contact` turns
+        false [wall s]: a network endpoint's rule. In process, contact is the link's state."""
+
+    def dropped(self) -> dict[str, int]:
+        """What arrived and was dropped, by reason (``rejected``: did not decode)."""
+        return {"rejected": self.rejected}
+
+    def poll(self) -> None:  # noqa: B027 (an optional hook, empty by default)
+        """Deliver, on the calling thread, what arrived on the transport's own threads.
+
+        A network transport receives on threads of its own; its owner calls this once per step
+        so that handlers run on the owner's thread. An in-process transport delivers as it
+        sends: nothing to do.
+        """
+
     def set_handler(self, handler: Handler | None) -> None:
         """Deliver every later message to ``handler`` as it arrives, instead of queueing it."""
         self._handler = handler
@@ -56,6 +72,7 @@ class Endpoint(ABC):
 
     def receive(self) -> list[Message]:
         """The messages that arrived since the last call, decoded, in arrival order."""
+        self.poll()
         queued, self._inbox = self._inbox, []
         out: list[Message] = []
         for data in queued:
