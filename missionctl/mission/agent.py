@@ -253,6 +253,12 @@ class MissionAgent:
         if self.task is not None and self.task.id == task_id:
             self._drop_current()
 
+    def apply_local(self, command: AgentCommand, now_s: float) -> None:
+        """A command from the agent's own process (its safe stop), outside the coordinator's
+        numbering: the coordinator learns of it from the heartbeats, which carry it."""
+        self._now_s = now_s
+        self._command(command)
+
     def _command(self, command: AgentCommand) -> None:
         self._dirty = True
         self._log(self._now_s, "command", agent=self.name, command=command.value)

@@ -17,6 +17,7 @@ journal ends:
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -80,8 +81,11 @@ def agent_row(run: MissionRun, name: str) -> dict[str, Any]:
 
 
 def progress_row(run: MissionRun) -> dict[str, Any]:
+    # The wall time too: agents on other machines fly on while a coordinator is down, and a
+    # resumed one takes up their clock (``serve --resume`` of a fleet over Zenoh).
     return {
         "t_s": run.clock.now_s(),
+        "unix_s": time.time(),
         "rounds": run.coordinator.rounds,
         "bytes_exchanged": run.bytes_before + run.transport.bytes_sent,
     }
@@ -136,9 +140,7 @@ def restore_run(
     log.append(t_s, "resumed", open=[r.task.id for r in coordinator.tasks.values() if not r.closed])
 
 
-def _restore_agent(
-    run: MissionRun, agent: FleetMember, row: Mapping[str, Any], t_s: float
-) -> None:
+def _restore_agent(run: MissionRun, agent: FleetMember, row: Mapping[str, Any], t_s: float) -> None:
     vehicle = agent.vehicle
     position = _vec(row["position_m"])
     assert position is not None

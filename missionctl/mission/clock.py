@@ -88,16 +88,23 @@ class PacedClock(VirtualClock):
 
 
 class WallClock:
-    """Monotonic wall time since construction."""
+    """Monotonic wall time since construction, times ``time_scale``.
 
-    def __init__(self) -> None:
+    Unlike a :class:`PacedClock`, it never waits for the loop: a loop that falls behind finds
+    the time moved on, as agents on other machines, whose clocks follow this one, find it.
+    """
+
+    def __init__(self, time_scale: float = 1.0) -> None:
+        if time_scale <= 0:
+            raise MissionError(f"time_scale must be positive, not {time_scale}")
+        self.time_scale = float(time_scale)
         self._t0 = time.monotonic()
 
     def now_s(self) -> float:
-        return time.monotonic() - self._t0
+        return (time.monotonic() - self._t0) * self.time_scale
 
     def sleep_until(self, t_s: float) -> None:
-        remaining = t_s - self.now_s()
+        remaining = (t_s - self.now_s()) / self.time_scale
         if remaining > 0:
             time.sleep(remaining)
 

@@ -262,11 +262,15 @@ class Coordinator:
         self._send(name, Award(name, self._next_seq(name), self.rounds, queue))
 
     # -- one step -----------------------------------------------------------------------------
-    def listen(self, now_s: float) -> None:
-        """Before the mission starts: welcome the agents that join and hear their heartbeats."""
+    def listen(self, now_s: float, *, started: bool = False) -> None:
+        """Before the mission starts, or after its end: welcome the agents that join and hear
+        their heartbeats, but hold no round and lose no one; once ``started``, beacon."""
         self._receive(now_s)
-        for view in self.views.values():
-            view.last_heard_s = now_s  # nobody is lost before the start
+        if not started:
+            for view in self.views.values():
+                view.last_heard_s = now_s  # nobody is lost before the start
+        elif self.links is not None:
+            self.links.beacon(now_s)
 
     def step(self, now_s: float) -> None:
         """Read messages, detect lost agents, reallocate, and hold a round if one is due."""

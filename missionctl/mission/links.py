@@ -71,6 +71,8 @@ class FleetLinks:
         self.incarnation = incarnation if incarnation is not None else secrets.randbits(62)
         self.time_scale = 1.0
         self.started = False
+        self.state = "running"
+        """The mission's state, as beacons tell it (the session keeps it up to date)."""
         self._next_beacon_s = 0.0
 
     # -- messages out -------------------------------------------------------------------------
@@ -83,7 +85,7 @@ class FleetLinks:
         if now_s + 1e-9 < self._next_beacon_s:
             return
         self._next_beacon_s = now_s + self.beacon_period_s
-        self.coordinator.endpoint.send(Beacon(self.incarnation, now_s), BROADCAST)
+        self.coordinator.endpoint.send(Beacon(self.incarnation, now_s, self.state), BROADCAST)
 
     # -- messages in --------------------------------------------------------------------------
     def heard(self, name: str, seq: int, now_s: float) -> bool:

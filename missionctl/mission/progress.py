@@ -6,8 +6,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from missionctl.mission.member import FleetMember
 from missionctl.mission.coordinator import Coordinator
+from missionctl.mission.member import FleetMember
 from missionctl.mission.reporting import Tracker
 
 __all__ = ["AgentProgress", "MissionProgress", "progress_of", "timeout_message"]

@@ -5,9 +5,9 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
-from missionctl.mission.member import FleetMember
 from missionctl.mission.coordinator import Coordinator
 from missionctl.mission.events import Event, EventLog
+from missionctl.mission.member import FleetMember
 from missionctl.mission.result import AgentReport, MissionReport, TaskReport
 from missionctl.spec.model import Mission, Vec3
 

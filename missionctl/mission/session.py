@@ -98,6 +98,9 @@ class MissionRun:
         session has no vehicles and no scripted faults.
     bid_timeout_s:
         With ``transport``: how long a round waits for bids [s of mission time].
+    time_scale:
+        With ``transport``: the mission seconds per wall second of ``clock``, which agents on
+        other machines follow.
     clock:
         The clock underneath mission time; default a :class:`WallClock` (a dry run's is a
         :class:`VirtualClock`). Mission time 0 is the first step.
@@ -133,6 +136,7 @@ class MissionRun:
         | None = None,
         transport: Transport | None = None,
         bid_timeout_s: float = 1.0,
+        time_scale: float = 1.0,
         clock: Clock | None = None,
         voxel_map: VoxelMap | None = None,
         planner: Planner | None = None,
@@ -149,6 +153,8 @@ class MissionRun:
 
         self.mission = mission
         self.dt_s = dt_s
+        #: Mission seconds per wall second, as told to agents on other machines.
+        self.time_scale = time_scale
         self.max_duration_s = max_duration_s
         all_faults = (*mission.faults, *faults)
         check_faults(mission, all_faults)
@@ -263,7 +269,7 @@ class MissionRun:
         self._wait_for_agents = self.remote
         links = self.coordinator.links
         if links is not None:
-            links.time_scale = getattr(self.clock.base, "time_scale", 1.0)
+            links.time_scale = time_scale
 
     # -- the loop -----------------------------------------------------------------------------
     def start_at(self, t_s: float) -> None:
@@ -298,6 +304,21 @@ class MissionRun:
                 if self.coordinator.links is not None:
                     self.coordinator.links.started = True
             self._step(self.clock.now_s())
+            if self.coordinator.links is not None:
+                self.coordinator.links.state = self._state.value
+
+    def keep_alive(self) -> None:
+        """What a fleet on other machines needs while the session does not step (before the
+        start, and after the end): agents are welcomed, heard and, once started, beaconed, so
+        that they learn that the mission is over."""
+        with self._lock:
+            if self.coordinator.links is None:
+                return
+            if not self.clock.started:
+                self.coordinator.listen(0.0)
+                return
+            self.coordinator.links.state = self._state.value
+            self.coordinator.listen(self.clock.now_s(), started=True)
 
     def all_joined(self) -> bool:
         """Whether every agent has joined the coordinator (always, for agents in process)."""
@@ -318,9 +339,13 @@ class MissionRun:
         for name, up in self.transport.update(now):
             if not agents[name].failed:
                 self.log.append(now, "comm_restored" if up else "comm_lost", agent=name)
-        for agent in agents.values():
-            agent.step(now)
+        if not self.remote:
+            for agent in agents.values():
+                agent.step(now)
         coordinator.step(now)
+        if self.remote:
+            for agent in agents.values():
+                agent.step(now)  # what the coordinator just heard of them
         self.tracker.record(now)
         self._check_end(now)
 
@@ -360,6 +385,9 @@ class MissionRun:
         """Move on to the next step: simulated vehicles integrate ``dt_s`` of mission time, and
         the clock sleeps until the step is due (a virtual clock jumps to it)."""
         if not self.clock.started:
+            if self.remote:  # waiting for the agents to join: at the pace of a step
+                base = self.clock.base
+                base.sleep_until(base.now_s() + self.dt_s)
             return
         for vehicle in self.fleet.values():
             vehicle.advance(self.dt_s)
@@ -553,6 +581,7 @@ class MissionRun:
                         link=self._link(name),
                         command=view.command,
                         tree=tuple(zip(names, view.tree, strict=True)),
+                        joined=view.joined,
                     )
                 )
             return MissionSnapshot(

@@ -157,6 +157,8 @@ class AgentSnapshot:
     link: bool
     command: AgentCommand | None
     tree: tuple[tuple[str, str], ...] = field(default=())
+    joined: bool = True
+    """Whether the agent joined (an agent process on its own machine; always true in process)."""
 
 
 @dataclass(frozen=True)
