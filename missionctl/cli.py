@@ -12,6 +12,7 @@ import sys
 
 import typer
 
+from missionctl.commands import agent as agent_command
 from missionctl.commands import emulate, plan, remote, report, run, serve, synth, validate
 from missionctl.commands import map as map_commands
 from missionctl.commands._output import stderr
@@ -41,6 +42,7 @@ app.command(cls=PolicyCommand)(run.run)
 app.command()(emulate.emulate)
 app.command(cls=PolicyCommand)(serve.serve)
 app.add_typer(remote.task_app, name="task")
+remote.agent_app.command(agent_command.RUN, hidden=True)(agent_command.agent)
 app.add_typer(remote.agent_app, name="agent")
 app.command()(remote.status)
 app.command()(report.report)

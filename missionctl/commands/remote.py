@@ -12,9 +12,15 @@ from typing import Annotated, Any
 import typer
 
 from missionctl.commands._output import emit_json, stderr
+from missionctl.commands.agent import AgentGroup
 
 task_app = typer.Typer(help="Add, list, edit and cancel the tasks of a served mission.")
-agent_app = typer.Typer(help="Command one agent of a served mission.")
+agent_app = typer.Typer(
+    cls=AgentGroup,
+    help="missionctl agent MISSION --name NAME runs one agent on this machine (over Zenoh, "
+    "joining serve --transport zenoh); missionctl agent command AGENT COMMAND commands one "
+    "agent of a served mission.",
+)
 
 Url = Annotated[
     str | None,

@@ -18,6 +18,11 @@ class Start(StrEnum):
     paused = "paused"
 
 
+class TransportName(StrEnum):
+    local = "local"
+    zenoh = "zenoh"
+
+
 def serve(
     mission_path: Annotated[
         Path | None,
@@ -71,6 +76,25 @@ def serve(
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the final report JSON on stdout.")
     ] = False,
+    transport: Annotated[
+        TransportName,
+        typer.Option(
+            help="local: the agents fly in this process; zenoh: coordinate missionctl agent "
+            "processes on their own machines (comms.zenoh)."
+        ),
+    ] = TransportName.local,
+    listen: Annotated[
+        list[str] | None,
+        typer.Option(metavar="LOCATOR", help="With --transport zenoh: listen here (repeatable)."),
+    ] = None,
+    connect: Annotated[
+        list[str] | None,
+        typer.Option(metavar="LOCATOR", help="With --transport zenoh: connect here (repeatable)."),
+    ] = None,
+    zenoh_config: Annotated[
+        Path | None,
+        typer.Option(metavar="FILE", help="With --transport zenoh: this machine's Zenoh config."),
+    ] = None,
 ) -> None:
     """Run a mission as a live service: the operator API on HTTP, a journal, a safe stop."""
     from missionctl.files import check_outputs
@@ -90,6 +114,11 @@ def serve(
     )
     if report is not None:
         check_output_path(report, "--report")
+    zenoh = transport is TransportName.zenoh
+    if not zenoh and (listen or connect or zenoh_config):
+        raise typer.BadParameter(
+            "--listen, --connect and --zenoh-config need --transport zenoh", param_hint="--listen"
+        )
     options = ServeOptions(
         mission=mission_path,
         journal=journal,
@@ -103,6 +132,10 @@ def serve(
         emulate=emulate,
         policy=policy,
         exit_when_done=exit_when_done,
+        transport=transport.value,
+        zenoh_listen=tuple(listen) if listen else None,
+        zenoh_connect=tuple(connect) if connect else None,
+        zenoh_config=zenoh_config,
     )
     result = run_server(
         options, on_ready=lambda url: stderr(f"serving on {url} (Ctrl-C stops)"), log=stderr

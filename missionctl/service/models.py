@@ -132,6 +132,11 @@ class AgentView(BaseModel):
     capabilities: list[str] = Field(default=[], description="what the agent carries, sorted")
     tree_type: str = Field(description="the task type whose root tree runs")
     tree: list[TreeNode] = Field(description="the root tree, pre-order, as last heard")
+    joined: bool = Field(
+        default=True,
+        description="the agent process joined (agents on their own machines); always true for "
+        "agents flown by the server itself",
+    )
 
 
 class MissionView(BaseModel):
@@ -144,6 +149,11 @@ class MissionView(BaseModel):
     agents: int
     started: bool = Field(description="false until the first step (a --start paused mission)")
     last_event: int = Field(description="sequence number of the last event")
+    waiting_for: list[str] = Field(
+        default_factory=list,
+        description="agents the mission waits for before it starts (agents on their own "
+        "machines that have not joined yet)",
+    )
     stop_action: str | None = Field(
         default=None, description="after an abort or a stop: return_home, land or hold_then_land"
     )

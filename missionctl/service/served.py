@@ -141,10 +141,15 @@ class ServedMission:
                 break
             if run.done or (not run.clock.started and run.state is MissionState.PAUSED):
                 if (run.done and exit_when_done) or stop.control.count:
+                    if run.done and run.remote:
+                        self._linger()
                     break
                 time.sleep(_POLL_S)  # not started yet, or over: the API still answers
                 if not run.done:
                     self.step()  # starts the clock once the operator starts the mission
+                else:
+                    with self.lock:
+                        run.keep_alive()  # agents on other machines hear that it is over
                 continue
             try:
                 self.step()
@@ -161,6 +166,23 @@ class ServedMission:
                 run.advance()
         with self.lock:
             self._submit(self._batch(force_rows=True))
+
+    def _linger(self, most_s: float = 20.0, quiet_wall_s: float = 3.0) -> None:
+        """Before a served fleet over the network exits: beacon that the mission is over until
+        every agent has gone quiet for ``quiet_wall_s`` (it ends when it hears so) or ``most_s``
+        of wall time. Quiet for longer than a stalled TCP link (a lost segment, retransmitted
+        after a growing timeout) stays quiet: an agent whose link stalled as the mission ended
+        would otherwise never hear that it is over."""
+        run, start = self.run, time.monotonic()
+        quiet_s = quiet_wall_s * run.time_scale
+        while time.monotonic() - start < most_s:
+            with self.lock:
+                run.keep_alive()
+                now = run.clock.now_s()
+                heard = [v.last_heard_s for v in run.coordinator.views.values() if v.joined]
+            if all(now - t > quiet_s for t in heard):
+                return
+            time.sleep(_POLL_S)
 
     def close(self) -> dict[str, Any]:
         """The final report (also journaled under ``meta.report``); closes the journal."""
@@ -265,6 +287,9 @@ class ServedMission:
             agents=len(run.agents),
             started=run.clock.started,
             last_event=0,
+            waiting_for=[]
+            if run.clock.started
+            else [n for n, v in run.coordinator.views.items() if not v.joined],
             stop_action=run.stop_action,
             settled=run.state is MissionState.ABORTED and run.done,
             journal=self.journal_path,
@@ -328,6 +353,7 @@ class ServedMission:
                     heading_deg=heading_deg(run.tracker.paths[a.name]),
                     capabilities=sorted(run.coordinator.specs[a.name].capabilities),
                     tree_type=tree_type,
+                    joined=a.joined,
                     tree=[
                         TreeNode(name=name, type=kind, depth=depth, status=_STATUS[letter])  # type: ignore[arg-type]
                         for (name, kind, depth), (_, letter) in zip(nodes, a.tree, strict=False)

@@ -46,6 +46,12 @@ class ServeOptions:
     policy: str | None = None
     exit_when_done: bool = False
     max_body_bytes: int = 64 * 1024
+    transport: str = "local"
+    """``local``: the agents fly in this process; ``zenoh``: they are ``missionctl agent``
+    processes on their own machines, and this is their coordinator."""
+    zenoh_listen: tuple[str, ...] | None = None
+    zenoh_connect: tuple[str, ...] | None = None
+    zenoh_config: Path | None = None
 
 
 @dataclass(frozen=True)
@@ -143,7 +149,9 @@ def _mission_run(
         policy = policy or journal.meta().get("options", {}).get("policy")
     paused = options.start == "paused"
     with contextlib.ExitStack() as stack:
-        if options.px4:
+        if options.transport == "zenoh":
+            run = stack.enter_context(_remote_run(options, mission, grid, policy, paused))
+        elif options.px4:
             from missionctl.px4_session import px4_session
 
             session = stack.enter_context(
@@ -176,6 +184,8 @@ def _mission_run(
                 paused=paused,
             )
         if progress is not None and journal is not None:
+            if options.transport == "zenoh":
+                progress = _remote_progress(progress, options.time_scale)
             restore_run(
                 run,
                 tasks=journal.tasks(),
@@ -184,6 +194,51 @@ def _mission_run(
                 events=[e for _, _, e in journal.events()],
             )
         yield run
+
+
+@contextlib.contextmanager
+def _remote_run(
+    options: ServeOptions, mission: Any, grid: Any, policy: str | None, paused: bool
+) -> Iterator[Any]:
+    """The coordinator of agents on their own machines, over Zenoh."""
+    from missionctl.mission import MissionRun
+    from missionctl.mission.clock import WallClock
+    from missionctl.protocol import COORDINATOR
+    from missionctl.transport.zenoh_link import ZenohTransport
+
+    if options.px4:
+        raise MissionctlError(
+            "serve: with --transport zenoh each agent flies its own vehicle "
+            "(missionctl agent --px4); serve takes no --px4"
+        )
+    with ZenohTransport.for_mission(
+        mission.zenoh,
+        mission_name=mission.name,
+        party=COORDINATOR,
+        agents=[a.name for a in mission.agents],
+        listen=options.zenoh_listen,
+        connect=options.zenoh_connect,
+        config_file=options.zenoh_config,
+    ) as transport:
+        yield MissionRun(
+            mission,
+            policy=policy,
+            transport=transport,
+            clock=WallClock(options.time_scale),
+            time_scale=options.time_scale,
+            bid_timeout_s=mission.zenoh.reply_timeout_s * options.time_scale,
+            voxel_map=grid,
+            paused=paused,
+        )
+
+
+def _remote_progress(progress: dict[str, Any], time_scale: float) -> dict[str, Any]:
+    """A resumed coordinator of agents that flew on while it was down: its clock goes on from
+    where theirs is, the journal's last time plus the wall time since, at the mission's scale."""
+    unix = progress.get("unix_s")
+    if unix is None:
+        return progress
+    return {**progress, "t_s": float(progress["t_s"]) + max(0.0, time.time() - unix) * time_scale}
 
 
 def serve(
