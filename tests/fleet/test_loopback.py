@@ -1,0 +1,140 @@
+"""A coordinator and three agent processes over Zenoh on loopback fly the field demo.
+
+One mission, flown once for the module at ten times real time: ``serve --transport zenoh``
+waits for the agents, lists them, and the three ``missionctl agent`` processes, each with its
+own planner, map and simulated vehicle, fly the mission to the dry run's result.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from missionctl.dry_run import run_mission
+from missionctl.report import report_json
+from missionctl.spec import load_mission
+from tests.conftest import FIELD_DEMO
+from tests.fleet.procs import Fleet, fleet_mission, free_port, get_json, wait_for
+
+AGENTS = ("uav1", "uav2", "uav3")
+TIME_SCALE = 10
+
+
+@dataclass
+class Outcome:
+    report: dict[str, Any]
+    agents: dict[str, dict[str, Any]]
+    before_join: dict[str, Any]
+    agents_before_join: list[dict[str, Any]]
+    agents_joined: list[dict[str, Any]]
+    serve_rc: int
+    agent_rcs: dict[str, int]
+
+
+@pytest.fixture(scope="module")
+def dry() -> dict[str, Any]:
+    """The field demo's dry run, the reference."""
+    return dict(json.loads(report_json(run_mission(load_mission(FIELD_DEMO)))))
+
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Outcome]:
+    folder = tmp_path_factory.mktemp("loopback")
+    locator = f"tcp/127.0.0.1:{free_port()}"
+    mission = fleet_mission(
+        folder, zenoh={"coordinator": {"listen": [locator]}, "agents": {"connect": [locator]}}
+    )
+    fleet = Fleet(folder)
+    try:
+        report = folder / "report.json"
+        serve = fleet.serve(
+            mission, "--time-scale", str(TIME_SCALE), "--exit-when-done", "--report", str(report)
+        )
+        url = serve.wait_served()
+        before_join = get_json(url, "/api/mission")
+        agents_before = get_json(url, "/api/agents")
+        procs = {name: fleet.agent(mission, name) for name in AGENTS}
+        joined = wait_for(
+            lambda: (v := get_json(url, "/api/agents")) and all(a["joined"] for a in v) and v,
+            90,
+            "every agent to join",
+        )
+        serve_rc = serve.wait(240)
+        rcs = {name: p.wait(60) for name, p in procs.items()}
+        yield Outcome(
+            report=json.loads(report.read_text()),
+            agents={name: fleet.agent_report(name) for name in AGENTS},
+            before_join=before_join,
+            agents_before_join=agents_before,
+            agents_joined=joined,
+            serve_rc=serve_rc,
+            agent_rcs=rcs,
+        )
+    finally:
+        fleet.close()
+
+
+def test_serve_waits_for_its_agents_and_lists_them(flown: Outcome) -> None:
+    assert flown.before_join["started"] is False
+    assert flown.before_join["waiting_for"] == list(AGENTS)
+    assert [(a["name"], a["joined"]) for a in flown.agents_before_join] == [
+        (n, False) for n in AGENTS
+    ]
+    assert [(a["name"], a["joined"]) for a in flown.agents_joined] == [(n, True) for n in AGENTS]
+    assert {e["agent"] for e in flown.report["events"] if e["type"] == "agent_joined"} == set(
+        AGENTS
+    )
+
+
+def test_the_processes_end_with_the_mission(flown: Outcome) -> None:
+    assert flown.serve_rc == 0
+    assert flown.agent_rcs == dict.fromkeys(AGENTS, 0)
+    assert {a["mission_state"] for a in flown.agents.values()} == {"finished"}
+
+
+def test_the_fleet_flies_the_dry_runs_mission(flown: Outcome, dry: dict[str, Any]) -> None:
+    report = flown.report
+    assert [(t["id"], t["status"], t["agent"]) for t in report["tasks"]] == [
+        (t["id"], "finished", t["agent"]) for t in dry["tasks"]
+    ]
+    assert [(a["name"], a["tasks"]) for a in report["agents"]] == [
+        (a["name"], a["tasks"]) for a in dry["agents"]
+    ]
+    # The same flights, a network's delays later: the bids of a round take a round trip.
+    assert report["duration_s"] == pytest.approx(dry["duration_s"], rel=0.1)
+    assert report["total_distance_m"] == pytest.approx(dry["total_distance_m"], rel=0.1)
+    for remote, local in zip(report["tasks"], dry["tasks"], strict=True):
+        assert remote["finished_s"] == pytest.approx(local["finished_s"], abs=15)
+    # What the coordinator heard of each agent's flight is what the agent measured itself.
+    for a in report["agents"]:
+        assert a["distance_m"] == pytest.approx(flown.agents[a["name"]]["distance_m"], abs=0.5)
+
+
+def test_every_task_is_finished_once_and_no_award_is_acted_on_twice(flown: Outcome) -> None:
+    finished = Counter(e["task"] for e in flown.report["events"] if e["type"] == "finished")
+    assert finished == Counter({t["id"]: 1 for t in flown.report["tasks"]})
+    started: Counter[str] = Counter()
+    done: Counter[str] = Counter()
+    for name, agent in flown.agents.items():
+        seqs = [seq for seq, _ in agent["applied"]]
+        assert seqs == sorted(set(seqs)), f"{name} applied a message twice or out of order"
+        assert not {seq for seq, _ in agent["ignored"]} - set(seqs), f"{name} ignored a new one"
+        started.update(agent["started"])
+        done.update(tid for tid, _ in agent["finished"])
+    assert started == finished == done
+
+
+def test_the_traffic_is_a_few_hundred_bytes_per_second_per_agent(flown: Outcome) -> None:
+    duration = flown.report["duration_s"]
+    per_agent = flown.report["bytes_exchanged"] / duration / len(AGENTS)
+    assert 20 < per_agent < 400
+    for agent in flown.agents.values():
+        own = sum(agent["bytes_out"].values()) + sum(agent["bytes_in"].values())
+        assert own / duration < 400
+    assert {k: v for a in flown.agents.values() for k, v in a["dropped"].items() if v} == {}
