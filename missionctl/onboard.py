@@ -25,6 +25,7 @@ from missionctl.spec.model import Mission, Vec3
 
 if TYPE_CHECKING:
     from missionctl.maps import VoxelMap
+    from missionctl.maps.cache import MapCache
 
 __all__ = ["AgentOptions", "run_agent"]
 
@@ -89,25 +90,35 @@ def run_agent(
     log: Callable[[str], None] = lambda text: None,
     on_event: Callable[[Event], None] | None = None,
     control: StopControl | None = None,
+    cache: MapCache | None = None,
 ) -> dict[str, Any]:
     """Run one agent until the mission is over (or a stop); its summary
     (:meth:`AgentRun.summary`). ``on_event`` hears every event of the agent's log as it
-    happens; ``log`` gets messages for the operator."""
+    happens; ``log`` gets messages for the operator; ``cache`` is the map cache (the map, the
+    planner's graph and its fields)."""
+    from missionctl.maps import effective_ceiling_m
+    from missionctl.maps.loading import load_mission_map
     from missionctl.maps.occupancy import points_blocked
-    from missionctl.mission import load_mission_map
-    from missionctl.mission.preflight import check_trees, mission_tasks, scripted_events
-    from missionctl.planning import Planner
+    from missionctl.mission.preflight import (
+        check_ceilings,
+        check_trees,
+        mission_tasks,
+        scripted_events,
+    )
+    from missionctl.planning.cache import make_planner
     from missionctl.spec import load_mission
     from missionctl.transport.zenoh_link import ZenohTransport
 
     mission = load_mission(options.mission)
     _, spec = _spec(mission, options.name)
-    check_trees(
-        dataclasses.replace(mission, agents=(spec,)),
-        mission_tasks(mission, scripted_events(mission, ())),
+    alone = dataclasses.replace(mission, agents=(spec,))
+    check_trees(alone, mission_tasks(mission, scripted_events(mission, ())))
+    grid = load_mission_map(mission, cache=cache)
+    # Its own planner, under its own flight ceiling; the map cache keeps the fields for a restart.
+    planner = make_planner(
+        grid, mission.map.risk, ceiling_m=effective_ceiling_m(grid, mission.map, spec), cache=cache
     )
-    grid = load_mission_map(mission)
-    planner = Planner(grid, mission.map.risk)
+    check_ceilings(alone, grid, {spec.name: planner})
     events = EventLog()
     if on_event is not None:
         events.subscribe(on_event)

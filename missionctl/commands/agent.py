@@ -72,6 +72,14 @@ def agent(
     as_json: Annotated[
         bool, typer.Option("--json", help="Print the agent's own report JSON on stdout.")
     ] = False,
+    no_cache: Annotated[
+        bool,
+        typer.Option(
+            "--no-cache",
+            help="Build the map and the planner's graph and fields without the map "
+            "cache (neither read nor written).",
+        ),
+    ] = False,
 ) -> None:
     """Run one agent on this machine: it joins the coordinator (serve --transport zenoh), bids
     with its own planner and flies its own vehicle until the mission is over."""
