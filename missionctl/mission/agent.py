@@ -241,6 +241,10 @@ class MissionAgent:
 
     def _award(self, queue: Sequence[TaskInfo]) -> None:
         """The agent's new ordered queue; the task in execution, if kept, is at its head."""
+        # An award sent before the coordinator heard that a task was finished still names it
+        # (the agent's Finished and the award crossed on the network): never fly it again.
+        done = {tid for tid, _ in self.finished}
+        queue = [t for t in queue if t.id not in done]
         ids = [t.id for t in queue]
         if self.task is not None and self.task.id not in ids:
             self._log(self._now_s, "preempted", agent=self.name, task=self.task.id)
