@@ -548,6 +548,16 @@ class Coordinator:
         awards = {n: tuple(result.awards.get(n, ())) for n in bidders}
         self._apply(awards, now_s)
 
+    def _kept_assumed_done(self, name: str) -> TaskRecord | None:
+        """The task an agent back in contact still flies to, assumed done while it was lost: it
+        stays at the head of its awards (comm loss never aborts the current task), and its
+        finish report is welcome."""
+        view = self.views[name]
+        rec = self.tasks.get(view.executing) if view.executing is not None else None
+        if rec is not None and rec.status == "assumed_done" and rec.agent == name:
+            return rec
+        return None
+
     def _agent_state(self, name: str, now_s: float) -> AgentState:
         view = self.views[name]
         queue = view.queue if view.executing is None else (view.executing, *view.queue)
@@ -617,6 +627,9 @@ class Coordinator:
             infos = tuple(
                 TaskInfo.of(self.tasks[t].task) for t in queue if not self.tasks[t].closed
             )
+            kept = self._kept_assumed_done(name)
+            if kept is not None:
+                infos = (TaskInfo.of(kept.task), *infos)
             self.send_award(name, infos)
             view = self.views[name]
             view.queue = tuple(t for t in queue if t != view.executing)

@@ -75,3 +75,22 @@ def test_short_comm_loss_is_not_an_agent_loss(
 
     report = run_field(field_mission, faults=[Fault(agent="uav2", comm_loss_s=window)])
     assert not [e for e in report.events if e.type == "agent_lost"]
+
+
+def test_an_agent_back_in_contact_mid_task_keeps_its_assumed_done_task(
+    field_mission: Mission, run_field: RunFn
+) -> None:
+    # uav1 flies to T1 (finished near 38 s); its radio is down from 10 to 20 s, long enough to be
+    # lost (heartbeat timeout 5 s) under assume_done, too short to finish T1 out of contact. The
+    # first award after it comes back must not take T1 from it: comm loss never aborts a task.
+    from missionctl.spec import Fault
+
+    report = run_field(field_mission, faults=[Fault(agent="uav1", comm_loss_s=(10.0, 20.0))])
+    types = [(e.type, e.task) for e in report.events if e.agent == "uav1"]
+    assert ("assumed_done", "T1") in types and ("agent_recovered", None) in types
+    assert ("preempted", "T1") not in types
+    t1 = next(t for t in report.tasks if t.id == "T1")
+    assert (t1.status, t1.agent) == ("finished", "uav1")
+    assert {t.status for t in report.tasks} == {"finished"}
+    finished = [e.task for e in report.events if e.type == "finished"]
+    assert sorted(finished) == sorted(t.id for t in report.tasks)
