@@ -149,6 +149,11 @@ class MissionView(BaseModel):
     agents: int
     started: bool = Field(description="false until the first step (a --start paused mission)")
     last_event: int = Field(description="sequence number of the last event")
+    dropped: dict[str, int] = Field(
+        default_factory=dict,
+        description="messages that reached the coordinator and were dropped, by reason: "
+        "rejected (did not decode), unauthenticated (a stranger's), replayed, misaddressed",
+    )
     waiting_for: list[str] = Field(
         default_factory=list,
         description="agents the mission waits for before it starts (agents on their own "

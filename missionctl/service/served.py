@@ -287,6 +287,7 @@ class ServedMission:
             agents=len(run.agents),
             started=run.clock.started,
             last_event=0,
+            dropped=run.coordinator.endpoint.dropped(),
             waiting_for=[]
             if run.clock.started
             else [n for n, v in run.coordinator.views.items() if not v.joined],
