@@ -158,6 +158,7 @@ class AgentRun:
         self.ignored: list[tuple[int, str]] = []
         """Every one ignored as repeated or late: (seq, kind)."""
         self._welcomes = 0
+        self._contact = True
         self._rejoin = False
         self._joined_at = -math.inf
         self._beat_at = -math.inf
@@ -257,6 +258,10 @@ class AgentRun:
                 self.endpoint.send(agent.heartbeat(), COORDINATOR)
             return
         now = self.clock.now_s()
+        contact = self.endpoint.in_contact()
+        if contact != self._contact:
+            self._contact = contact
+            self.log.append(now, "contact_restored" if contact else "contact_lost", agent=self.name)
         if self._last_step_s is not None:
             agent.vehicle.advance(max(0.0, now - self._last_step_s))
         self._last_step_s = now
