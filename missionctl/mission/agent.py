@@ -115,6 +115,9 @@ class MissionAgent:
         self.command: AgentCommand | None = None
         """The operator command in force (None: the agent follows its awards)."""
         self.finished: list[tuple[str, float]] = []
+        self.repeat_finished = 0
+        """How many of its last finished tasks each heartbeat repeats (a network that loses
+        messages may lose a Finished report; in one process none is lost, and none repeated)."""
         self._reports: list[Started | Finished] = []
         self._last_seq = 0
         self._log = log
@@ -393,6 +396,7 @@ class MissionAgent:
             beat.command,
             beat.seq,
             beat.flags,
+            beat.finished,
         )
         if force or key != self._beat or now_s - self._beat_s >= self.heartbeat_period_s - 1e-9:
             self._beat, self._beat_s = key, now_s
@@ -443,6 +447,7 @@ class MissionAgent:
             seq=self._last_seq,
             distance_m=self.distance_m(),
             flags=self.flags(),
+            finished=tuple(self.finished[-self.repeat_finished :]) if self.repeat_finished else (),
         )
 
     def flags(self) -> VehicleFlags:

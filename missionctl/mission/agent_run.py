@@ -54,6 +54,9 @@ __all__ = ["AgentRun", "SyncedClock"]
 
 #: How many recent clock samples the least delayed one is taken from.
 _CLOCK_SAMPLES = 30
+#: How many of its last finished tasks each heartbeat repeats: out of contact an agent finishes
+#: one task and goes home, so a Finished report lost on the network is among the last few.
+REPEAT_FINISHED = 8
 
 
 class SyncedClock:
@@ -165,6 +168,7 @@ class AgentRun:
         self._last_step_s: float | None = None
         self._land_at_s: float | None = None
         agent.heartbeat_period_s = heartbeat_timeout_s / 5
+        agent.repeat_finished = REPEAT_FINISHED
         endpoint.set_handler(self._handle)
         self._contact_timeout(1.0)
 

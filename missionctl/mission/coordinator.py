@@ -389,6 +389,11 @@ class Coordinator:
             hb.tree,
         )
         view.flags, view.distance_m = hb.flags, hb.distance_m
+        for done_id, at_s in hb.finished:
+            # A Finished report the network lost: the heartbeat repeats it.
+            done = self.tasks.get(done_id)
+            if done is not None and done.status not in ("finished", "cancelled"):
+                self._finished(name, done_id, at_s, now_s)
         if self.links is not None and not self.links.heard(name, hb.seq, now_s):
             return  # it has not seen all we sent it: what it holds is about to change
         state = (self._version, hb.executing, hb.queue)
@@ -413,8 +418,8 @@ class Coordinator:
 
     def _finished(self, name: str, task_id: str, at_s: float, now_s: float) -> None:
         rec = self.tasks.get(task_id)
-        if rec is None:
-            return
+        if rec is None or (rec.status == "finished" and rec.agent == name):
+            return  # unknown, or its own report again (a heartbeat repeated it first)
         if rec.status in ("finished", "cancelled"):
             self.log.append(now_s, "finish_ignored", agent=name, task=task_id, status=rec.status)
             return

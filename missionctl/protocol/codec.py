@@ -113,6 +113,8 @@ def _fields(m: Message) -> list[Any]:
             m.seq,
             m.distance_m,
             int(m.flags),
+            # Only when there are some: 15 items are MessagePack's one-byte array header.
+            *([[[tid, t] for tid, t in m.finished]] if m.finished else []),
         ]
     if isinstance(m, Announce):
         return [
@@ -254,7 +256,8 @@ def _heartbeat(f: list[Any]) -> Heartbeat:
     # (x - x is 0.0 only for a finite x). Anything else takes the field-by-field path below,
     # which accepts integers for numbers and names what is wrong.
     agent, t_s, pos, state, executing, queue, battery, tree_type, tree, command = f[:10]
-    seq, distance, flags = f[10:]
+    seq, distance, flags = f[10:13]
+    finished = f[13] if len(f) > 13 else []
     if (
         type(agent) is str
         and type(t_s) is float
@@ -276,6 +279,8 @@ def _heartbeat(f: list[Any]) -> Heartbeat:
         and seq >= 0
         and (distance is None or (type(distance) is float and distance - distance == 0.0))
         and type(flags) is int
+        and type(finished) is list
+        and not finished
     ):
         return Heartbeat(
             agent,
@@ -306,7 +311,15 @@ def _heartbeat(f: list[Any]) -> Heartbeat:
         seq=_seq(f[10], "seq"),
         distance_m=_opt_num(f[11], "distance_m"),
         flags=_flags(f[12]),
+        finished=tuple(_finish(x) for x in _list(f[13] if len(f) > 13 else [], "finished")),
     )
+
+
+def _finish(v: Any) -> tuple[str, float]:
+    pair = _list(v, "finished")
+    if len(pair) != 2:
+        raise ProtocolError(f"a finished task has 2 fields (id, t_s), not {len(pair)}")
+    return _str(pair[0], "finished task id"), _finite(pair[1], "finished t_s")
 
 
 def _seq(v: Any, what: str) -> int:
@@ -401,6 +414,8 @@ _DECODERS: dict[int, tuple[str, int, Callable[[list[Any]], Message]]] = {
 
 #: The last bytes decoded and their message: a broadcast reaches every agent as the same bytes.
 _last: tuple[bytes, Message] | None = None
+#: Kinds whose last field may be left out when empty (a heartbeat's ``finished``).
+_OPTIONAL_LAST = frozenset({KINDS[Heartbeat]})
 
 
 def decode(data: bytes) -> Message:
@@ -436,7 +451,7 @@ def _decode(data: bytes) -> Message:
         raise ProtocolError(f"unknown message kind {kind!r}")
     name, count, build = entry
     fields = items[2:]
-    if len(fields) != count:
+    if len(fields) != count and not (kind in _OPTIONAL_LAST and len(fields) == count + 1):
         raise ProtocolError(f"a {name} message has {count} fields, not {len(fields)}")
     try:
         return build(fields)

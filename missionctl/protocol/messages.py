@@ -44,9 +44,9 @@ __all__ = [
 ]
 
 #: The version every encoded message carries; a receiver refuses any other. Version 2 added
-#: ``Join``, ``Welcome`` and ``Beacon``, the applied ``seq`` (with the distance flown and the
-#: vehicle's flags) to heartbeats and ``Started``, and announces of what changed since the last
-#: round (``since``, ``withdrawn``, ``best``, ``keep``).
+#: ``Join``, ``Welcome`` and ``Beacon``, the applied ``seq`` (with the distance flown, the
+#: vehicle's flags and the agent's last finished tasks) to heartbeats and ``Started``, and
+#: announces of what changed since the last round (``since``, ``withdrawn``, ``best``, ``keep``).
 PROTOCOL_VERSION = 2
 #: The address of the coordinator on a transport (agents are addressed by their names).
 COORDINATOR = "coordinator"
@@ -200,7 +200,10 @@ class Heartbeat:
     ``battery`` is the remaining charge in [0, 1], or None when the vehicle does not say.
     ``seq`` is the last award, cancel or command the agent applied; ``distance_m`` the distance
     its vehicle has flown since the agent process started [m] (None if it does not measure it);
-    ``flags`` its :class:`VehicleFlags`.
+    ``flags`` its :class:`VehicleFlags`. ``finished`` repeats the agent's last finished tasks,
+    ``(task id, mission time of the finish)``, oldest first: on a network that loses messages a
+    lost :class:`Finished` report is then learnt from the next heartbeat that gets through (an
+    agent in one process, whose reports cannot be lost, repeats none).
     """
 
     agent: str
@@ -216,6 +219,7 @@ class Heartbeat:
     seq: int = 0
     distance_m: float | None = None
     flags: VehicleFlags = VehicleFlags.NONE
+    finished: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)

@@ -119,7 +119,9 @@ class SimulatedMesh(Transport):
 
     def _count(self, data: bytes) -> None:
         self._bytes += len(data)
-        self.bytes_by_kind[_KIND_NAMES[data[2]]] += len(data)
+        # [version, kind, ...]: after a one-byte array header, or MessagePack's 3-byte array16.
+        kind = data[2] if data[0] < 0xDC else data[4]
+        self.bytes_by_kind[_KIND_NAMES[kind]] += len(data)
 
     def _send(self, sender: str, to: str, message: Message) -> None:
         data = encode(message)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import msgpack
@@ -172,3 +173,15 @@ def test_a_malformed_message_is_named(items: object, message: str) -> None:
 def test_bytes_that_are_not_messagepack_are_named() -> None:
     with pytest.raises(ProtocolError, match="not a MessagePack message"):
         decode(b"\xc1")
+
+
+def test_a_heartbeat_repeats_finished_tasks_and_leaves_out_none() -> None:
+    hb = Heartbeat("uav1", 1.5, (0.0, 0.0, 1.0), "to task", "T2", (), None, "inspect", "S")
+    repeated = dataclasses.replace(hb, finished=(("T1", 40.25), ("T4", 58.5)))
+    assert decode(encode(repeated)) == repeated
+    assert decode(encode(hb)) == hb
+    assert len(encode(hb)) + 2 < len(encode(repeated))
+    assert encode(hb)[0] == 0x9F  # 15 items: a one-byte array header, as before the field
+    bad = msgpack.packb([*msgpack.unpackb(encode(hb)), [["T1"]]])
+    with pytest.raises(ProtocolError, match=r"^heartbeat: a finished task has 2 fields"):
+        decode(bad)
