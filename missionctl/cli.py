@@ -42,7 +42,9 @@ app.command(cls=PolicyCommand)(run.run)
 app.command()(emulate.emulate)
 app.command(cls=PolicyCommand)(serve.serve)
 app.add_typer(remote.task_app, name="task")
-remote.agent_app.command(agent_command.RUN, hidden=True)(agent_command.agent)
+remote.agent_app.command(agent_command.RUN, hidden=True, cls=agent_command.RunCommand)(
+    agent_command.agent
+)
 app.add_typer(remote.agent_app, name="agent")
 app.command()(remote.status)
 app.command()(report.report)

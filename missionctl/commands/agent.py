@@ -12,12 +12,12 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from typer.core import TyperGroup
+from typer.core import TyperCommand, TyperGroup
 from typer.core import _click as click  # the click that typer ships and types against
 
 from missionctl.commands._output import emit_json, stderr
 
-__all__ = ["AgentGroup", "agent"]
+__all__ = ["AgentGroup", "RunCommand", "agent"]
 
 #: The hidden command that ``missionctl agent MISSION ...`` runs.
 RUN = "run"
@@ -30,6 +30,15 @@ class AgentGroup(TyperGroup):
         if args and args[0] not in self.commands and args[0] not in ("--help", "-h"):
             args = [RUN, *args]
         return super().parse_args(ctx, args)
+
+
+class RunCommand(TyperCommand):
+    """The hidden ``run``: its usage line says ``missionctl agent [OPTIONS] MISSION``, as it is
+    typed, rather than the ``run`` that :class:`AgentGroup` puts in."""
+
+    def format_usage(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        path = ctx.parent.command_path if ctx.parent is not None else ctx.command_path
+        formatter.write_usage(path, " ".join(self.collect_usage_pieces(ctx)))
 
 
 def _event_line(event: Any) -> str:
