@@ -50,9 +50,11 @@ def test_the_dispatcher_and_the_emulator_never_import_each_other() -> None:
     )
     assert [i for i in emulator if i[1].startswith("missionctl.vehicles")] == []
     assert [i for i in vehicles if i[1].startswith("missionctl.emulator")] == []
-    # The leaf they share imports neither (nor anything above it but the model and errors).
+    # The leaf they share imports neither (nor anything above it but the model, the errors and
+    # the keys from text that the mission key shares with MAVLink signing).
     assert {m for _, m in leaf} <= {
         "missionctl.errors",
+        "missionctl.keys",
         "missionctl.spec.model",
         *(
             f"missionctl.mavlink.{name}"
