@@ -411,9 +411,9 @@ class Coordinator:
                 self._version += 1
                 rec.status, rec.reassign_at_s = "executing", None
         if self.links is not None:
-            for k, tid in enumerate((hb.executing, *hb.queue)):
-                if tid is not None:
-                    self._claim(name, tid, executing=k == 0, now_s=now_s)
+            for k, held_id in enumerate((hb.executing, *hb.queue)):
+                if held_id is not None:
+                    self._claim(name, held_id, executing=k == 0, now_s=now_s)
         self._reconciled[name] = (self._version, hb.executing, hb.queue)
 
     def _finished(self, name: str, task_id: str, at_s: float, now_s: float) -> None:
