@@ -4,6 +4,7 @@ Every message travels on its own Zenoh key, one per message kind and per agent, 
 mission's prefix (``missionctl/<mission>`` unless ``comms.zenoh.prefix`` says otherwise)::
 
     <prefix>/announce, <prefix>/beacon            coordinator -> every agent
+    <prefix>/announce/<agent>                     coordinator -> one agent (a whole pool)
     <prefix>/{award,cancel,command,welcome}/<agent> coordinator -> one agent
     <prefix>/{join,bid,started,finished,heartbeat}/<agent>  agent -> coordinator
 
@@ -271,6 +272,7 @@ class ZenohTransport(Transport):
         else:
             for kind in BROADCAST_KINDS:
                 self._subscribe(f"{prefix}/{kind}")
+            self._subscribe(f"{prefix}/announce/{party}")
             for kind in TO_AGENT_KINDS:
                 self._subscribe(f"{prefix}/{kind}/{party}")
         self._endpoint = ZenohEndpoint(party, self)
@@ -335,7 +337,7 @@ class ZenohTransport(Transport):
 
     def _topic(self, message: Message, to: str) -> str:
         kind = _KIND[type(message)]
-        if kind in BROADCAST_KINDS:
+        if kind in BROADCAST_KINDS and (kind != "announce" or to == BROADCAST):
             return f"{self.prefix}/{kind}"
         agent = to if self.party == COORDINATOR else self.party
         return f"{self.prefix}/{kind}/{agent}"
@@ -372,7 +374,9 @@ class ZenohTransport(Transport):
         if parts[0] != kind:
             return False
         if self.party != COORDINATOR:
-            return kind in BROADCAST_KINDS or (kind in TO_AGENT_KINDS and parts[-1] == self.party)
+            if len(parts) == 1:
+                return kind in BROADCAST_KINDS
+            return (kind in TO_AGENT_KINDS or kind == "announce") and parts[-1] == self.party
         return (
             isinstance(message, Join | Bid | Started | Finished | Heartbeat)
             and parts[-1] in self.agents
