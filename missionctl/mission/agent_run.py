@@ -181,11 +181,9 @@ class AgentRun:
             self._welcome(message)
         elif isinstance(message, Beacon):
             self._beacon(message)
-        elif self.coordinator is None:
-            return  # not joined yet: the welcome says which numbers are stale
         elif isinstance(message, Award | Cancel | Command):
-            if message.agent != self.name:
-                return
+            if self.coordinator is None or message.agent != self.name:
+                return  # not joined yet (the welcome says which numbers are stale), or not ours
             kind = type(message).__name__.lower()
             fresh = message.seq > self.agent.last_seq
             (self.applied if fresh else self.ignored).append((message.seq, kind))
@@ -195,6 +193,9 @@ class AgentRun:
                 )
             self.agent.handle(message)
         else:
+            # An announce needs no welcome: the coordinator that counts this agent in may send
+            # its first round before the welcome gets through (Zenoh may not know yet where this
+            # process's subscription is and drop it; the join is sent again a second later).
             self.agent.handle(message)
 
     def _welcome(self, message: Welcome) -> None:
