@@ -168,6 +168,7 @@ class MissionRun:
         if (vehicles is None) == (transport is None):
             raise ValueError("give MissionRun either vehicles or a transport")
         self.pending: list[OperatorEvent] = scripted_events(mission, operator_events)
+        self._finished_at_s: float | None = None
         self.settings = (
             mission.auction
             if policy is None
@@ -361,6 +362,7 @@ class MissionRun:
         if not pending and self.coordinator.all_closed and at_rest and self.may_finish():
             self.done = True
             self._state = MissionState.FINISHED
+            self._finished_at_s = now
             return
         if now >= self.max_duration_s:
             raise MissionError(timeout_message(now, self.coordinator, agents))
@@ -410,8 +412,11 @@ class MissionRun:
     def report(self) -> MissionReport:
         """The report, so far or at the end (the contract of ``run --report``)."""
         with self._lock:
+            # A fleet on other machines is told that the mission is over for a while after it
+            # is (the clock runs on meanwhile): its duration ends when it finished.
+            end = self._finished_at_s if self.remote else None
             report = build_report(
-                duration_s=self.clock.now_s(),
+                duration_s=self.clock.now_s() if end is None else end,
                 mission=self.mission,
                 coordinator=self.coordinator,
                 agents=self.agents,
