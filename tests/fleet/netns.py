@@ -16,15 +16,18 @@ deletes every namespace it made (with their interfaces), even after a failure.
 from __future__ import annotations
 
 import itertools
+import json
 import os
 import re
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 from tests.conftest import ROOT
 
 _beds = itertools.count()
+_GET = "import sys, urllib.request; print(urllib.request.urlopen(sys.argv[1], timeout=10).read().decode())"
 COORDINATOR_IP = "10.77.0.2"
 
 
@@ -136,6 +139,16 @@ class NamespaceBed:
             # Packets the relay writes back come in on the TUN: accept them from there too.
             _sysctl(r, f"net.ipv4.conf.{tun}.rp_filter", "0")
             _sysctl(r, f"net.ipv4.conf.a{i}.rp_filter", "0")
+
+    def get_json(self, ns: str, url: str) -> Any:
+        """GET ``url`` from inside namespace ``ns`` (a server on that namespace's loopback)."""
+        out = subprocess.run(
+            [*self.exec_prefix(ns), sys.executable, "-c", _GET, url],
+            capture_output=True,
+            text=True,
+            timeout=30,
+        )
+        return json.loads(out.stdout) if out.returncode == 0 else None
 
     def say(self, command: str) -> str | None:
         """Send the relay a command; the line it prints back, for ``stats``."""

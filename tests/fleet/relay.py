@@ -9,7 +9,8 @@ A cut link drops everything. Real TCP then sees real loss and delay: retransmiss
 a Zenoh session whose lease expires.
 
 Commands, one per line on stdin: ``loss P``, ``delay S``, ``cut TUN on|off``, ``stats`` (a JSON
-line of packets and bytes per link and direction), ``quit``. The relay prints ``ready`` once its
+line of packets, bytes, packets dropped at random and packets dropped by a cut, per link and
+direction), ``quit``. The relay prints ``ready`` once its
 devices are open. Drops are drawn from a seeded generator.
 """
 
@@ -78,7 +79,10 @@ def main() -> None:
                 way = "up" if packet[16:19] == UP_PREFIX else "down"
                 counts[f"{name} {way} packets"] += 1
                 counts[f"{name} {way} bytes"] += len(packet)
-                if name in cut or rng.random() < loss:
+                if name in cut:
+                    counts[f"{name} {way} cut"] += 1
+                    continue
+                if rng.random() < loss:
                     counts[f"{name} {way} dropped"] += 1
                     continue
                 order += 1

@@ -93,7 +93,17 @@ def flown(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Outcome]:
             return started[1] if len(started) > 1 else None
 
         cut_task = wait_for(second_start, 180, f"{CUT_AGENT} to start its second task")
-        time.sleep(3 / TIME_SCALE)  # under way to it
+        # Cut it once the coordinator knows it flies there (its Started report crossed the
+        # lossy link): then the cut agent's task is one it was executing when it was lost.
+        url = serve.wait_served() + f"/api/tasks/{cut_task}"
+        wait_for(
+            lambda: (
+                (t := bed.get_json(bed.coordinator, url))
+                and (t["status"], t["agent"]) == ("executing", CUT_AGENT)
+            ),
+            60,
+            f"the coordinator to hear that {CUT_AGENT} flies to {cut_task}",
+        )
         tun = bed.tuns[AGENTS.index(CUT_AGENT)]
         bed.say(f"cut {tun} on")
         time.sleep(CUT_S / TIME_SCALE)
@@ -190,10 +200,13 @@ def test_the_relay_lost_and_delayed_packets_both_ways(flown: Outcome) -> None:
     relay = flown.relay
     for tun in ("t1", "t2", "t3"):
         for way in ("up", "down"):
-            assert relay[f"{tun} {way} packets"] > 100
-    # The links that were never cut lost about a fifth of their packets, both ways.
-    for way in ("up", "down"):
-        sent = sum(relay[f"{tun} {way} packets"] for tun in ("t1", "t3"))
-        dropped = sum(relay.get(f"{tun} {way} dropped", 0) for tun in ("t1", "t3"))
-        assert 0.15 * sent < dropped < 0.25 * sent
-    assert relay.get("t2 up dropped", 0) > LOSS * relay["t2 up packets"]  # and the cut's
+            sent = relay[f"{tun} {way} packets"] - relay.get(f"{tun} {way} cut", 0)
+            assert sent > 200
+            # About a fifth of what the cut let through, at random (within four standard
+            # deviations of 20 % for a few hundred packets).
+            assert 0.12 * sent < relay.get(f"{tun} {way} dropped", 0) < 0.28 * sent
+    cut = AGENTS.index(CUT_AGENT) + 1
+    assert relay.get(f"t{cut} up cut", 0) > 0 and relay.get(f"t{cut} down cut", 0) > 0
+    assert all(
+        f"t{i} {way} cut" not in relay for i in (1, 2, 3) if i != cut for way in ("up", "down")
+    )
