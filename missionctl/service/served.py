@@ -127,7 +127,8 @@ class ServedMission:
             started = self.run.clock.started
             self.run.step()
             self._submit(self._batch())
-            if started or self.run.clock.started:
+            # A fleet on other machines is listed as it joins, before the start.
+            if started or self.run.clock.started or self.run.remote:
                 self._publish()
 
     def loop(self, stop: SafeStop, *, exit_when_done: bool = False) -> None:
