@@ -64,6 +64,15 @@ LogFn = Callable[..., object]
 #: Commands that take the agent out of the auction and drop its task and queue.
 _DROPPING = (AgentCommand.RETURN_HOME, AgentCommand.LAND)
 
+#: Every combination of :class:`VehicleFlags`, by its bits.
+_FLAGS = tuple(VehicleFlags(bits) for bits in range(32))
+_FLYING, _LANDED, _ARMED = (
+    int(VehicleFlags.FLYING),
+    int(VehicleFlags.LANDED),
+    int(VehicleFlags.ARMED),
+)
+_OFFBOARD, _AT_HOME = int(VehicleFlags.OFFBOARD), int(VehicleFlags.AT_HOME)
+
 
 class MissionAgent:
     """One agent of the fleet.
@@ -452,18 +461,17 @@ class MissionAgent:
 
     def flags(self) -> VehicleFlags:
         """The vehicle's state as a heartbeat carries it."""
-        v, f = self.vehicle, VehicleFlags.NONE
-        if v.is_flying():
-            f |= VehicleFlags.FLYING
-        if v.is_landed():
-            f |= VehicleFlags.LANDED
-        if v.is_armed():
-            f |= VehicleFlags.ARMED
-        if v.in_offboard():
-            f |= VehicleFlags.OFFBOARD
-        if self.primitives.at_home():
-            f |= VehicleFlags.AT_HOME
-        return f
+        # Bits summed as ints and the member looked up: five enum ``|=`` an agent step were a
+        # tenth of its heartbeat's cost.
+        v = self.vehicle
+        bits = (
+            (_FLYING if v.is_flying() else 0)
+            | (_LANDED if v.is_landed() else 0)
+            | (_ARMED if v.is_armed() else 0)
+            | (_OFFBOARD if v.in_offboard() else 0)
+            | (_AT_HOME if self.primitives.at_home() else 0)
+        )
+        return _FLAGS[bits]
 
     def home_m(self) -> Vec3:
         """Where the agent's default behaviour brings it (its vehicle's home, else its start)."""

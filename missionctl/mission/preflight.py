@@ -137,11 +137,12 @@ def check_reachable(
         ]
         if not able:
             continue  # the spec refuses a task whose capability no agent carries
-        ok = [
+        # The first capable agent that reaches it settles it: asking all 50 agents of a fleet
+        # about each of 500 tasks was 25,000 lookups, a tenth of a mission's CPU.
+        if not any(
             bool(planners[a.name].reachable(np.asarray([a.start_m], float), task.location_m)[0])
             for a in able
-        ]
-        if not any(ok):
+        ):
             point = ", ".join(f"{c:.2f}" for c in task.location_m)
             names = ", ".join(a.name for a in able)
             raise MissionError(
