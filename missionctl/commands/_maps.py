@@ -2,13 +2,26 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Annotated
+
+import typer
 
 from missionctl.commands._output import stderr
 
 if TYPE_CHECKING:
     from missionctl.maps import VoxelMap
     from missionctl.maps.cache import MapCache
+
+
+NoCacheOption = Annotated[
+    bool,
+    typer.Option(
+        "--no-cache",
+        help="Import the map and build its planner graphs afresh, without the user's map "
+        "cache (neither read nor written).",
+    ),
+]
+"""``--no-cache`` of the commands that plan on a mission's map (plan, run)."""
 
 
 def mission_map_cache(no_cache: bool) -> MapCache | None:

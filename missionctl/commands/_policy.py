@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any
 
 import typer
 import typer.core
@@ -27,6 +27,18 @@ def complete_policy(incomplete: str) -> list[str]:
     from missionctl.allocation import policy_names
 
     return [name for name in policy_names() if name.startswith(incomplete)]
+
+
+PolicyOverride = Annotated[
+    str | None,
+    typer.Option(
+        metavar="NAME",
+        callback=policy_name,
+        autocompletion=complete_policy,
+        help="Override auction.policy.",
+    ),
+]
+"""``--policy`` of the commands that fly a mission (run, serve)."""
 
 
 class PolicyCommand(typer.core.TyperCommand):

@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from missionctl.commands._maps import NoCacheOption
 from missionctl.commands._output import emit_json, stderr
 from missionctl.commands._policy import complete_policy, policy_name
 
@@ -44,14 +45,7 @@ def plan(
             "--strict", help="Warnings are errors: print them as errors and exit 1 if any."
         ),
     ] = False,
-    no_cache: Annotated[
-        bool,
-        typer.Option(
-            "--no-cache",
-            help="Import the map and build its planner graphs afresh, without the user's map "
-            "cache (neither read nor written).",
-        ),
-    ] = False,
+    no_cache: NoCacheOption = False,
 ) -> None:
     """Plan the first auction from the mission's start state, for the tasks available at t = 0."""
     from missionctl.allocation import plan_mission

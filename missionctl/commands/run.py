@@ -8,8 +8,9 @@ from typing import Annotated
 
 import typer
 
+from missionctl.commands._maps import NoCacheOption
 from missionctl.commands._output import stderr
-from missionctl.commands._policy import complete_policy, policy_name
+from missionctl.commands._policy import PolicyOverride
 from missionctl.mavlink.modes import Profile
 
 
@@ -20,15 +21,7 @@ class PlotExtent(StrEnum):
 
 def run(
     mission_path: Annotated[Path, typer.Argument(metavar="MISSION", help="Mission YAML file.")],
-    policy: Annotated[
-        str | None,
-        typer.Option(
-            metavar="NAME",
-            callback=policy_name,
-            autocompletion=complete_policy,
-            help="Override auction.policy.",
-        ),
-    ] = None,
+    policy: PolicyOverride = None,
     report: Annotated[
         Path | None, typer.Option(help="Write the report JSON (the documented contract) here.")
     ] = None,
@@ -86,14 +79,7 @@ def run(
             help="With --px4: fly even if a vehicle's own failsafe would climb or need GPS.",
         ),
     ] = False,
-    no_cache: Annotated[
-        bool,
-        typer.Option(
-            "--no-cache",
-            help="Import the map and build its planner graphs afresh, without the user's map "
-            "cache (neither read nor written).",
-        ),
-    ] = False,
+    no_cache: NoCacheOption = False,
     log_bids: Annotated[
         bool,
         typer.Option(

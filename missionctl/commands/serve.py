@@ -10,7 +10,7 @@ from typing import Annotated
 import typer
 
 from missionctl.commands._output import emit_json, stderr
-from missionctl.commands._policy import complete_policy, policy_name
+from missionctl.commands._policy import PolicyOverride
 
 
 class Start(StrEnum):
@@ -58,15 +58,7 @@ def serve(
     emulate: Annotated[
         bool, typer.Option("--emulate", help="With --px4: start emulated PX4s on loopback first.")
     ] = False,
-    policy: Annotated[
-        str | None,
-        typer.Option(
-            metavar="NAME",
-            callback=policy_name,
-            autocompletion=complete_policy,
-            help="Override auction.policy.",
-        ),
-    ] = None,
+    policy: PolicyOverride = None,
     report: Annotated[
         Path | None, typer.Option(help="Write the final report JSON here when serving ends.")
     ] = None,
