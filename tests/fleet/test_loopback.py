@@ -29,7 +29,8 @@ from missionctl.dry_run import run_mission
 from missionctl.report import report_json
 from missionctl.spec import load_mission
 from tests.conftest import FIELD_DEMO, ROOT
-from tests.fleet.procs import Fleet, fleet_mission, free_port, get_json, wait_for
+from tests.fleet.procs import Fleet, fleet_mission, free_port, get_json
+from tests.service.procs import wait_for
 
 AGENTS = ("uav1", "uav2", "uav3")
 TIME_SCALE = 10

@@ -29,7 +29,8 @@ from typing import Any
 import pytest
 
 from tests.fleet.netns import COORDINATOR_IP, NamespaceBed
-from tests.fleet.procs import Fleet, fleet_mission, wait_for
+from tests.fleet.procs import Fleet, fleet_mission
+from tests.service.procs import wait_for
 
 AGENTS = ("uav1", "uav2", "uav3")
 TIME_SCALE = 5
