@@ -448,14 +448,7 @@ export class MapView {
       const moved = Math.hypot(cx - tx, cy - ty) > 1;
       if (moved) {
         // The snap: from where the operator clicked to the point the task will have.
-        ctx.strokeStyle = colours.snap;
-        ctx.lineWidth = 2;
-        ctx.setLineDash([4, 3]);
-        ctx.beginPath();
-        ctx.moveTo(cx, cy);
-        ctx.lineTo(tx, ty);
-        ctx.stroke();
-        ctx.setLineDash([]);
+        snapLine(ctx, cx, cy, tx, ty, 2);
         cross(ctx, cx, cy, p.refused ? colours.refusal : colours.snap);
       }
       ctx.strokeStyle = p.refused && !moved ? colours.refusal : colours.snap;
@@ -475,28 +468,14 @@ export class MapView {
     if (d) {
       const [ox, oy] = this.toScreen(d.from[0], d.from[1]);
       const [tx, ty] = this.toScreen(d.at[0], d.at[1]);
-      ctx.strokeStyle = colours.snap;
-      ctx.setLineDash([4, 3]);
-      ctx.lineWidth = 1.5;
-      ctx.beginPath();
-      ctx.moveTo(ox, oy);
-      ctx.lineTo(tx, ty);
-      ctx.stroke();
-      ctx.setLineDash([]);
+      snapLine(ctx, ox, oy, tx, ty, 1.5);
     }
     for (const note of this.notes) {
       const [sx, sy] = this.toScreen(note.x, note.y);
       cross(ctx, sx, sy, colours.refusal);
       if (note.nearest) {
         const [nx, ny] = this.toScreen(note.nearest[0], note.nearest[1]);
-        ctx.strokeStyle = colours.snap;
-        ctx.setLineDash([4, 3]);
-        ctx.lineWidth = 1.5;
-        ctx.beginPath();
-        ctx.moveTo(sx, sy);
-        ctx.lineTo(nx, ny);
-        ctx.stroke();
-        ctx.setLineDash([]);
+        snapLine(ctx, sx, sy, nx, ny, 1.5);
         ctx.beginPath();
         ctx.arc(nx, ny, TASK_R + 2, 0, 2 * Math.PI);
         ctx.stroke();
@@ -665,6 +644,19 @@ function marker(status, dpr) {
     markers.set(key, c);
   }
   return c;
+}
+
+// A dashed line in the snap colour, from a point to where it snaps (a click, a drag, a refusal's
+// nearest free point); the colour and width stay set for what is drawn at its end.
+function snapLine(ctx, x0, y0, x1, y1, width) {
+  ctx.strokeStyle = colours.snap;
+  ctx.lineWidth = width;
+  ctx.setLineDash([4, 3]);
+  ctx.beginPath();
+  ctx.moveTo(x0, y0);
+  ctx.lineTo(x1, y1);
+  ctx.stroke();
+  ctx.setLineDash([]);
 }
 
 function cross(ctx, x, y, colour) {
